@@ -1,0 +1,90 @@
+cmake_minimum_required(VERSION 3.16)
+project(pf_tracker)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+# -Werror applies to our own targets only (pf_tracker_warnings), never to generated or system code.
+add_library(pf_tracker_warnings INTERFACE)
+target_compile_options(pf_tracker_warnings INTERFACE -Wall -Wextra -Werror)
+
+set(PF_CATKIN_COMPONENTS
+  roscpp nodelet pluginlib std_msgs std_srvs geometry_msgs nav_msgs sensor_msgs visualization_msgs
+  diagnostic_msgs diagnostic_updater dynamic_reconfigure tf2 tf2_ros tf2_geometry_msgs
+  interactive_markers rviz)
+find_package(catkin REQUIRED COMPONENTS ${PF_CATKIN_COMPONENTS} message_generation)
+find_package(Eigen3 REQUIRED)
+find_package(octomap REQUIRED)
+find_package(fcl REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+# ---- messages, services, dynamic_reconfigure (every file in msg/, srv/, cfg/) ----
+file(GLOB PF_MSG_PATHS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/msg/*.msg)
+file(GLOB PF_SRV_PATHS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/srv/*.srv)
+file(GLOB PF_CFG_PATHS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cfg/*.cfg)
+set(PF_MSG_FILES "")
+foreach(f ${PF_MSG_PATHS})
+  get_filename_component(n ${f} NAME)
+  list(APPEND PF_MSG_FILES ${n})
+endforeach()
+set(PF_SRV_FILES "")
+foreach(f ${PF_SRV_PATHS})
+  get_filename_component(n ${f} NAME)
+  list(APPEND PF_SRV_FILES ${n})
+endforeach()
+add_message_files(FILES ${PF_MSG_FILES})
+add_service_files(FILES ${PF_SRV_FILES})
+generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs)
+if(PF_CFG_PATHS)
+  set(PF_CFG_RELATIVE "")
+  foreach(f ${PF_CFG_PATHS})
+    file(RELATIVE_PATH r ${PROJECT_SOURCE_DIR} ${f})
+    list(APPEND PF_CFG_RELATIVE ${r})
+  endforeach()
+  generate_dynamic_reconfigure_options(${PF_CFG_RELATIVE})
+endif()
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES pf_tracker_core
+  CATKIN_DEPENDS message_runtime ${PF_CATKIN_COMPONENTS}
+  DEPENDS EIGEN3)
+
+# ---- the core library: pure C++17 + Eigen + FCL + OctoMap, no ROS ----
+file(GLOB PF_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+add_library(pf_tracker_core ${PF_CORE_SOURCES})
+target_include_directories(pf_tracker_core PUBLIC
+  ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIR} ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(pf_tracker_core PUBLIC ${OCTOMAP_LIBRARIES} fcl yaml-cpp PRIVATE pf_tracker_warnings)
+set_target_properties(pf_tracker_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Includes for ROS-side targets (nodelets, tools, rviz plugin).
+set(PF_ROS_INCLUDES ${PROJECT_SOURCE_DIR}/include ${catkin_INCLUDE_DIRS})
+set(PF_ROS_DEPS ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+
+# ---- core unit tests: every test/unit/test_*.cpp is one gtest linked to the core ----
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  file(GLOB PF_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/test_*.cpp)
+  foreach(t ${PF_UNIT_TESTS})
+    get_filename_component(name ${t} NAME_WE)
+    catkin_add_gtest(${name} ${t} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${name} pf_tracker_core pf_tracker_warnings gtest_main)
+    target_compile_definitions(${name} PRIVATE PF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endforeach()
+endif()
+
+# ---- components: each file builds one part of the system and registers its own tests ----
+foreach(component ardrone mocap map controller viz rviz tools)
+  include(${PROJECT_SOURCE_DIR}/cmake/${component}.cmake OPTIONAL)
+endforeach()
+
+# ---- install ----
+install(TARGETS pf_tracker_core
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(DIRECTORY include/pf_tracker/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(FILES nodelet_plugins.xml rviz_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config rviz maps DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -1,0 +1,40 @@
+# pf_tracker: the two commands a newcomer needs are `make demo` and `make test`.
+# The catkin workspace lives outside the source tree's tracked files: $(WS)/src/pf_tracker -> this repo.
+WS      ?= $(CURDIR)/.ws
+JOBS    ?= 2
+# Debian's ROS python lives in /usr/bin/python3; a pyenv python first on PATH lacks catkin_pkg.
+export PATH := /usr/bin:/bin:$(PATH)
+export ROS_HOME ?= $(WS)/ros_home
+export ROS_LOG_DIR ?= $(WS)/ros_home/log
+CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
+SETUP   = . $(WS)/devel/setup.sh
+
+.PHONY: all deps workspace build test demo bench clean
+all: build
+
+deps:
+	@bash scripts/install_deps.sh
+
+workspace:
+	@mkdir -p $(WS)/src
+	@ln -sfn $(CURDIR) $(WS)/src/pf_tracker
+
+build: deps workspace
+	cd $(WS) && catkin_make $(CATKIN_ARGS) -j$(JOBS)
+
+# Builds and runs every gtest and rostest, then counts the result files (never zero tests).
+test: build
+	rm -rf $(WS)/build/test_results
+	cd $(WS) && catkin_make $(CATKIN_ARGS) -j$(JOBS) tests
+	cd $(WS) && $(SETUP) && catkin_make $(CATKIN_ARGS) -j1 run_tests > $(WS)/run_tests.log 2>&1 || true
+	@tail -n 40 $(WS)/run_tests.log
+	@/usr/bin/python3 scripts/summarize_tests.py $(WS)/build/test_results
+
+demo: build
+	@$(SETUP) && bash scripts/demo.sh
+
+bench: build
+	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker
+
+clean:
+	rm -rf $(WS)

@@ -1,0 +1,27 @@
+# State of one drone's controller, published on every control update (and at 2 Hz when idle).
+uint8 LANDED=0
+uint8 TAKING_OFF=1
+uint8 HOVER=2
+uint8 TRACK=3
+uint8 LANDING=4
+uint8 EMERGENCY=5
+
+Header header                        # frame_id = world frame
+string drone                         # drone name (its namespace without '/')
+uint8 mode                           # one of the constants above
+string mode_name                     # the same mode as text
+string mapping                       # command mapping in use: "paper" or "model"
+bool own_state_ok                    # drone odometry fresh and valid
+bool target_ok                       # target odometry fresh and valid
+string hold_reason                   # why the drone is in its own hover right now ("" if not)
+string last_refusal                  # reason of the last refused mode change ("" if none)
+float32 battery_percent              # from navdata [%]; -1 if unknown
+string link_state                    # driver link: "OK", "NO_NAVDATA", "UNKNOWN"
+geometry_msgs/Point goal             # goal point q_g, world frame [m]
+geometry_msgs/Vector3 position_error # q_g - q_d, world frame [m]
+float64 yaw_error_rad                # wrapped heading error toward the target [rad]
+geometry_msgs/Vector3 v_attractive   # attractive part of the field, world frame [m/s]
+geometry_msgs/Vector3 v_repulsive    # sum of repulsive parts, world frame [m/s]
+geometry_msgs/Vector3 v_command      # saturated desired velocity, world frame [m/s]
+float64 nearest_clearance_m          # smallest obstacle clearance; +inf if none [m]
+geometry_msgs/Twist cmd_vel          # the command fractions sent to the driver

@@ -1,0 +1,21 @@
+<!-- Each component builds its own nodelet library; see cmake/<component>.cmake. -->
+<library path="lib/libpf_tracker_ardrone_nodelets">
+  <class name="pf_tracker/ArdroneDriverNodelet" type="pf_tracker::ArdroneDriverNodelet" base_class_type="nodelet::Nodelet">
+    <description>AR.Drone 2.0 driver: cmd_vel to AT commands over UDP, navdata to ROS (ardrone_autonomy interface).</description>
+  </class>
+</library>
+<library path="lib/libpf_tracker_mocap_nodelets">
+  <class name="pf_tracker/MocapNodelet" type="pf_tracker::MocapNodelet" base_class_type="nodelet::Nodelet">
+    <description>Motion capture via tf2: filtered pose and velocity per body, staleness.</description>
+  </class>
+</library>
+<library path="lib/libpf_tracker_map_nodelets">
+  <class name="pf_tracker/ObstacleMapNodelet" type="pf_tracker::ObstacleMapNodelet" base_class_type="nodelet::Nodelet">
+    <description>OctoMap + FCL obstacle map: nearest obstacles per drone.</description>
+  </class>
+</library>
+<library path="lib/libpf_tracker_controller_nodelets">
+  <class name="pf_tracker/ControllerNodelet" type="pf_tracker::ControllerNodelet" base_class_type="nodelet::Nodelet">
+    <description>Potential-field controller and mission modes for one drone.</description>
+  </class>
+</library>
