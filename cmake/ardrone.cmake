@@ -1,0 +1,19 @@
+# AR.Drone 2.0 component: codec fuzz test (sanitized), driver nodelet, emulator, benchmark, rostests.
+# The codec itself (src/core/at_command.cpp, src/core/navdata.cpp) is part of pf_tracker_core.
+
+# ---- fuzz-style mutation test, built with AddressSanitizer + UndefinedBehaviorSanitizer ----
+# It compiles the codec sources itself so that the code under test is instrumented too.
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(fuzz_navdata_mutations
+    test/unit/fuzz_navdata_mutations.cpp
+    src/core/navdata.cpp src/core/at_command.cpp src/core/validation.cpp
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  if(TARGET fuzz_navdata_mutations)
+    target_include_directories(fuzz_navdata_mutations PRIVATE ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIR})
+    target_compile_definitions(fuzz_navdata_mutations PRIVATE PF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    target_compile_options(fuzz_navdata_mutations PRIVATE
+      -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+    target_link_options(fuzz_navdata_mutations PRIVATE -fsanitize=address,undefined)
+    target_link_libraries(fuzz_navdata_mutations pf_tracker_warnings gtest_main)
+  endif()
+endif()
