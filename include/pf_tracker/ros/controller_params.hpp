@@ -1,0 +1,140 @@
+// ROS parameters <-> ControllerConfig for ControllerNodelet (read once in onInit; dynamic_reconfigure
+// gains converted both ways). Every parameter is optional and defaults to the core struct's default;
+// a present but invalid value throws std::invalid_argument naming the parameter.
+#pragma once
+
+#include "pf_tracker/ControllerGainsConfig.h"
+#include "pf_tracker/core/closed_loop_sim.hpp"  // recommendedFieldConfig
+#include "pf_tracker/core/controller_core.hpp"
+
+#include <ros/node_handle.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pf_tracker {
+namespace controller_params {
+
+inline void get(const ros::NodeHandle& nh, const std::string& name, double& value) {
+  if (nh.hasParam(name) && !nh.getParam(name, value)) {
+    throw std::invalid_argument("parameter " + nh.resolveName(name) + " must be a number");
+  }
+}
+
+inline void get(const ros::NodeHandle& nh, const std::string& name, bool& value) {
+  if (nh.hasParam(name) && !nh.getParam(name, value)) {
+    throw std::invalid_argument("parameter " + nh.resolveName(name) + " must be a bool");
+  }
+}
+
+inline void getVector(const ros::NodeHandle& nh, const std::string& name, Eigen::Vector3d& value) {
+  if (!nh.hasParam(name)) return;
+  std::vector<double> v;
+  if (!nh.getParam(name, v) || v.size() != 3) {
+    throw std::invalid_argument("parameter " + nh.resolveName(name) + " must be a list of 3 numbers");
+  }
+  value = Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
+/// Reads the whole configuration from the private handle (names as in doc/readme/controller.md).
+inline ControllerConfig load(const ros::NodeHandle& pnh) {
+  ControllerConfig c;
+  std::string kind = toString(c.mapping.kind);
+  pnh.param<std::string>("mapping", kind, kind);
+  c.mapping.kind = parseMappingKind(kind);
+  // each mapping starts from its own recommended gains; parameters override them one by one
+  c.field = recommendedFieldConfig(c.mapping.kind);
+  FieldConfig& f = c.field;
+  get(pnh, "lambda1_per_s", f.lambda1_per_s);
+  get(pnh, "lambda2", f.lambda2);
+  get(pnh, "approach_accel_mps2", f.approach_accel_mps2);
+  get(pnh, "eta1_m4ps", f.eta1_m4ps);
+  get(pnh, "eta2", f.eta2);
+  get(pnh, "influence_distance_m", f.influence_distance_m);
+  get(pnh, "safety_margin_m", f.safety_margin_m);
+  get(pnh, "min_clearance_m", f.min_clearance_m);
+  get(pnh, "standoff_radius_m", f.standoff_radius_m);
+  get(pnh, "speed_limit_mps", f.speed_limit_mps);
+  get(pnh, "yaw_gain_per_s", f.yaw_gain_per_s);
+  get(pnh, "yaw_rate_limit_radps", f.yaw_rate_limit_radps);
+  get(pnh, "tracking_altitude_m", f.tracking_altitude_m);
+  get(pnh, "escape_gain", f.escape_gain);
+  get(pnh, "collinear_tolerance", f.collinear_tolerance);
+
+  MappingConfig& m = c.mapping;
+  get(pnh, "euler_angle_max", m.limits.euler_angle_max_rad);
+  get(pnh, "control_vz_max", m.limits.control_vz_max_mps);
+  get(pnh, "control_yaw", m.limits.control_yaw_radps);
+  get(pnh, "paper_tilt_per_mps", m.paper_tilt_per_mps);
+  get(pnh, "paper_climb_per_mps", m.paper_climb_per_mps);
+  get(pnh, "velocity_loop_gain_per_s", m.velocity_loop_gain_per_s);
+  get(pnh, "prediction_horizon_s", m.prediction_horizon_s);
+
+  GeofenceConfig& g = c.geofence;
+  getVector(pnh, "geofence/min", g.min_W);
+  getVector(pnh, "geofence/max", g.max_W);
+  get(pnh, "geofence/goal_margin_m", g.goal_margin_m);
+  get(pnh, "geofence/stop_margin_m", g.stop_margin_m);
+  get(pnh, "geofence/brake_gain_per_s", g.brake_gain_per_s);
+
+  MissionConfig& mi = c.mission;
+  get(pnh, "battery_land_percent", mi.battery_land_percent);
+  get(pnh, "battery_takeoff_percent", mi.battery_takeoff_percent);
+  get(pnh, "takeoff_timeout_s", mi.takeoff_timeout_s);
+  get(pnh, "landing_timeout_s", mi.landing_timeout_s);
+  get(pnh, "require_navdata", mi.require_navdata);
+
+  get(pnh, "own_stale_after_s", c.own_stale_after_s);
+  get(pnh, "target_stale_after_s", c.target_stale_after_s);
+  get(pnh, "navdata_stale_after_s", c.navdata_stale_after_s);
+  get(pnh, "obstacles_stale_after_s", c.obstacles_stale_after_s);
+  get(pnh, "require_obstacles", c.require_obstacles);
+  c.validate();
+  return c;
+}
+
+/// The run-time gains of c as a dynamic_reconfigure config.
+inline ControllerGainsConfig toGains(const ControllerConfig& c) {
+  ControllerGainsConfig g = ControllerGainsConfig::__getDefault__();
+  g.lambda1_per_s = c.field.lambda1_per_s;
+  g.lambda2 = c.field.lambda2;
+  g.approach_accel_mps2 = c.field.approach_accel_mps2;
+  g.eta1_m4ps = c.field.eta1_m4ps;
+  g.eta2 = c.field.eta2;
+  g.influence_distance_m = c.field.influence_distance_m;
+  g.safety_margin_m = c.field.safety_margin_m;
+  g.standoff_radius_m = c.field.standoff_radius_m;
+  g.speed_limit_mps = c.field.speed_limit_mps;
+  g.yaw_gain_per_s = c.field.yaw_gain_per_s;
+  g.tracking_altitude_m = c.field.tracking_altitude_m;
+  g.escape_gain = c.field.escape_gain;
+  g.mapping = toString(c.mapping.kind);
+  g.paper_tilt_per_mps = c.mapping.paper_tilt_per_mps;
+  g.velocity_loop_gain_per_s = c.mapping.velocity_loop_gain_per_s;
+  g.prediction_horizon_s = c.mapping.prediction_horizon_s;
+  return g;
+}
+
+/// base with the run-time gains of g applied (fields not in the GUI are kept).
+inline void applyGains(const ControllerGainsConfig& g, FieldConfig& f, MappingConfig& m) {
+  f.lambda1_per_s = g.lambda1_per_s;
+  f.lambda2 = g.lambda2;
+  f.approach_accel_mps2 = g.approach_accel_mps2;
+  f.eta1_m4ps = g.eta1_m4ps;
+  f.eta2 = g.eta2;
+  f.influence_distance_m = g.influence_distance_m;
+  f.safety_margin_m = g.safety_margin_m;
+  f.standoff_radius_m = g.standoff_radius_m;
+  f.speed_limit_mps = g.speed_limit_mps;
+  f.yaw_gain_per_s = g.yaw_gain_per_s;
+  f.tracking_altitude_m = g.tracking_altitude_m;
+  f.escape_gain = g.escape_gain;
+  m.kind = parseMappingKind(g.mapping);
+  m.paper_tilt_per_mps = g.paper_tilt_per_mps;
+  m.velocity_loop_gain_per_s = g.velocity_loop_gain_per_s;
+  m.prediction_horizon_s = g.prediction_horizon_s;
+}
+
+}  // namespace controller_params
+}  // namespace pf_tracker

@@ -1,0 +1,219 @@
+// ControllerNodelet: one per drone, in the drone's namespace. Glue only: messages -> ControllerCore
+// -> cmd_vel / ardrone/{takeoff,land,reset} / controller/state. The control step runs in the
+// callback of the message that completes a sample (obstacles, or own odom without a map): no timer
+// sits on the mocap -> cmd_vel path. A slow watchdog timer only enforces holds and idle state output.
+#include "pf_tracker/ros/controller_params.hpp"
+
+#include "pf_tracker/ControllerState.h"
+#include "pf_tracker/Navdata.h"
+#include "pf_tracker/ObstacleArray.h"
+#include "pf_tracker/SetMode.h"
+
+#include <dynamic_reconfigure/server.h>
+#include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <std_msgs/Empty.h>
+#include <tf2/utils.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+
+#include <memory>
+
+namespace pf_tracker {
+
+namespace {
+Eigen::Vector3d toEigen(const geometry_msgs::Point& p) { return {p.x, p.y, p.z}; }
+Eigen::Vector3d toEigen(const geometry_msgs::Vector3& v) { return {v.x, v.y, v.z}; }
+geometry_msgs::Vector3 toVector3(const Eigen::Vector3d& v) {
+  geometry_msgs::Vector3 m;
+  m.x = v.x(); m.y = v.y(); m.z = v.z();
+  return m;
+}
+}  // namespace
+
+class ControllerNodelet : public nodelet::Nodelet {
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    drone_ = ros::names::clean(nh.getNamespace());
+    if (!drone_.empty() && drone_[0] == '/') drone_.erase(0, 1);
+    pnh.param<std::string>("world_frame", world_frame_, "world");
+    double watchdog_hz = 20.0;
+    pnh.param("watchdog_rate_hz", watchdog_hz, watchdog_hz);
+    if (!(watchdog_hz > 0.0)) throw std::invalid_argument("~watchdog_rate_hz must be > 0");
+    const ControllerConfig config = controller_params::load(pnh);  // throws on a bad parameter
+    core_ = std::make_unique<ControllerCore>(config);
+
+    cmd_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 10);
+    takeoff_pub_ = nh.advertise<std_msgs::Empty>("ardrone/takeoff", 1);
+    land_pub_ = nh.advertise<std_msgs::Empty>("ardrone/land", 1);
+    reset_pub_ = nh.advertise<std_msgs::Empty>("ardrone/reset", 1);
+    state_pub_ = pnh.advertise<ControllerState>("state", 10);
+    const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
+    own_sub_ = nh.subscribe("odom", 5, &ControllerNodelet::onOwnOdom, this, hints);
+    target_sub_ = nh.subscribe("target/odom", 5, &ControllerNodelet::onTargetOdom, this, hints);
+    obstacles_sub_ = nh.subscribe("obstacles", 5, &ControllerNodelet::onObstacles, this, hints);
+    navdata_sub_ = nh.subscribe("ardrone/navdata", 5, &ControllerNodelet::onNavdata, this, hints);
+    mode_srv_ = pnh.advertiseService("set_mode", &ControllerNodelet::onSetMode, this);
+
+    reconfigure_ = std::make_unique<dynamic_reconfigure::Server<ControllerGainsConfig>>(pnh);
+    ControllerGainsConfig initial = controller_params::toGains(config);
+    reconfigure_->updateConfig(initial);  // the YAML, not the .cfg defaults, is the starting point
+    reconfigure_->setCallback(boost::bind(&ControllerNodelet::onReconfigure, this, _1, _2));
+    watchdog_period_ = ros::Duration(1.0 / watchdog_hz);
+    watchdog_ = nh.createTimer(watchdog_period_, &ControllerNodelet::onWatchdog, this);
+    NODELET_INFO("controller for '%s': mapping %s, geofence [%.1f %.1f %.1f]..[%.1f %.1f %.1f]",
+                 drone_.c_str(), toString(config.mapping.kind), config.geofence.min_W.x(),
+                 config.geofence.min_W.y(), config.geofence.min_W.z(), config.geofence.max_W.x(),
+                 config.geofence.max_W.y(), config.geofence.max_W.z());
+  }
+
+  void onOwnOdom(const nav_msgs::OdometryConstPtr& msg) {
+    DroneState s;
+    s.position_W = toEigen(msg->pose.pose.position);
+    s.velocity_W = toEigen(msg->twist.twist.linear);
+    s.yaw_rad = tf2::getYaw(msg->pose.pose.orientation);
+    core_->setOwnState(s, msg->header.stamp.toSec());
+    if (!core_->config().require_obstacles) control(msg->header.stamp);
+  }
+
+  void onTargetOdom(const nav_msgs::OdometryConstPtr& msg) {
+    TargetState t;
+    t.position_W = toEigen(msg->pose.pose.position);
+    t.velocity_W = toEigen(msg->twist.twist.linear);
+    core_->setTarget(t, msg->header.stamp.toSec());
+  }
+
+  void onObstacles(const ObstacleArrayConstPtr& msg) {
+    obstacles_.resize(msg->obstacles.size());
+    for (std::size_t i = 0; i < msg->obstacles.size(); ++i) {
+      const Obstacle& o = msg->obstacles[i];
+      obstacles_[i].id = o.id;
+      obstacles_[i].clearance_m = o.clearance_m;
+      obstacles_[i].normal_W = toEigen(o.normal);
+      obstacles_[i].nearest_point_W = toEigen(o.nearest_point);
+      obstacles_[i].velocity_W = toEigen(o.velocity);
+    }
+    core_->setObstacles(obstacles_, msg->header.stamp.toSec());
+    if (core_->config().require_obstacles) control(msg->header.stamp);
+  }
+
+  void onNavdata(const NavdataConstPtr& msg) {
+    core_->setNavdata(msg->batteryPercent, flightStateFromNavdata(static_cast<int>(msg->state), false),
+                      ros::Time::now().toSec());
+  }
+
+  bool onSetMode(SetMode::Request& req, SetMode::Response& res) {
+    const std::optional<ModeRequest> r = parseModeRequest(req.mode);
+    if (!r) {
+      res.success = false;
+      res.message = "unknown mode '" + req.mode + "' (TAKEOFF, HOVER, TRACK, LAND, EMERGENCY, RESET)";
+      return true;
+    }
+    const Transition t = core_->request(*r, ros::Time::now().toSec());
+    res.success = t.accepted;
+    res.message = t.reason;
+    if (t.accepted) {
+      NODELET_INFO("%s: %s -> %s (%s)", drone_.c_str(), toString(t.from), toString(t.to), t.reason.c_str());
+    } else {
+      NODELET_WARN("%s: %s", drone_.c_str(), t.reason.c_str());
+    }
+    act(t.action);
+    control(ros::Time::now(), /*compute=*/false);
+    return true;
+  }
+
+  void onReconfigure(ControllerGainsConfig& g, uint32_t /*level*/) {
+    FieldConfig f = core_->config().field;
+    MappingConfig m = core_->config().mapping;
+    try {
+      controller_params::applyGains(g, f, m);
+      core_->reconfigure(f, m);
+    } catch (const std::invalid_argument& e) {
+      NODELET_ERROR("%s: gains rejected, keeping the old ones: %s", drone_.c_str(), e.what());
+      g = controller_params::toGains(core_->config());
+    }
+  }
+
+  void onWatchdog(const ros::TimerEvent&) {
+    const ros::Time now = ros::Time::now();
+    if (now - last_step_ > watchdog_period_) control(now, /*compute=*/false);
+  }
+
+  /// Runs one step; compute=false (watchdog, service) publishes only holds (zero) and the state.
+  void control(const ros::Time& stamp, bool compute = true) {
+    const ros::Time now = ros::Time::now();
+    const ControlStep s = core_->step(now.toSec(), compute);
+    if (s.transition.changed) {
+      NODELET_INFO("%s: %s -> %s (%s)", drone_.c_str(), toString(s.transition.from), toString(s.transition.to),
+                   s.transition.reason.c_str());
+    }
+    act(s.transition.action);
+    if (s.computed || !s.hold_reason.empty()) {
+      boost::shared_ptr<geometry_msgs::Twist> cmd(new geometry_msgs::Twist);
+      cmd->linear.x = s.mapping.command.linear_x;
+      cmd->linear.y = s.mapping.command.linear_y;
+      cmd->linear.z = s.mapping.command.linear_z;
+      cmd->angular.z = s.mapping.command.angular_z;
+      if (s.hold_reason != last_hold_reason_ && !s.hold_reason.empty() && isAirborne(s.mode)) {
+        NODELET_WARN("%s: own hover: %s", drone_.c_str(), s.hold_reason.c_str());
+      }
+      cmd_pub_.publish(cmd);
+      last_hold_reason_ = s.hold_reason;
+      publishState(s, *cmd, stamp);
+      last_step_ = now;
+    } else if ((now - last_state_).toSec() >= 0.5) {
+      publishState(s, geometry_msgs::Twist(), stamp);
+    }
+  }
+
+  void act(DriverAction a) {
+    if (a == DriverAction::Takeoff) takeoff_pub_.publish(std_msgs::Empty());
+    if (a == DriverAction::Land) land_pub_.publish(std_msgs::Empty());
+    if (a == DriverAction::Reset) reset_pub_.publish(std_msgs::Empty());
+  }
+
+  void publishState(const ControlStep& s, const geometry_msgs::Twist& cmd, const ros::Time& stamp) {
+    boost::shared_ptr<ControllerState> m(new ControllerState);
+    m->header.stamp = stamp;
+    m->header.frame_id = world_frame_;
+    m->drone = drone_;
+    m->mode = static_cast<uint8_t>(s.mode);
+    m->mode_name = toString(s.mode);
+    m->mapping = toString(core_->config().mapping.kind);
+    m->own_state_ok = s.own_state_ok;
+    m->target_ok = s.target_ok;
+    m->hold_reason = s.hold_reason;
+    m->last_refusal = core_->lastRefusal();
+    m->battery_percent = static_cast<float>(s.battery_percent);
+    m->link_state = s.navdata_ok ? "OK" : "NO_NAVDATA";
+    m->goal.x = s.field.goal_W.x(); m->goal.y = s.field.goal_W.y(); m->goal.z = s.field.goal_W.z();
+    m->position_error = toVector3(s.field.error_W);
+    m->yaw_error_rad = s.field.yaw_error_rad;
+    m->v_attractive = toVector3(s.field.v_attractive_W);
+    m->v_repulsive = toVector3(s.field.v_repulsive_W + s.field.v_escape_W);
+    m->v_command = toVector3(s.field.v_command_W);
+    m->nearest_clearance_m = s.field.nearest_clearance_m;
+    m->cmd_vel = cmd;
+    state_pub_.publish(m);
+    last_state_ = ros::Time::now();
+  }
+
+  std::unique_ptr<ControllerCore> core_;
+  std::unique_ptr<dynamic_reconfigure::Server<ControllerGainsConfig>> reconfigure_;
+  std::vector<ObstacleSample> obstacles_;
+  std::string drone_, world_frame_, last_hold_reason_;
+  ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_, state_pub_;
+  ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_;
+  ros::ServiceServer mode_srv_;
+  ros::Timer watchdog_;
+  ros::Time last_step_, last_state_;
+  ros::Duration watchdog_period_;
+};
+
+}  // namespace pf_tracker
+
+PLUGINLIB_EXPORT_CLASS(pf_tracker::ControllerNodelet, nodelet::Nodelet)
