@@ -1,0 +1,15 @@
+# rviz plugin "pf_tracker control" (Qt5 panel), library lib/libpf_tracker_rviz (rviz_plugins.xml).
+find_package(Qt5 REQUIRED COMPONENTS Core Widgets)
+set(CMAKE_AUTOMOC ON)
+add_library(pf_tracker_rviz
+  src/rviz/control_panel.cpp
+  src/rviz/control_panel.hpp
+  src/rviz/background_worker.hpp)
+target_include_directories(pf_tracker_rviz PRIVATE ${PF_ROS_INCLUDES})
+target_link_libraries(pf_tracker_rviz pf_tracker_core ${catkin_LIBRARIES} Qt5::Core Qt5::Widgets pf_tracker_warnings)
+add_dependencies(pf_tracker_rviz ${PF_ROS_DEPS})
+set(CMAKE_AUTOMOC OFF)
+
+install(TARGETS pf_tracker_rviz
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
