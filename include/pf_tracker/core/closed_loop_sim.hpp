@@ -33,6 +33,8 @@ struct ClosedLoopConfig {
   MappingConfig mapping;
   DynamicsParams dynamics;
   double command_latency_s = 0.1;   ///< cmd_vel takes this long to act on the drone [s]
+  /// The controller sees the drone's state this old (mocap + filter delay) [s].
+  double measurement_latency_s = 0.0;
   double control_rate_hz = 40.0;    ///< the controller's update rate [Hz]
   double physics_dt_s = 0.002;      ///< integration step [s]
   double duration_s = 12.0;         ///< simulated time [s]
@@ -78,7 +80,7 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config);
 
 /// The paper's experiment 1: static target at the origin, drone 4.2 m away on -x, altitude 1 m.
 ClosedLoopConfig experiment1(MappingKind mapping);
-/// Experiment 2: drone 5.2 m away, a 0.25 m-radius cylinder exactly on the line, 2.6 m from the target.
+/// Experiment 2: drone 5.2 m away, a 0.2 m-radius cylinder exactly on the line, its axis 2.6 m from the target.
 ClosedLoopConfig experiment2(MappingKind mapping);
 
 /// Field gains recommended for each mapping (the defaults of FieldConfig are the `model` ones).

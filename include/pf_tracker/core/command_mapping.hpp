@@ -61,7 +61,7 @@ struct MappingConfig {
   double tilt_time_constant_s = 0.1;     ///< first-order lag of roll/pitch [s]
   double vertical_rate_per_s = 1.4;      ///< dvz/dt = k (u_z vz_max - vz) [1/s]
   /// Bandwidth of the inner horizontal velocity loop: commanded acceleration K (v_des - v_pred) [1/s].
-  double velocity_loop_gain_per_s = 3.0;
+  double velocity_loop_gain_per_s = 10.0;
   /// Horizon the model predicts the drone's velocity over before closing the loop, to cover the
   /// command latency (100 ms default of the emulator; set it to the real link's latency) [s]. 0: off.
   double prediction_horizon_s = 0.1;

@@ -18,11 +18,11 @@ struct FieldConfig {
   /// Deceleration the approach profile plans with [m/s^2]: far from the goal the attractive position
   /// term is limited to sqrt(2 * a * |e|) so the drone can brake in time (a gradient of a potential too,
   /// see PotentialField::attractivePotential). 0 disables the profile (pure paper law lambda1 * e).
-  double approach_accel_mps2 = 1.9;
+  double approach_accel_mps2 = 1.2;
   /// eta1: position-repulsion gain [m^4/s]. v_rep,pos = eta1 / d^3 * n inside the influence distance.
-  double eta1_m4ps = 0.1;
+  double eta1_m4ps = 0.2;
   /// eta2: closing-speed repulsion gain [-]. v_rep,vel = eta2 * max(0, -(p_d - p_o).n) * n.
-  double eta2 = 0.6;
+  double eta2 = 1.0;
   /// d0: obstacles whose field distance d is at least this do not act [m].
   double influence_distance_m = 1.5;
   /// Safety margin subtracted from the hull clearance [m]; d = clearance - margin.
@@ -44,7 +44,7 @@ struct FieldConfig {
   double tracking_altitude_m = 1.0;
   /// Escape gain [-]: tangential velocity around an obstacle that blocks the way to the goal, as a
   /// fraction of that obstacle's repulsion (breaks the collinear local minimum). 0 disables it.
-  double escape_gain = 1.0;
+  double escape_gain = 2.0;
   /// Below this |sin| of the angle between the way to the goal and the obstacle normal, the geometry
   /// is called collinear and the escape turns LEFT (counter-clockwise seen from above) [-].
   double collinear_tolerance = 0.05;
