@@ -1,0 +1,91 @@
+// Exact Euclidean distance field over a voxel grid, with the nearest occupied voxel per cell and the
+// connected component (26-neighbourhood) of every occupied voxel. Pure C++, no ROS.
+//
+// The grid is axis-aligned in the map frame M. Cell (i, j, k) spans
+// origin_M + [i, i+1) x [j, j+1) x [k, k+1) * resolution. For every cell the field stores the linear
+// index of the occupied cell whose centre is nearest to the cell's centre (Felzenszwalb-Huttenlocher
+// separable transform, exact; O(cells)). Occupied cells added later are propagated by a local
+// wavefront (26-neighbour vector propagation) limited to `propagation_range_m`.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+namespace octomap {
+class OcTree;
+}
+
+namespace pf_tracker {
+
+class DistanceField {
+ public:
+  static constexpr int32_t kNone = -1;
+
+  /// Builds the field. occupied: cell coordinates inside [0, size). Throws std::invalid_argument on
+  /// a non-positive resolution or size, or an occupied cell outside the grid.
+  void build(const Eigen::Vector3d& origin_M, double resolution_m, const Eigen::Vector3i& size,
+             const std::vector<Eigen::Vector3i>& occupied);
+
+  /// Builds from every occupied leaf of `tree` (pruned leaves expanded to voxels). The grid is the
+  /// occupied bounding box plus `padding_m` on every side, aligned with the tree's voxels (cell centres =
+  /// voxel centres). An empty tree gives an empty field (hasObstacles() == false).
+  void buildFromOctree(const octomap::OcTree& tree, double padding_m);
+
+  /// Marks cells occupied and updates the field around them (wavefront up to propagation_range_m).
+  /// Cells outside the grid are skipped; returns how many cells became occupied.
+  std::size_t insertOccupied(const std::vector<Eigen::Vector3i>& cells, double propagation_range_m);
+
+  bool hasObstacles() const { return !occupied_cells_.empty() || !extra_label_.empty(); }
+  std::size_t occupiedCount() const { return occupied_cells_.size() + extra_label_.size(); }
+  std::size_t cellCount() const { return site_.size(); }
+  const Eigen::Vector3d& origin() const { return origin_M_; }
+  double resolution() const { return resolution_m_; }
+  const Eigen::Vector3i& size() const { return size_; }
+
+  /// Linear index of the cell containing p_M, or kNone outside the grid.
+  int32_t cellAt(const Eigen::Vector3d& p_M) const;
+  /// Cell coordinates of p_M (may be outside the grid).
+  Eigen::Vector3i coordsAt(const Eigen::Vector3d& p_M) const;
+  int32_t index(const Eigen::Vector3i& c) const { return c.x() + size_.x() * (c.y() + size_.y() * c.z()); }
+  Eigen::Vector3i coords(int32_t cell) const;
+  bool inside(const Eigen::Vector3i& c) const {
+    return c.x() >= 0 && c.y() >= 0 && c.z() >= 0 && c.x() < size_.x() && c.y() < size_.y() && c.z() < size_.z();
+  }
+  Eigen::Vector3d cellCenter(int32_t cell) const;
+  /// Nearest point of the cube of `cell` to p_M (p_M itself when inside the cube).
+  Eigen::Vector3d closestPointOnCell(int32_t cell, const Eigen::Vector3d& p_M) const;
+
+  /// Nearest occupied cell to the centre of `cell` (kNone if the field has no obstacle).
+  int32_t siteOf(int32_t cell) const { return site_[static_cast<std::size_t>(cell)]; }
+  /// Nearest occupied cell of the cell containing p_M (kNone outside the grid or no obstacle).
+  int32_t siteAt(const Eigen::Vector3d& p_M) const;
+  /// The occupied cell whose cube is nearest to p_M: the best of the sites of the 8 cells whose
+  /// centres surround p_M, by exact point-to-cube distance. Within 0.37 voxel of the true nearest
+  /// cube (exact in practice). kNone outside the grid. dist_m receives the point-to-cube distance.
+  int32_t nearestOccupied(const Eigen::Vector3d& p_M, double* dist_m) const;
+
+  bool isOccupied(int32_t cell) const { return cell >= 0 && site_[static_cast<std::size_t>(cell)] == cell; }
+  /// Connected-component label of an occupied cell (stable for the static part; cells inserted
+  /// later join the component of an occupied neighbour or start a new one; components are not merged).
+  int32_t component(int32_t occupied_cell) const;
+  /// Every occupied cell, as linear indices.
+  std::vector<int32_t> occupiedCells() const;
+
+ private:
+  void labelComponents(std::vector<int32_t>& parent);
+  void transform();
+
+  Eigen::Vector3d origin_M_ = Eigen::Vector3d::Zero();
+  double resolution_m_ = 1.0;
+  Eigen::Vector3i size_ = Eigen::Vector3i::Zero();
+  std::vector<int32_t> site_;
+  std::vector<int32_t> occupied_cells_;  // sorted linear indices (built part)
+  std::vector<int32_t> occupied_label_;  // component label of occupied_cells_[i]
+  std::unordered_map<int32_t, int32_t> extra_label_;  // cells inserted after build -> label
+  int32_t next_label_ = 0;
+};
+
+}  // namespace pf_tracker

@@ -1,0 +1,335 @@
+#include "pf_tracker/core/distance_field.hpp"
+
+#include "pf_tracker/core/validation.hpp"
+
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <stdexcept>
+
+namespace pf_tracker {
+namespace {
+
+constexpr int32_t kInf = std::numeric_limits<int32_t>::max();
+
+// Lower envelope of parabolas (Felzenszwalb & Huttenlocher 2012) on one line of n samples with
+// heights f (kInf = no site). Writes the squared distance and the feature of the winning sample.
+struct Envelope {
+  std::vector<int32_t> f, site, v, out_f, out_site;
+  std::vector<double> z;
+  explicit Envelope(int n) : f(n), site(n), v(n), out_f(n), out_site(n), z(n + 1) {}
+
+  void run(int n) {
+    int k = -1;
+    for (int q = 0; q < n; ++q) {
+      if (f[q] == kInf) continue;
+      const double fq = static_cast<double>(f[q]) + static_cast<double>(q) * q;
+      double s = -std::numeric_limits<double>::infinity();
+      while (k >= 0) {
+        const int p = v[k];
+        s = (fq - (static_cast<double>(f[p]) + static_cast<double>(p) * p)) / (2.0 * (q - p));
+        if (s > z[k]) break;
+        --k;
+      }
+      ++k;
+      v[k] = q;
+      z[k] = k == 0 ? -std::numeric_limits<double>::infinity() : s;
+      z[k + 1] = std::numeric_limits<double>::infinity();
+    }
+    if (k < 0) {
+      std::fill(out_f.begin(), out_f.begin() + n, kInf);
+      std::fill(out_site.begin(), out_site.begin() + n, DistanceField::kNone);
+      return;
+    }
+    int j = 0;
+    for (int q = 0; q < n; ++q) {
+      while (z[j + 1] < q) ++j;
+      const int p = v[j];
+      out_f[q] = f[p] + (q - p) * (q - p);
+      out_site[q] = site[p];
+    }
+  }
+};
+
+int32_t find(std::vector<int32_t>& parent, int32_t a) {
+  while (parent[a] != a) {
+    parent[a] = parent[parent[a]];
+    a = parent[a];
+  }
+  return a;
+}
+
+}  // namespace
+
+void DistanceField::build(const Eigen::Vector3d& origin_M, double resolution_m, const Eigen::Vector3i& size,
+                          const std::vector<Eigen::Vector3i>& occupied) {
+  requirePositive("distance field resolution_m", resolution_m);
+  requireFinite("distance field origin_M", origin_M);
+  if ((size.array() <= 0).any()) throw std::invalid_argument("distance field size must be > 0 on every axis");
+  const double cells = static_cast<double>(size.x()) * size.y() * size.z();
+  if (cells > 4.0e8) throw std::invalid_argument("distance field too large: " + std::to_string(cells) + " cells");
+  origin_M_ = origin_M;
+  resolution_m_ = resolution_m;
+  size_ = size;
+  site_.assign(static_cast<std::size_t>(cells), kNone);
+  extra_label_.clear();
+  occupied_cells_.clear();
+  for (const auto& c : occupied) {
+    if (!inside(c)) throw std::invalid_argument("distance field: occupied cell outside the grid");
+    const int32_t i = index(c);
+    site_[i] = i;
+  }
+  // Collect occupied cells in linear order (sorted, no duplicates).
+  occupied_cells_.reserve(occupied.size());
+  for (int32_t i = 0; i < static_cast<int32_t>(site_.size()); ++i) {
+    if (site_[i] == i) occupied_cells_.push_back(i);
+  }
+  labelComponents(site_);  // uses site_ as union-find parent storage, then restores it
+  transform();
+}
+
+void DistanceField::labelComponents(std::vector<int32_t>& parent) {
+  const int nx = size_.x(), ny = size_.y();
+  const int32_t sy = nx, sz = nx * ny;
+  // parent[i] == i for occupied cells, kNone for free cells. Union with the 13 earlier neighbours.
+  for (const int32_t i : occupied_cells_) {
+    const Eigen::Vector3i c = coords(i);
+    for (int dz = -1; dz <= 0; ++dz) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (dz == 0 && (dy > 0 || (dy == 0 && dx >= 0))) continue;
+          const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
+          if (!inside(n)) continue;
+          const int32_t j = i + dx + dy * sy + dz * sz;
+          if (parent[j] == kNone) continue;
+          const int32_t a = find(parent, i), b = find(parent, j);
+          if (a != b) parent[std::max(a, b)] = std::min(a, b);
+        }
+      }
+    }
+  }
+  occupied_label_.resize(occupied_cells_.size());
+  std::unordered_map<int32_t, int32_t> root_label;
+  next_label_ = 0;
+  for (std::size_t k = 0; k < occupied_cells_.size(); ++k) {
+    const int32_t r = find(parent, occupied_cells_[k]);
+    auto it = root_label.find(r);
+    if (it == root_label.end()) it = root_label.emplace(r, next_label_++).first;
+    occupied_label_[k] = it->second;
+  }
+  for (const int32_t i : occupied_cells_) parent[i] = i;
+}
+
+void DistanceField::transform() {
+  const int nx = size_.x(), ny = size_.y(), nz = size_.z();
+  std::vector<int32_t> d2(site_.size(), kInf);
+  // Pass 1 (x): nearest occupied cell on each x line, two sweeps.
+  for (int z = 0; z < nz; ++z) {
+    for (int y = 0; y < ny; ++y) {
+      const int32_t row = nx * (y + ny * z);
+      int last = -1;
+      for (int x = 0; x < nx; ++x) {
+        if (site_[row + x] == row + x) last = x;
+        if (last >= 0) {
+          d2[row + x] = (x - last) * (x - last);
+          site_[row + x] = row + last;
+        }
+      }
+      last = -1;
+      for (int x = nx - 1; x >= 0; --x) {
+        if (site_[row + x] == row + x) last = x;
+        if (last >= 0) {
+          const int32_t d = (x - last) * (x - last);
+          if (d < d2[row + x]) {
+            d2[row + x] = d;
+            site_[row + x] = row + last;
+          }
+        }
+      }
+    }
+  }
+  // Passes 2 (y) and 3 (z): lower envelopes along each line.
+  auto pass = [&](int n, int32_t stride, auto&& for_each_line) {
+    Envelope env(n);
+    for_each_line([&](int32_t start) {
+      for (int q = 0; q < n; ++q) {
+        env.f[q] = d2[start + q * stride];
+        env.site[q] = site_[start + q * stride];
+      }
+      env.run(n);
+      for (int q = 0; q < n; ++q) {
+        d2[start + q * stride] = env.out_f[q];
+        site_[start + q * stride] = env.out_site[q];
+      }
+    });
+  };
+  pass(ny, nx, [&](auto&& line) {
+    for (int z = 0; z < nz; ++z)
+      for (int x = 0; x < nx; ++x) line(x + nx * ny * z);
+  });
+  pass(nz, nx * ny, [&](auto&& line) {
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) line(x + nx * y);
+  });
+}
+
+void DistanceField::buildFromOctree(const octomap::OcTree& tree, double padding_m) {
+  requireNonNegative("distance field padding_m", padding_m);
+  const double res = tree.getResolution();
+  const unsigned depth = tree.getTreeDepth();
+  std::vector<Eigen::Vector3i> keys;
+  Eigen::Vector3i kmin = Eigen::Vector3i::Constant(std::numeric_limits<int>::max());
+  Eigen::Vector3i kmax = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+    if (!tree.isNodeOccupied(*it)) continue;
+    const octomap::OcTreeKey k = it.getIndexKey();
+    const int n = 1 << (depth - it.getDepth());
+    for (int dz = 0; dz < n; ++dz)
+      for (int dy = 0; dy < n; ++dy)
+        for (int dx = 0; dx < n; ++dx) {
+          const Eigen::Vector3i c(k[0] + dx, k[1] + dy, k[2] + dz);
+          kmin = kmin.cwiseMin(c);
+          kmax = kmax.cwiseMax(c);
+          keys.push_back(c);
+        }
+  }
+  if (keys.empty()) {
+    origin_M_ = Eigen::Vector3d::Zero();
+    resolution_m_ = res;
+    size_ = Eigen::Vector3i::Zero();
+    site_.clear();
+    occupied_cells_.clear();
+    occupied_label_.clear();
+    extra_label_.clear();
+    return;
+  }
+  const int pad = static_cast<int>(std::ceil(padding_m / res));
+  const Eigen::Vector3i lo = kmin - Eigen::Vector3i::Constant(pad);
+  for (auto& c : keys) c -= lo;
+  const int32_t center = static_cast<int32_t>(1u << (depth - 1));  // key of the voxel starting at 0
+  const Eigen::Vector3d origin = (lo - Eigen::Vector3i::Constant(center)).cast<double>() * res;
+  build(origin, res, kmax - kmin + Eigen::Vector3i::Constant(2 * pad + 1), keys);
+}
+
+Eigen::Vector3i DistanceField::coordsAt(const Eigen::Vector3d& p_M) const {
+  const Eigen::Vector3d f = (p_M - origin_M_) / resolution_m_;
+  return Eigen::Vector3i(static_cast<int>(std::floor(f.x())), static_cast<int>(std::floor(f.y())),
+                         static_cast<int>(std::floor(f.z())));
+}
+
+int32_t DistanceField::cellAt(const Eigen::Vector3d& p_M) const {
+  if (site_.empty() || !p_M.allFinite()) return kNone;
+  const Eigen::Vector3i c = coordsAt(p_M);
+  return inside(c) ? index(c) : kNone;
+}
+
+Eigen::Vector3i DistanceField::coords(int32_t cell) const {
+  const int32_t nx = size_.x(), nxy = size_.x() * size_.y();
+  const int32_t z = cell / nxy, r = cell - z * nxy;
+  return Eigen::Vector3i(r % nx, r / nx, z);
+}
+
+Eigen::Vector3d DistanceField::cellCenter(int32_t cell) const {
+  return origin_M_ + (coords(cell).cast<double>() + Eigen::Vector3d::Constant(0.5)) * resolution_m_;
+}
+
+Eigen::Vector3d DistanceField::closestPointOnCell(int32_t cell, const Eigen::Vector3d& p_M) const {
+  const Eigen::Vector3d lo = origin_M_ + coords(cell).cast<double>() * resolution_m_;
+  return p_M.cwiseMax(lo).cwiseMin(lo + Eigen::Vector3d::Constant(resolution_m_));
+}
+
+int32_t DistanceField::siteAt(const Eigen::Vector3d& p_M) const {
+  const int32_t c = cellAt(p_M);
+  return c == kNone ? kNone : site_[c];
+}
+
+int32_t DistanceField::nearestOccupied(const Eigen::Vector3d& p_M, double* dist_m) const {
+  if (site_.empty() || !p_M.allFinite()) return kNone;
+  const Eigen::Vector3d f = (p_M - origin_M_) / resolution_m_ - Eigen::Vector3d::Constant(0.5);
+  const Eigen::Vector3i c0(static_cast<int>(std::floor(f.x())), static_cast<int>(std::floor(f.y())),
+                           static_cast<int>(std::floor(f.z())));
+  if (!inside(coordsAt(p_M))) return kNone;
+  int32_t best = kNone, last = kNone;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 8; ++k) {
+    Eigen::Vector3i c = c0 + Eigen::Vector3i(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+    c = c.cwiseMax(Eigen::Vector3i::Zero()).cwiseMin(size_ - Eigen::Vector3i::Ones());
+    const int32_t s = site_[index(c)];
+    if (s == kNone || s == last || s == best) continue;
+    last = s;
+    const double d2 = (closestPointOnCell(s, p_M) - p_M).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = s;
+    }
+  }
+  if (dist_m) *dist_m = std::sqrt(best_d2);
+  return best;
+}
+
+int32_t DistanceField::component(int32_t cell) const {
+  const auto it = std::lower_bound(occupied_cells_.begin(), occupied_cells_.end(), cell);
+  if (it != occupied_cells_.end() && *it == cell) return occupied_label_[it - occupied_cells_.begin()];
+  const auto e = extra_label_.find(cell);
+  return e == extra_label_.end() ? kNone : e->second;
+}
+
+std::vector<int32_t> DistanceField::occupiedCells() const {
+  std::vector<int32_t> out = occupied_cells_;
+  for (const auto& kv : extra_label_) out.push_back(kv.first);
+  return out;
+}
+
+std::size_t DistanceField::insertOccupied(const std::vector<Eigen::Vector3i>& cells, double propagation_range_m) {
+  if (site_.empty()) return 0;
+  const double range_cells = propagation_range_m / resolution_m_;
+  const double range2 = range_cells * range_cells;
+  std::deque<int32_t> queue;
+  std::size_t added = 0;
+  auto dist2 = [&](int32_t a, int32_t b) {
+    return static_cast<double>((coords(a) - coords(b)).squaredNorm());
+  };
+  for (const auto& c : cells) {
+    if (!inside(c)) continue;
+    const int32_t i = index(c);
+    if (site_[i] == i) continue;
+    site_[i] = i;
+    ++added;
+    // Join the component of an occupied neighbour, if any.
+    int32_t label = kNone;
+    for (int k = 0; k < 27 && label == kNone; ++k) {
+      const Eigen::Vector3i n = c + Eigen::Vector3i(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
+      if (k == 13 || !inside(n)) continue;
+      const int32_t j = index(n);
+      if (site_[j] == j) label = component(j);
+    }
+    extra_label_[i] = label == kNone ? next_label_++ : label;
+    queue.push_back(i);
+  }
+  while (!queue.empty()) {
+    const int32_t i = queue.front();
+    queue.pop_front();
+    const int32_t s = site_[i];
+    const Eigen::Vector3i c = coords(i);
+    for (int k = 0; k < 27; ++k) {
+      if (k == 13) continue;
+      const Eigen::Vector3i n = c + Eigen::Vector3i(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
+      if (!inside(n)) continue;
+      const int32_t j = index(n);
+      const int32_t sj = site_[j];
+      if (sj == s) continue;
+      const double d_new = dist2(j, s);
+      if (d_new > range2) continue;
+      if (sj == kNone || d_new < dist2(j, sj)) {
+        site_[j] = s;
+        queue.push_back(j);
+      }
+    }
+  }
+  return added;
+}
+
+}  // namespace pf_tracker

@@ -1,0 +1,482 @@
+#include "pf_tracker/core/obstacle_map.hpp"
+
+#include "pf_tracker/core/validation.hpp"
+
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/distance.h>
+#include <octomap/AbstractOcTree.h>
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+namespace pf_tracker {
+namespace {
+
+constexpr double kEps = 1e-12;
+
+Eigen::Vector3d safeNormal(const Eigen::Vector3d& v, const Eigen::Vector3d& fallback) {
+  const double n = v.norm();
+  return n > kEps ? Eigen::Vector3d(v / n) : fallback;
+}
+
+}  // namespace
+
+double pointToShape(const Shape& s, const Eigen::Isometry3d& T_W_S, const Eigen::Vector3d& p_W, Eigen::Vector3d* q_W,
+                    Eigen::Vector3d* n_W) {
+  const Eigen::Vector3d p = T_W_S.inverse() * p_W;  // shape frame
+  Eigen::Vector3d q, n;
+  double d = 0.0;
+  switch (s.type) {
+    case Shape::Type::Sphere: {
+      n = safeNormal(p, Eigen::Vector3d::UnitZ());
+      q = n * s.size.x();
+      d = p.norm() - s.size.x();
+      break;
+    }
+    case Shape::Type::Box: {
+      const Eigen::Vector3d h = 0.5 * s.size;
+      const Eigen::Vector3d c = p.cwiseMax(-h).cwiseMin(h);
+      if ((p - c).squaredNorm() > 0.0) {
+        q = c;
+        d = (p - c).norm();
+        n = (p - c) / d;
+      } else {  // inside: nearest face
+        const Eigen::Vector3d gap = h - p.cwiseAbs();
+        int axis = 0;
+        gap.minCoeff(&axis);
+        q = p;
+        const double sign = p[axis] >= 0.0 ? 1.0 : -1.0;
+        q[axis] = sign * h[axis];
+        n = Eigen::Vector3d::Zero();
+        n[axis] = sign;
+        d = -gap[axis];
+      }
+      break;
+    }
+    case Shape::Type::Cylinder: {
+      const double R = s.size.x(), H = 0.5 * s.size.y();
+      const double rho = std::hypot(p.x(), p.y());
+      const Eigen::Vector2d radial = rho > kEps ? Eigen::Vector2d(p.x() / rho, p.y() / rho) : Eigen::Vector2d(1.0, 0.0);
+      if (rho > R || std::abs(p.z()) > H) {
+        const double r = std::min(rho, R);
+        q = Eigen::Vector3d(radial.x() * r, radial.y() * r, std::clamp(p.z(), -H, H));
+        d = (p - q).norm();
+        n = (p - q) / d;
+      } else {
+        const double gap_r = R - rho, gap_z = H - std::abs(p.z());
+        if (gap_r < gap_z) {
+          q = Eigen::Vector3d(radial.x() * R, radial.y() * R, p.z());
+          n = Eigen::Vector3d(radial.x(), radial.y(), 0.0);
+          d = -gap_r;
+        } else {
+          const double sign = p.z() >= 0.0 ? 1.0 : -1.0;
+          q = Eigen::Vector3d(p.x(), p.y(), sign * H);
+          n = Eigen::Vector3d(0.0, 0.0, sign);
+          d = -gap_z;
+        }
+      }
+      break;
+    }
+  }
+  if (q_W) *q_W = T_W_S * q;
+  if (n_W) *n_W = T_W_S.linear() * n;
+  return d;
+}
+
+namespace {
+
+std::shared_ptr<fcl::CollisionGeometryd> fclGeometry(const Shape& s) {
+  switch (s.type) {
+    case Shape::Type::Sphere: return std::make_shared<fcl::Sphered>(s.size.x());
+    case Shape::Type::Box: return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
+    case Shape::Type::Cylinder: return std::make_shared<fcl::Cylinderd>(s.size.x(), s.size.y());
+  }
+  return nullptr;
+}
+
+std::string axisName(const Eigen::Vector3d& n) {
+  int axis = 0;
+  n.cwiseAbs().maxCoeff(&axis);
+  static const char* const kAxis[] = {"x", "y", "z"};
+  return std::string(n[axis] >= 0.0 ? "+" : "-") + kAxis[axis];
+}
+
+void validatePose(const std::string& field, const Eigen::Isometry3d& T) {
+  requireFinite(field + ".position", Eigen::Vector3d(T.translation()));
+  if (!T.linear().allFinite()) throw std::invalid_argument(field + ".orientation must be finite");
+}
+
+}  // namespace
+
+double shapeDistance(const Shape& a, const Eigen::Isometry3d& T_W_A, const Shape& b, const Eigen::Isometry3d& T_W_B,
+                     Eigen::Vector3d* point_on_a_W, Eigen::Vector3d* point_on_b_W) {
+  if (a.type == Shape::Type::Sphere) {
+    Eigen::Vector3d q, n;
+    const double d = pointToShape(b, T_W_B, T_W_A.translation(), &q, &n) - a.size.x();
+    if (point_on_b_W) *point_on_b_W = q;
+    if (point_on_a_W) *point_on_a_W = T_W_A.translation() - n * a.size.x();
+    return d;
+  }
+  if (b.type == Shape::Type::Sphere) return shapeDistance(b, T_W_B, a, T_W_A, point_on_b_W, point_on_a_W);
+  const auto ga = fclGeometry(a), gb = fclGeometry(b);
+  fcl::DistanceRequestd request(true);
+  request.enable_signed_distance = true;
+  fcl::DistanceResultd result;
+  fcl::distance(ga.get(), T_W_A, gb.get(), T_W_B, request, result);
+  if (point_on_a_W) *point_on_a_W = result.nearest_points[0];
+  if (point_on_b_W) *point_on_b_W = result.nearest_points[1];
+  return result.min_distance;
+}
+
+std::shared_ptr<octomap::OcTree> readOctomapFile(const std::string& file) {
+  {
+    std::ifstream probe(file, std::ios::binary);
+    if (!probe) throw std::runtime_error("octomap file '" + file + "' is missing or unreadable");
+    if (probe.peek() == std::ifstream::traits_type::eof()) {
+      throw std::runtime_error("octomap file '" + file + "' is empty");
+    }
+  }
+  const bool binary = file.size() >= 3 && file.compare(file.size() - 3, 3, ".bt") == 0;
+  if (binary) {
+    auto tree = std::make_shared<octomap::OcTree>(0.1);
+    std::ifstream in(file, std::ios::binary);
+    if (!tree->readBinary(in) || tree->size() == 0) {
+      throw std::runtime_error("octomap file '" + file + "' is not a readable binary OcTree (.bt)");
+    }
+    return tree;
+  }
+  std::unique_ptr<octomap::AbstractOcTree> abstract(octomap::AbstractOcTree::read(file));
+  if (!abstract) throw std::runtime_error("octomap file '" + file + "' is not a readable OctoMap (.ot)");
+  auto* tree = dynamic_cast<octomap::OcTree*>(abstract.get());
+  if (!tree) {
+    throw std::runtime_error("octomap file '" + file + "' holds a " + abstract->getTreeType() +
+                             ", not an occupancy OcTree");
+  }
+  abstract.release();
+  return std::shared_ptr<octomap::OcTree>(tree);
+}
+
+ObstacleMap::ObstacleMap(const MapQueryConfig& config) : config_(config) { config_.validate(); }
+ObstacleMap::~ObstacleMap() = default;
+ObstacleMap::ObstacleMap(ObstacleMap&&) noexcept = default;
+ObstacleMap& ObstacleMap::operator=(ObstacleMap&&) noexcept = default;
+
+ObstacleMap ObstacleMap::fromConfig(const MapConfig& config) {
+  config.validate();
+  ObstacleMap map(config.query);
+  for (const auto& src : config.octomaps) map.loadOctomap(src.file, src.name, src.T_W_M);
+  for (const auto& p : config.primitives) map.addPrimitive(p);
+  return map;
+}
+
+ObstacleMap::Layer* ObstacleMap::findLayer(const std::string& name) {
+  for (auto& l : layers_) {
+    if (l.name == name) return &l;
+  }
+  return nullptr;
+}
+
+void ObstacleMap::loadOctomap(const std::string& file, const std::string& name, const Eigen::Isometry3d& T_W_M) {
+  addOctree(readOctomapFile(file), name, T_W_M);
+  findLayer(name)->file = file;
+}
+
+void ObstacleMap::addOctree(std::shared_ptr<octomap::OcTree> tree, const std::string& name,
+                            const Eigen::Isometry3d& T_W_M) {
+  if (!tree) throw std::invalid_argument("octomap layer '" + name + "': null tree");
+  if (name.empty()) throw std::invalid_argument("octomap layer name must not be empty");
+  validatePose("octomap layer '" + name + "'.pose", T_W_M);
+  Layer layer;
+  layer.name = name;
+  layer.T_W_M = T_W_M;
+  layer.T_M_W = T_W_M.inverse();
+  layer.tree = std::move(tree);
+  layer.field.buildFromOctree(*layer.tree, config_.max_range_m);
+  if (Layer* old = findLayer(name)) {
+    *old = std::move(layer);
+  } else {
+    layers_.push_back(std::move(layer));
+  }
+}
+
+void ObstacleMap::addEmptyLayer(const std::string& name, const Eigen::Isometry3d& T_W_M, const Eigen::Vector3d& min_M,
+                                const Eigen::Vector3d& max_M, double resolution_m) {
+  requirePositive("empty layer resolution_m", resolution_m);
+  requireFinite("empty layer min_M", min_M);
+  requireFinite("empty layer max_M", max_M);
+  if ((max_M.array() <= min_M.array()).any()) throw std::invalid_argument("empty layer: max_M must exceed min_M");
+  validatePose("empty layer '" + name + "'.pose", T_W_M);
+  Layer layer;
+  layer.name = name;
+  layer.T_W_M = T_W_M;
+  layer.T_M_W = T_W_M.inverse();
+  layer.tree = std::make_shared<octomap::OcTree>(resolution_m);
+  // Align the grid with the tree's voxels so that inserted points land in the same cells.
+  const octomap::OcTreeKey kmin = layer.tree->coordToKey(min_M.x(), min_M.y(), min_M.z());
+  const octomap::OcTreeKey kmax = layer.tree->coordToKey(max_M.x(), max_M.y(), max_M.z());
+  const double center = static_cast<double>(1u << (layer.tree->getTreeDepth() - 1));
+  const Eigen::Vector3d origin((kmin[0] - center) * resolution_m, (kmin[1] - center) * resolution_m,
+                               (kmin[2] - center) * resolution_m);
+  const Eigen::Vector3i size(kmax[0] - kmin[0] + 1, kmax[1] - kmin[1] + 1, kmax[2] - kmin[2] + 1);
+  layer.field.build(origin, resolution_m, size, {});
+  if (Layer* old = findLayer(name)) {
+    *old = std::move(layer);
+  } else {
+    layers_.push_back(std::move(layer));
+  }
+}
+
+bool ObstacleMap::removeLayer(const std::string& name) {
+  const auto it = std::find_if(layers_.begin(), layers_.end(), [&](const Layer& l) { return l.name == name; });
+  if (it == layers_.end()) return false;
+  layers_.erase(it);
+  return true;
+}
+
+std::size_t ObstacleMap::insertPointCloud(const std::vector<Eigen::Vector3d>& points_W) {
+  std::vector<std::vector<Eigen::Vector3i>> cells(layers_.size());
+  std::size_t rejected = 0;
+  for (const auto& p_W : points_W) {
+    bool done = false;
+    for (std::size_t i = 0; i < layers_.size() && !done && p_W.allFinite(); ++i) {
+      const Eigen::Vector3d p_M = layers_[i].T_M_W * p_W;
+      const Eigen::Vector3i c = layers_[i].field.coordsAt(p_M);
+      if (layers_[i].field.cellCount() == 0 || !layers_[i].field.inside(c)) continue;
+      layers_[i].tree->updateNode(octomap::point3d(p_M.x(), p_M.y(), p_M.z()), true);
+      cells[i].push_back(c);
+      done = true;
+    }
+    if (!done) ++rejected;
+  }
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    if (!cells[i].empty()) layers_[i].field.insertOccupied(cells[i], config_.max_range_m);
+  }
+  return rejected;
+}
+
+void ObstacleMap::addPrimitive(const PrimitiveObstacle& primitive) {
+  primitive.validate();
+  if (primitives_.count(primitive.id)) {
+    throw std::invalid_argument("primitive id '" + primitive.id + "' is already in use");
+  }
+  primitives_.emplace(primitive.id, primitive);
+}
+
+void ObstacleMap::movePrimitive(const std::string& id, const Eigen::Isometry3d& T_W_O,
+                                const Eigen::Vector3d& velocity_W) {
+  const auto it = primitives_.find(id);
+  if (it == primitives_.end()) throw std::out_of_range("no primitive obstacle with id '" + id + "'");
+  PrimitiveObstacle moved = it->second;
+  moved.T_W_O = T_W_O;
+  moved.velocity_W = velocity_W;
+  moved.validate();
+  it->second = moved;
+}
+
+bool ObstacleMap::removePrimitive(const std::string& id) { return primitives_.erase(id) > 0; }
+
+void ObstacleMap::setBody(const MovingBody& body) {
+  if (body.name.empty()) throw std::invalid_argument("moving body name must not be empty");
+  const std::string f = "body '" + body.name + "'";
+  body.shape.validate(f + ".shape");
+  validatePose(f + ".pose", body.T_W_B);
+  requireFinite(f + ".velocity", body.velocity_W);
+  bodies_[body.name] = body;
+}
+
+bool ObstacleMap::removeBody(const std::string& name) { return bodies_.erase(name) > 0; }
+
+void ObstacleMap::setBodies(const std::vector<MovingBody>& bodies) {
+  std::map<std::string, MovingBody> old;
+  old.swap(bodies_);
+  try {
+    for (const auto& b : bodies) setBody(b);
+  } catch (...) {
+    bodies_.swap(old);
+    throw;
+  }
+}
+
+std::vector<ObstacleInfo> ObstacleMap::query(const Eigen::Isometry3d& T_W_D, const Shape& hull,
+                                             double influence_radius_m, const std::string& exclude_body) const {
+  validatePose("query drone pose", T_W_D);
+  hull.validate("query hull");
+  requireNonNegative("query influence_radius_m", influence_radius_m);
+  std::vector<ObstacleInfo> out;
+  const Eigen::Vector3d p_W = T_W_D.translation();
+  const double hull_r = hull.boundingRadius();
+  const double range_m = std::min(config_.max_range_m, influence_radius_m + hull_r);
+  for (const auto& layer : layers_) queryLayer(layer, T_W_D, hull, range_m, influence_radius_m, &out);
+
+  auto addShape = [&](const std::string& id, ObstacleInfo::Source src, const Shape& s, const Eigen::Isometry3d& T,
+                      const Eigen::Vector3d& v) {
+    // Cheap reject on bounding spheres before the exact distance.
+    if ((T.translation() - p_W).norm() - s.boundingRadius() - hull_r > influence_radius_m) return;
+    ObstacleInfo o;
+    Eigen::Vector3d on_hull, on_obstacle;
+    o.clearance_m = shapeDistance(hull, T_W_D, s, T, &on_hull, &on_obstacle);
+    if (o.clearance_m > influence_radius_m) return;
+    o.id = id;
+    o.source = src;
+    o.nearest_point_W = on_obstacle;
+    o.velocity_W = v;
+    if (hull.type == Shape::Type::Sphere) {
+      Eigen::Vector3d n;
+      pointToShape(s, T, p_W, nullptr, &n);
+      o.normal_W = n;
+    } else {
+      o.normal_W = safeNormal(on_hull - on_obstacle, safeNormal(p_W - T.translation(), Eigen::Vector3d::UnitZ()));
+    }
+    out.push_back(o);
+  };
+  for (const auto& kv : primitives_) {
+    addShape(kv.first, ObstacleInfo::Source::Primitive, kv.second.shape, kv.second.T_W_O, kv.second.velocity_W);
+  }
+  for (const auto& kv : bodies_) {
+    if (kv.first == exclude_body) continue;
+    addShape("body:" + kv.first, ObstacleInfo::Source::Body, kv.second.shape, kv.second.T_W_B, kv.second.velocity_W);
+  }
+  std::sort(out.begin(), out.end(),
+            [](const ObstacleInfo& a, const ObstacleInfo& b) { return a.clearance_m < b.clearance_m; });
+  if (out.size() > static_cast<std::size_t>(config_.max_obstacles)) out.resize(config_.max_obstacles);
+  return out;
+}
+
+void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D, const Shape& hull, double range_m,
+                             double influence_radius_m, std::vector<ObstacleInfo>* out) const {
+  const DistanceField& f = layer.field;
+  if (!f.hasObstacles()) return;
+  const Eigen::Vector3d p = layer.T_M_W * T_W_D.translation();  // map frame
+  double d0 = 0.0;
+  const int32_t s0 = f.nearestOccupied(p, &d0);
+  // Outside the grid every voxel is farther than max_range_m (the grid is padded by it).
+  if (s0 == DistanceField::kNone || d0 > range_m) return;
+
+  struct Candidate {
+    int32_t site;
+    double dist;
+    Eigen::Vector3d point, normal;  // map frame
+  };
+  auto makeCandidate = [&](int32_t s, double d) {
+    const Eigen::Vector3d q = f.closestPointOnCell(s, p);
+    const Eigen::Vector3d fallback = safeNormal(p - f.cellCenter(s), Eigen::Vector3d::UnitZ());
+    return Candidate{s, d, q, safeNormal(p - q, fallback)};
+  };
+  std::vector<Candidate> cands;
+  cands.reserve(8);
+  cands.push_back(makeCandidate(s0, d0));
+
+  // Probe for other obstacles: sphere-trace along the direction away from the nearest one and along
+  // the six map axes, then slide each hit to the local foot point (nearest point of that surface) by
+  // repeated nearest-site look-ups at the midpoint between the drone and the hit.
+  const double res = f.resolution();
+  const Eigen::Vector3d n0 = cands.front().normal;
+  Eigen::Vector3d dirs[7] = {n0,
+                             Eigen::Vector3d::UnitX(),
+                             -Eigen::Vector3d::UnitX(),
+                             Eigen::Vector3d::UnitY(),
+                             -Eigen::Vector3d::UnitY(),
+                             Eigen::Vector3d::UnitZ(),
+                             -Eigen::Vector3d::UnitZ()};
+  constexpr int kTraceSteps = 8;
+  constexpr int kSlideSteps = 6;
+  const double cos_toward_nearest = std::cos(30.0 * M_PI / 180.0);
+  for (const auto& u : dirs) {
+    if (u.dot(-n0) > cos_toward_nearest) continue;  // would find the nearest obstacle again
+    double t = std::max(d0, res);
+    int32_t s = DistanceField::kNone;
+    for (int step = 0; step < kTraceSteps; ++step) {
+      const int32_t c = f.cellAt(p + t * u);
+      if (c == DistanceField::kNone) break;
+      const int32_t sc = f.siteOf(c);
+      if (sc == DistanceField::kNone) break;
+      s = sc;
+      const double dc = (p + t * u - f.cellCenter(sc)).norm();
+      if (dc < res || t > range_m) break;
+      t += dc;
+    }
+    if (s == DistanceField::kNone || s == s0) continue;
+    for (int k = 0; k < kSlideSteps; ++k) {
+      const int32_t s2 = f.siteAt(0.5 * (p + f.cellCenter(s)));
+      if (s2 == DistanceField::kNone || s2 == s) break;
+      s = s2;
+    }
+    const double d = (f.closestPointOnCell(s, p) - p).norm();
+    if (d <= range_m) cands.push_back(makeCandidate(s, d));
+  }
+  std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) { return a.dist < b.dist; });
+
+  // Non-maximum suppression: a contact of the same connected component whose normal is within the
+  // separation angle of a nearer accepted contact belongs to the same obstacle.
+  const double cos_sep = std::cos(config_.separation_angle_deg * M_PI / 180.0);
+  std::vector<std::pair<const Candidate*, int32_t>> accepted;  // candidate, component
+  std::map<std::string, int> id_count;
+  for (const auto& c : cands) {
+    const int32_t comp = f.component(c.site);
+    bool same = false;
+    for (const auto& a : accepted) {
+      if (a.first->site == c.site || (a.second == comp && a.first->normal.dot(c.normal) > cos_sep)) {
+        same = true;
+        break;
+      }
+    }
+    if (same) continue;
+    accepted.emplace_back(&c, comp);
+    ObstacleInfo o;
+    o.source = ObstacleInfo::Source::Octomap;
+    o.nearest_point_W = layer.T_W_M * c.point;
+    o.normal_W = layer.T_W_M.linear() * c.normal;
+    std::string id = "octomap:" + layer.name + ":c" + std::to_string(comp);
+    if (accepted.size() > 1) id += ":" + axisName(o.normal_W);
+    if (int n = id_count[id]++) id += "#" + std::to_string(n + 1);
+    o.id = id;
+    if (hull.type == Shape::Type::Sphere) {
+      o.clearance_m = c.dist - hull.size.x();
+    } else {
+      // Exact hull-to-voxel distance for the contact voxel (the contact is chosen by centre distance).
+      const Eigen::Isometry3d T_W_V =
+          layer.T_W_M * Eigen::Translation3d(f.cellCenter(c.site)) * Eigen::Isometry3d::Identity();
+      Eigen::Vector3d on_hull, on_voxel;
+      o.clearance_m = shapeDistance(hull, T_W_D, Shape::box(res, res, res), T_W_V, &on_hull, &on_voxel);
+      o.nearest_point_W = on_voxel;
+    }
+    if (o.clearance_m <= influence_radius_m) out->push_back(o);
+  }
+}
+
+bool ObstacleMap::nearestVoxel(const Eigen::Vector3d& p_W, ObstacleInfo* out) const {
+  bool found = false;
+  for (const auto& layer : layers_) {
+    const Eigen::Vector3d p = layer.T_M_W * p_W;
+    double d = 0.0;
+    const int32_t s = layer.field.nearestOccupied(p, &d);
+    if (s == DistanceField::kNone || (found && d >= out->clearance_m)) continue;
+    found = true;
+    const Eigen::Vector3d q = layer.field.closestPointOnCell(s, p);
+    out->source = ObstacleInfo::Source::Octomap;
+    out->id = "octomap:" + layer.name + ":c" + std::to_string(layer.field.component(s));
+    out->clearance_m = d;
+    out->nearest_point_W = layer.T_W_M * q;
+    out->normal_W = layer.T_W_M.linear() * safeNormal(p - q, safeNormal(p - layer.field.cellCenter(s), Eigen::Vector3d::UnitZ()));
+    out->velocity_W.setZero();
+  }
+  return found;
+}
+
+void ObstacleMap::occupiedVoxels(std::vector<Eigen::Vector3d>* centers_W, std::vector<double>* resolution_m) const {
+  centers_W->clear();
+  resolution_m->clear();
+  for (const auto& layer : layers_) {
+    for (const int32_t c : layer.field.occupiedCells()) {
+      centers_W->push_back(layer.T_W_M * layer.field.cellCenter(c));
+      resolution_m->push_back(layer.field.resolution());
+    }
+  }
+}
+
+}  // namespace pf_tracker
