@@ -17,3 +17,12 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(fuzz_navdata_mutations pf_tracker_warnings gtest_main)
   endif()
 endif()
+
+# ---- driver nodelet (pf_tracker::ArdroneDriverNodelet, nodelet_plugins.xml) ----
+add_library(pf_tracker_ardrone_nodelets src/nodelets/ardrone_driver_nodelet.cpp)
+target_include_directories(pf_tracker_ardrone_nodelets PRIVATE ${PF_ROS_INCLUDES})
+target_link_libraries(pf_tracker_ardrone_nodelets pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
+add_dependencies(pf_tracker_ardrone_nodelets ${PF_ROS_DEPS})
+install(TARGETS pf_tracker_ardrone_nodelets
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
