@@ -2,6 +2,7 @@
 // -> cmd_vel / ardrone/{takeoff,land,reset} / controller/state. The control step runs in the
 // callback of the message that completes a sample (obstacles, or own odom without a map): no timer
 // sits on the mocap -> cmd_vel path. A slow watchdog timer only enforces holds and idle state output.
+#include "pf_tracker/core/navdata.hpp"
 #include "pf_tracker/ros/controller_params.hpp"
 
 #include "pf_tracker/ControllerState.h"
@@ -62,7 +63,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<ControllerGainsConfig>>(pnh);
     ControllerGainsConfig initial = controller_params::toGains(config);
     reconfigure_->updateConfig(initial);  // the YAML, not the .cfg defaults, is the starting point
-    reconfigure_->setCallback(boost::bind(&ControllerNodelet::onReconfigure, this, _1, _2));
+    reconfigure_->setCallback([this](ControllerGainsConfig& g, uint32_t level) { onReconfigure(g, level); });
     watchdog_period_ = ros::Duration(1.0 / watchdog_hz);
     watchdog_ = nh.createTimer(watchdog_period_, &ControllerNodelet::onWatchdog, this);
     NODELET_INFO("controller for '%s': mapping %s, geofence [%.1f %.1f %.1f]..[%.1f %.1f %.1f]",
@@ -102,7 +103,8 @@ class ControllerNodelet : public nodelet::Nodelet {
   }
 
   void onNavdata(const NavdataConstPtr& msg) {
-    core_->setNavdata(msg->batteryPercent, flightStateFromNavdata(static_cast<int>(msg->state), false),
+    const bool emergency = ardrone::stateHas(msg->drone_state, ardrone::kStateEmergency);
+    core_->setNavdata(msg->batteryPercent, flightStateFromNavdata(static_cast<int>(msg->state), emergency),
                       ros::Time::now().toSec());
   }
 

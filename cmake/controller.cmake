@@ -1,0 +1,14 @@
+# Controller component: ControllerNodelet (lib/libpf_tracker_controller_nodelets), the latency
+# benchmark, the fleet/metrics scripts and the rostests (experiments 1-4, two drones, launch checks).
+# The logic (mission modes, geofence, ControllerCore) is part of pf_tracker_core (src/core/).
+add_library(pf_tracker_controller_nodelets src/nodelets/controller_nodelet.cpp)
+target_include_directories(pf_tracker_controller_nodelets PRIVATE ${PF_ROS_INCLUDES})
+target_link_libraries(pf_tracker_controller_nodelets pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
+add_dependencies(pf_tracker_controller_nodelets ${PF_ROS_DEPS})
+
+install(TARGETS pf_tracker_controller_nodelets
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(PROGRAMS scripts/fleet_manager.py scripts/fleet_launch.py
+  scripts/metrics_node.py scripts/run_experiments.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
