@@ -95,7 +95,7 @@ std::vector<BodyConfig> parseBodies(const YAML::Node& root) {
       b.shape = n["shape"] ? n["shape"].as<std::string>() : "";
       if (n["dimensions"]) b.dimensions = n["dimensions"].as<std::vector<double>>();
       b.pose_topic = n["pose_topic"] ? n["pose_topic"].as<std::string>() : "";
-      b.trajectory = n["trajectory"];
+      if (n["trajectory"]) b.trajectory = YAML::Clone(n["trajectory"]);
     } catch (const YAML::Exception& e) {
       throw std::invalid_argument(where + ": " + e.what());
     } catch (const std::invalid_argument& e) {

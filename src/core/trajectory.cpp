@@ -9,9 +9,9 @@
 namespace pf_tracker {
 namespace {
 
-// Walking person: how far ahead the walker looks for the area boundary [m], how many steps of history
-// are kept for sample() calls slightly in the past (target_sim only moves forward) [steps].
-constexpr double kLookAhead_m = 1.0;
+// Walking person: how far ahead (beyond one turning diameter) the walker looks for the area boundary
+// [m], how many steps of history are kept for sample() calls slightly in the past [steps].
+constexpr double kLookAhead_m = 0.5;
 constexpr std::size_t kWindowSteps = 2000;
 
 double wrap(double a) {
@@ -138,7 +138,7 @@ void WalkingPersonConfig::validate() const {
   for (int i = 0; i < 2; ++i) {
     requireFinite("walking_person.area_min", area_min_W[i]);
     requireFinite("walking_person.area_max", area_max_W[i]);
-    if (!(area_max_W[i] - area_min_W[i] > 2.0 * kLookAhead_m)) {
+    if (!(area_max_W[i] - area_min_W[i] > 2.0)) {
       throw std::invalid_argument("walking_person.area_max must exceed area_min by more than 2 m on each axis");
     }
     if (start_W[i] < area_min_W[i] || start_W[i] > area_max_W[i]) {
@@ -217,8 +217,15 @@ void WalkingPersonTrajectory::step() {
       break;
   }
 
+  // Heading: a bounded random walk of the turn rate, overridden near the area boundary by a turn toward
+  // the area centre (slowing to the minimum speed to turn tightly). Standing still, nobody turns.
+  const Eigen::Vector2d dir(std::cos(s.heading), std::sin(s.heading));
+  const double look = kLookAhead_m + 2.0 * s.speed / cfg_.turn_rate_max_radps;
+  const Eigen::Vector2d ahead = s.p + look * dir;
+  const bool leaving = (ahead.array() < cfg_.area_min_W.array()).any() || (ahead.array() > cfg_.area_max_W.array()).any();
+
   // Speed toward its set point within the acceleration limit of the mode.
-  const double goal = s.mode == Mode::kWalk ? s.cruise : 0.0;
+  const double goal = s.mode == Mode::kWalk ? (leaving ? cfg_.speed_min_mps : s.cruise) : 0.0;
   const double limit = (s.mode == Mode::kBraking ? cfg_.stop_decel_mps2 : cfg_.accel_max_mps2) * dt;
   s.speed += std::clamp(goal - s.speed, -limit, limit);
   if ((s.mode == Mode::kSlowing || s.mode == Mode::kBraking) && s.speed <= 0.0) {
@@ -226,11 +233,6 @@ void WalkingPersonTrajectory::step() {
     s.mode = Mode::kStanding;
   }
 
-  // Heading: a bounded random walk of the turn rate, overridden near the area boundary by a turn toward
-  // the area centre. Standing still, the person does not turn.
-  const Eigen::Vector2d dir(std::cos(s.heading), std::sin(s.heading));
-  const Eigen::Vector2d ahead = s.p + kLookAhead_m * dir;
-  const bool leaving = (ahead.array() < cfg_.area_min_W.array()).any() || (ahead.array() > cfg_.area_max_W.array()).any();
   if (s.speed <= 0.0) {
     s.turn_rate = 0.0;
   } else if (leaving) {
@@ -242,6 +244,7 @@ void WalkingPersonTrajectory::step() {
   }
   s.turn_rate = std::clamp(s.turn_rate, -cfg_.turn_rate_max_radps, cfg_.turn_rate_max_radps);
   s.heading = wrap(s.heading + s.turn_rate * dt);
+  // Safety net: at the boundary the person slides along it (never observed with the look-ahead above).
   s.p += s.speed * dt * Eigen::Vector2d(std::cos(s.heading), std::sin(s.heading));
   s.p = s.p.cwiseMax(cfg_.area_min_W).cwiseMin(cfg_.area_max_W);
   ++steps_done_;

@@ -34,7 +34,7 @@ struct BodyConfig {
   std::string shape;               ///< "", "sphere", "box" or "cylinder"
   std::vector<double> dimensions;  ///< sphere [r], box [x,y,z], cylinder [r,h] [m]
   std::string pose_topic;          ///< optional PoseStamped input; empty = tf only
-  YAML::Node trajectory;           ///< raw trajectory description (target_sim); may be null
+  YAML::Node trajectory;           ///< raw trajectory description (target_sim); IsNull() when absent
   /// Throws std::invalid_argument naming the body and the bad field.
   void validate() const;
 };
