@@ -19,6 +19,8 @@ PACKAGES=(
   libeigen3-dev liboctomap-dev libfcl-dev libdynamicedt3d-dev libyaml-cpp-dev
   # tests and rendering
   libgtest-dev googletest xvfb xauth imagemagick xdotool x11-utils mesa-utils libgl1-mesa-dri
+  # offscreen GUI tests (test/render): python message modules and image reading
+  python3-nav-msgs python3-pil qtbase5-dev
 )
 
 missing=()
