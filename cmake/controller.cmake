@@ -12,3 +12,11 @@ install(TARGETS pf_tracker_controller_nodelets
 install(PROGRAMS scripts/fleet_manager.py scripts/fleet_launch.py
   scripts/metrics_node.py scripts/run_experiments.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# Latency benchmark (make bench): mocap stamp -> AT*PCMD datagram leaving the driver, in the full stack.
+add_executable(bench_latency src/tools/bench_latency.cpp)
+target_include_directories(bench_latency PRIVATE ${PF_ROS_INCLUDES})
+target_link_libraries(bench_latency pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
+add_dependencies(bench_latency ${PF_ROS_DEPS})
+set_target_properties(bench_latency PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -15,6 +15,7 @@ Fleet YAML (the `fleet` key; other keys of the same file configure the world, se
           target: person          # mocap body this drone tracks
           mapping: model          # paper | model
           controller: {...}       # optional ControllerNodelet parameters (gains, geofence, ...)
+      controller: {...}           # optional parameters common to every drone (per-drone ones win)
 
 Used by scripts/fleet_spawner.py (which full_stack.launch starts); also usable by hand, e.g. to
 write one launch file per machine.
@@ -49,6 +50,9 @@ def parse_fleet(doc, where="fleet"):
     drones = doc["fleet"].get("drones")
     if not isinstance(drones, list) or not drones:
         raise FleetError("%s: fleet.drones must be a non-empty list" % where)
+    common = doc["fleet"].get("controller", {})
+    if not isinstance(common, dict):
+        raise FleetError("%s: fleet.controller must be a mapping of parameters" % where)
     names = set()
     for i, d in enumerate(drones):
         field = "%s: fleet.drones[%d]" % (where, i)
@@ -71,6 +75,9 @@ def parse_fleet(doc, where="fleet"):
         d["mapping"] = mapping
         if "controller" in d and not isinstance(d["controller"], dict):
             raise FleetError("%s.controller must be a mapping of parameters" % field)
+        merged = dict(common)
+        merged.update(d.get("controller", {}))
+        d["controller"] = merged
     return drones
 
 

@@ -64,7 +64,10 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
 
   MappingConfig& m = c.mapping;
   get(pnh, "euler_angle_max", m.limits.euler_angle_max_rad);
-  get(pnh, "control_vz_max", m.limits.control_vz_max_mps);
+  // ardrone_autonomy's unit for control_vz_max is mm/s (the same parameter the driver reads)
+  double vz_max_mmps = m.limits.control_vz_max_mps * 1000.0;
+  get(pnh, "control_vz_max", vz_max_mmps);
+  m.limits.control_vz_max_mps = vz_max_mmps / 1000.0;
   get(pnh, "control_yaw", m.limits.control_yaw_radps);
   get(pnh, "paper_tilt_per_mps", m.paper_tilt_per_mps);
   get(pnh, "paper_climb_per_mps", m.paper_climb_per_mps);
