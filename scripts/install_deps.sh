@@ -11,7 +11,7 @@ PACKAGES=(
   # ROS 1 core and the pieces we use
   ros-core-dev ros-message-generation ros-std-msgs ros-geometry-msgs ros-nav-msgs ros-sensor-msgs
   ros-visualization-msgs ros-diagnostic-msgs ros-std-srvs
-  libnodeletlib-dev libtf2-ros-dev libtf2-geometry-msgs-dev libtf2-eigen-dev python3-tf2-ros
+  libnodeletlib-dev libnodeletlib-tools libtf2-ros-dev libtf2-geometry-msgs-dev libtf2-eigen-dev python3-tf2-ros
   librostest-dev python3-rostest rosbash python3-roslaunch
   libdiagnostic-updater-dev libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   librviz-dev rviz libinteractive-markers-dev librosbag-dev python3-rosbag
