@@ -170,10 +170,18 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   // 3. Inner loop with drag feed-forward (derivation above).
   const Eigen::Vector2d v_des = in.velocity_command_W.head<2>();
   const Eigen::Vector2d f_W = (c1 * v + config_.velocity_loop_gain_per_s * (v_des - v)) / (c1 * c2);
-  const Eigen::Vector3d f_B = worldToBody(Eigen::Vector3d(f_W.x(), f_W.y(), 0.0), in.yaw_rad);
+  Eigen::Vector3d f_B = worldToBody(Eigen::Vector3d(f_W.x(), f_W.y(), 0.0), in.yaw_rad);
 
-  // 4. Invert f_B = (cos(roll) sin(pitch), -sin(roll)) and divide by e_max.
+  // 4. Invert f_B = (cos(roll) sin(pitch), -sin(roll)) and divide by e_max. A request beyond the tilt
+  // limit is first scaled down as a vector (so the direction of flight is kept), then the fractions
+  // are clamped together (the cos(roll) factor can push pitch a hair past the limit).
   const double e_max = lim.euler_angle_max_rad;
+  const double f_limit = std::sin(e_max);
+  const double f_peak = std::max(std::abs(f_B.x()), std::abs(f_B.y()));
+  if (f_peak > f_limit) {
+    f_B *= f_limit / f_peak;
+    out.clamped = true;
+  }
   const double roll = -std::asin(std::max(-1.0, std::min(1.0, f_B.y())));
   const double pitch = std::asin(std::max(-1.0, std::min(1.0, f_B.x() / std::cos(roll))));
   const Fractions2 frac = clampKeepingDirection(pitch / e_max, -roll / e_max);

@@ -1,0 +1,6 @@
+# Small executables of the core (no ROS): the core-only closed-loop demo.
+add_executable(pf_demo_core src/tools/pf_demo_core.cpp)
+target_link_libraries(pf_demo_core pf_tracker_core pf_tracker_warnings)
+set_target_properties(pf_demo_core PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS pf_demo_core RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
