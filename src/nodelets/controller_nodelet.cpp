@@ -60,7 +60,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     navdata_sub_ = nh.subscribe("ardrone/navdata", 5, &ControllerNodelet::onNavdata, this, hints);
     mode_srv_ = pnh.advertiseService("set_mode", &ControllerNodelet::onSetMode, this);
 
-    reconfigure_ = std::make_unique<dynamic_reconfigure::Server<ControllerGainsConfig>>(pnh);
+    reconfigure_ = std::make_unique<dynamic_reconfigure::Server<ControllerGainsConfig>>(reconfigure_mutex_, pnh);
     ControllerGainsConfig initial = controller_params::toGains(config);
     reconfigure_->updateConfig(initial);  // the YAML, not the .cfg defaults, is the starting point
     reconfigure_->setCallback([this](ControllerGainsConfig& g, uint32_t level) { onReconfigure(g, level); });
@@ -160,11 +160,13 @@ class ControllerNodelet : public nodelet::Nodelet {
       cmd->linear.y = s.mapping.command.linear_y;
       cmd->linear.z = s.mapping.command.linear_z;
       cmd->angular.z = s.mapping.command.angular_z;
-      if (s.hold_reason != last_hold_reason_ && !s.hold_reason.empty() && isAirborne(s.mode)) {
+      // log when the cause changes (the reason's text without its changing numbers in parentheses)
+      const std::string cause = s.hold_reason.substr(0, s.hold_reason.find(" ("));
+      if (cause != last_hold_cause_ && !cause.empty() && isAirborne(s.mode)) {
         NODELET_WARN("%s: own hover: %s", drone_.c_str(), s.hold_reason.c_str());
       }
       cmd_pub_.publish(cmd);
-      last_hold_reason_ = s.hold_reason;
+      last_hold_cause_ = cause;
       publishState(s, *cmd, stamp);
       last_step_ = now;
     } else if ((now - last_state_).toSec() >= 0.5) {
@@ -205,9 +207,10 @@ class ControllerNodelet : public nodelet::Nodelet {
   }
 
   std::unique_ptr<ControllerCore> core_;
+  boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<ControllerGainsConfig>> reconfigure_;
   std::vector<ObstacleSample> obstacles_;
-  std::string drone_, world_frame_, last_hold_reason_;
+  std::string drone_, world_frame_, last_hold_cause_;
   ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_, state_pub_;
   ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_;
   ros::ServiceServer mode_srv_;
