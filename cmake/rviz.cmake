@@ -13,3 +13,8 @@ set(CMAKE_AUTOMOC OFF)
 install(TARGETS pf_tracker_rviz
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+# Offscreen GUI tests (Xvfb + rviz + xdotool), see test/render/.
+if(CATKIN_ENABLE_TESTING)
+  add_rostest(test/integration/render_panel.test)
+endif()

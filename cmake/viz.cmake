@@ -9,3 +9,10 @@ add_dependencies(pf_tracker_viz_nodelets ${PF_ROS_DEPS})
 install(TARGETS pf_tracker_viz_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+# The same nodelet as a plain node, for launch files without a nodelet manager.
+add_executable(visualization_node src/nodelets/visualization_node.cpp)
+target_include_directories(visualization_node PRIVATE ${PF_ROS_INCLUDES})
+target_link_libraries(visualization_node pf_tracker_viz_nodelets ${catkin_LIBRARIES} pf_tracker_warnings)
+add_dependencies(visualization_node pf_tracker_viz_nodelets)
+install(TARGETS visualization_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -185,18 +185,15 @@ void ControlPanel::setFleet(const std::vector<std::string>& names) {
                        static_cast<QWidget*>(row.clearance)}) {
       delete w;
     }
-    for (auto& [r, b] : row.buttons) {
-      if (r != ModeRequest::Reset) {  // Reset shares the Emergency button
-        delete b;
-      }
-    }
+    delete row.button_line;  // and its buttons
   }
   rows_.clear();
   int grid_row = 1;
   for (std::size_t i = 0; i < names.size(); ++i) {
     Row& row = rows_[names[i]];
     row.colour_index = i;  // sorted order, the same colours as the VisualizationNodelet's markers
-    buildRow(names[i], row, grid_row++);
+    buildRow(names[i], row, grid_row);
+    grid_row += 2;
   }
   fleet_label_->setText(names.empty() ? QString("no drones found (*/%1)").arg(QString::fromStdString(state_suffix_))
                                       : QString("%1 drone(s)").arg(names.size()));
@@ -216,11 +213,16 @@ void ControlPanel::buildRow(const std::string& name, Row& row, int grid_row) {
   grid_->addWidget(row.battery, grid_row, 2);
   grid_->addWidget(row.link, grid_row, 3);
   grid_->addWidget(row.clearance, grid_row, 4);
-  int col = 5;
+  // Buttons on the line below the drone's status: the panel stays narrow enough for rviz's side dock.
+  auto* buttons = new QWidget();
+  auto* line = new QHBoxLayout(buttons);
+  line->setContentsMargins(0, 0, 0, 4);
+  row.button_line = buttons;
+  grid_->addWidget(buttons, grid_row + 1, 0, 1, 5);
   for (ModeRequest r : kRowButtons) {
     QPushButton* b = makeButton(buttonText(r), buttonObjectName(r, name));
     row.buttons[r] = b;
-    grid_->addWidget(b, grid_row, col++);
+    line->addWidget(b);
     connect(b, &QPushButton::clicked, this, [this, name, r] {
       // The fifth button sends RESET while the drone is in EMERGENCY.
       const auto it = rows_.find(name);
@@ -375,7 +377,8 @@ void ControlPanel::publishLayout() {
       }
     }
     drones[QString::fromStdString(name)] = QJsonArray{row.mode->text(), row.battery->text(), row.link->text(),
-                                                      row.clearance->text(), static_cast<int>(row.colour_index)};
+                                                      row.clearance->text(), static_cast<int>(row.colour_index),
+                                                      rectOf(row.name)};
   }
   root["buttons"] = buttons;
   root["drones"] = drones;
