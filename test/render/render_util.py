@@ -15,7 +15,11 @@ import numpy as np
 from PIL import Image
 
 SCREEN = "1280x800x24"
-LAYOUT_TOPIC = "/rviz/pf_tracker_control/layout"
+LAYOUT_TOPIC = "/rviz/pf_tracker_control/layout"  # for rviz started with start_rviz(..., name="rviz")
+
+
+def layout_topic(rviz_name):
+    return "/%s/pf_tracker_control/layout" % rviz_name
 
 
 class Xvfb:
@@ -59,10 +63,10 @@ def stop_process(proc, timeout_s=5.0):
         proc.wait()
 
 
-def start_rviz(env, config, log_path):
-    """rviz with a fixed node name (so the panel's topic is LAYOUT_TOPIC)."""
+def start_rviz(env, config, log_path, name="rviz"):
+    """rviz with a fixed node name (so the panel's topic is layout_topic(name))."""
     log = open(log_path, "w")
-    return subprocess.Popen(["rviz", "-d", config, "__name:=rviz"], env=env, stdout=log, stderr=subprocess.STDOUT)
+    return subprocess.Popen(["rviz", "-d", config, "__name:=" + name], env=env, stdout=log, stderr=subprocess.STDOUT)
 
 
 def screenshot(env, path):
