@@ -39,6 +39,7 @@ void ClosedLoopConfig::validate() const {
   requireNonNegative("ClosedLoopConfig.hull_radius_m", hull_radius_m);
   requirePositive("ClosedLoopConfig.settle_band_m", settle_band_m);
   requireFinite("ClosedLoopConfig.target.position_W", target.position_W);
+  requireFinite("ClosedLoopConfig.target.velocity_W", target.velocity_W);
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     const std::string name = "ClosedLoopConfig.obstacles[" + std::to_string(i) + "]";
     requireFinite(name + ".center_W", obstacles[i].center_W);
@@ -72,11 +73,15 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   double next_control_s = 0.0;
   double last_outside_band_s = 0.0;
   bool ever_outside = false;
+  double tracking_sq_sum = 0.0;
+  long tracking_count = 0;
+  double final_band_error = 0.0;
 
   for (long k = 0; k <= steps; ++k) {
     const double t = k * config.physics_dt_s;
     const DynamicsState& s = drone.state();
-    const double target_distance = (s.position_W - config.target.position_W).head<2>().norm();
+    const Eigen::Vector3d target_now_W = config.target.position_W + config.target.velocity_W * t;
+    const double target_distance = (s.position_W - target_now_W).head<2>().norm();
 
     std::vector<ObstacleSample> obstacles;
     double clearance = inf;
@@ -89,6 +94,12 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
     result.min_clearance_m = std::min(result.min_clearance_m, clearance);
     result.closest_approach_m = std::min(result.closest_approach_m, target_distance);
     const double band_error = std::abs(target_distance - r_s);
+    final_band_error = band_error;
+    if (t >= 0.5 * config.duration_s) {
+      tracking_sq_sum += band_error * band_error;
+      ++tracking_count;
+      result.tracking_max_m = std::max(result.tracking_max_m, band_error);
+    }
     if (band_error > config.settle_band_m) {
       last_outside_band_s = t;
       ever_outside = true;
@@ -110,8 +121,8 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
         moved.center_W += o.velocity_W * (t - config.measurement_latency_s);
         seen_obstacles.push_back(sampleCylinder(moved, seen.position_W, config.hull_radius_m));
       }
-      TargetState target = config.target;
-      target.velocity_W.setZero();
+      TargetState target = config.target;  // as mocap reports it now
+      target.position_W += config.target.velocity_W * (t - config.measurement_latency_s);
       const FieldOutput out = field.track(measured, target, seen_obstacles);
       MappingInput in;
       in.velocity_command_W = out.v_command_W;
@@ -139,9 +150,8 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
     if (k < steps) drone.step(config.physics_dt_s);
   }
 
-  const DynamicsState& final_state = drone.state();
-  result.final_error_m =
-      std::abs((final_state.position_W - config.target.position_W).head<2>().norm() - r_s);
+  result.final_error_m = final_band_error;
+  result.tracking_rms_m = tracking_count > 0 ? std::sqrt(tracking_sq_sum / tracking_count) : 0.0;
   result.reached = result.final_error_m <= config.settle_band_m;
   result.settling_time_s = result.reached ? (ever_outside ? last_outside_band_s : 0.0) : -1.0;
   result.overshoot_m = std::max(0.0, r_s - result.closest_approach_m);
@@ -155,8 +165,8 @@ FieldConfig recommendedFieldConfig(MappingKind mapping) {
   if (mapping == MappingKind::Paper) {
     // Tilt proportional to the field velocity has no velocity loop: the lambda2 (relative velocity)
     // term is the damping, as in the paper.
-    field.lambda1_per_s = 1.0;
-    field.lambda2 = 1.0;
+    field.lambda1_per_s = 2.0;
+    field.lambda2 = 2.0;
     field.approach_accel_mps2 = 0.0;
   }
   return field;

@@ -93,6 +93,20 @@ TEST(ClosedLoop, MirroredExperimentPassesOnTheLeftOfItsOwnWay) {
   EXPECT_LT(min_y, -0.5);
 }
 
+TEST(ClosedLoop, ModelFollowsAMovingTargetWithoutSteadyError) {
+  // The target's velocity feed-forward (eq. 3) and the drag feed-forward of the model mapping leave
+  // no steady tracking error for a target walking at 1 m/s, whatever its direction.
+  for (const Eigen::Vector3d& v : {Eigen::Vector3d(1.0, 0.0, 0.0), Eigen::Vector3d(0.0, 1.0, 0.0),
+                                   Eigen::Vector3d(-0.6, 0.8, 0.0)}) {
+    ClosedLoopConfig c = experiment1(MappingKind::Model);
+    c.target.velocity_W = v;
+    const ClosedLoopResult r = runClosedLoop(c);
+    EXPECT_LT(r.tracking_rms_m, 0.02) << v.transpose();
+    EXPECT_LT(r.tracking_max_m, 0.05) << v.transpose();
+    EXPECT_GT(r.closest_approach_m, 0.9) << v.transpose();
+  }
+}
+
 TEST(ClosedLoop, SampleCylinderAndConfigChecks) {
   CylinderObstacle pole;
   pole.center_W = Eigen::Vector3d(1.0, 1.0, 0.0);

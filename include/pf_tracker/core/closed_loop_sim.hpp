@@ -41,7 +41,8 @@ struct ClosedLoopConfig {
   double hull_radius_m = 0.3;       ///< AR.Drone 2.0 with indoor hull, centre to hull edge [m]
   double settle_band_m = 0.05;      ///< settling band around the standoff distance [m]
   DynamicsState initial;            ///< drone start (hovering at the tracking altitude)
-  TargetState target;               ///< static target (velocity ignored)
+  /// Target at t = 0; it moves with its constant velocity_W (zero: static, as in experiments 1-2).
+  TargetState target;
   std::vector<CylinderObstacle> obstacles;
   /// Throws std::invalid_argument naming the field.
   void validate() const;
@@ -73,6 +74,10 @@ struct ClosedLoopResult {
   bool entered_safety_margin = false;  ///< clearance ever < field.safety_margin_m
   bool reached = false;                ///< settled by the end of the run
   double final_error_m = 0.0;          ///< | distance to target - standoff | at the end [m]
+  /// RMS and max of | distance to target - standoff | over the second half of the run [m]
+  /// (the steady tracking error for a moving target).
+  double tracking_rms_m = 0.0;
+  double tracking_max_m = 0.0;
 };
 
 /// Runs the loop. Throws std::invalid_argument (config) or propagates a core exception.

@@ -50,8 +50,10 @@ struct MappingConfig {
   DroneLimits limits;
 
   // ---- paper ----
-  /// Tilt fraction per m/s of body-frame desired velocity [s/m] (paper: the velocity is sent as is).
-  double paper_tilt_per_mps = 0.5;
+  /// Tilt fraction per m/s of body-frame desired velocity [s/m]. The paper sent its velocity scaled
+  /// into tilt; 0.27 ~ 1 / (c2 * euler_angle_max) makes full tilt correspond to the drone's terminal
+  /// speed (3.7 m/s at 12 deg), so a constant velocity is held without steady error.
+  double paper_tilt_per_mps = 0.27;
   /// Climb fraction per m/s of desired vertical velocity [s/m] (1/control_vz_max is exact).
   double paper_climb_per_mps = 1.0 / 0.7;
 
