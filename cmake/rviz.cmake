@@ -14,7 +14,10 @@ install(TARGETS pf_tracker_rviz
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
-# Offscreen GUI tests (Xvfb + rviz + xdotool), see test/render/.
 if(CATKIN_ENABLE_TESTING)
+  # Offscreen GUI tests (Xvfb + rviz + xdotool), see test/render/.
   add_rostest(test/integration/render_panel.test)
+  find_package(roslaunch REQUIRED)
+  roslaunch_add_file_check(launch/rviz.launch)
+  roslaunch_add_file_check(launch/visualization.launch)
 endif()

@@ -1,6 +1,6 @@
-// Runs the VisualizationNodelet as a plain node. Debian's nodelet packages ship neither the `nodelet`
-// executable nor a rospack-visible "nodelet" package, so pluginlib cannot look the class up here; the
-// loader gets a factory that makes the class directly (the same class the nodelet library exports).
+// Runs the VisualizationNodelet as a plain node, in its own process (rviz-bound work stays out of the
+// control manager). The loader gets a factory that makes the class directly, no pluginlib lookup; the
+// same class the nodelet library exports for managers.
 #include "pf_tracker/ros/visualization_nodelet.hpp"
 
 #include <boost/function.hpp>

@@ -1,7 +1,7 @@
 // VisualizationNodelet: subscribes to every drone's controller state, odometry and obstacles and to the
 // mocap body array, and publishes the rviz scene as one MarkerArray (~markers) at a fixed, slow rate.
 // Display only: nothing here is on the control path. Declared in a header so visualization_node can
-// instantiate it directly (Debian's nodelet has no rospack-visible package for pluginlib to search).
+// instantiate it directly, without a pluginlib lookup.
 #pragma once
 
 #include "pf_tracker/core/viz_geometry.hpp"
