@@ -9,6 +9,11 @@
 #include <deque>
 #include <limits>
 #include <stdexcept>
+#include <thread>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 namespace pf_tracker {
 namespace {
@@ -54,6 +59,35 @@ struct Envelope {
   }
 };
 
+// Allocates n entries filled with value, asking Linux for transparent huge pages first: the field is
+// tens of MB read at random, and 2 MB pages remove most TLB misses of a query.
+void hugeAssign(std::vector<int32_t>& v, std::size_t n, int32_t value) {
+  v.clear();
+  v.shrink_to_fit();
+  v.reserve(n);
+#ifdef __linux__
+  constexpr std::uintptr_t kHuge = 2u << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
+  const std::uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t hi = (begin + n * sizeof(int32_t)) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#endif
+  v.assign(n, value);
+}
+
+// Runs body(begin, end) over [0, n) split across up to two threads (the build is memory-bound).
+template <typename F>
+void parallelFor(int n, F&& body) {
+  const int threads = std::min(2, std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
+  if (threads == 1 || n < 8) {
+    body(0, n);
+    return;
+  }
+  std::thread helper([&] { body(n / 2, n); });
+  body(0, n / 2);
+  helper.join();
+}
+
 int32_t find(std::vector<int32_t>& parent, int32_t a) {
   while (parent[a] != a) {
     parent[a] = parent[parent[a]];
@@ -74,7 +108,7 @@ void DistanceField::build(const Eigen::Vector3d& origin_M, double resolution_m, 
   origin_M_ = origin_M;
   resolution_m_ = resolution_m;
   size_ = size;
-  site_.assign(static_cast<std::size_t>(cells), kNone);
+  hugeAssign(site_, static_cast<std::size_t>(cells), kNone);
   extra_label_.clear();
   occupied_cells_.clear();
   for (const auto& c : occupied) {
@@ -125,9 +159,11 @@ void DistanceField::labelComponents(std::vector<int32_t>& parent) {
 
 void DistanceField::transform() {
   const int nx = size_.x(), ny = size_.y(), nz = size_.z();
-  std::vector<int32_t> d2(site_.size(), kInf);
+  std::vector<int32_t> d2;
+  hugeAssign(d2, site_.size(), kInf);
   // Pass 1 (x): nearest occupied cell on each x line, two sweeps.
-  for (int z = 0; z < nz; ++z) {
+  parallelFor(nz, [&](int z_begin, int z_end) {
+  for (int z = z_begin; z < z_end; ++z) {
     for (int y = 0; y < ny; ++y) {
       const int32_t row = nx * (y + ny * z);
       int last = -1;
@@ -151,10 +187,12 @@ void DistanceField::transform() {
       }
     }
   }
+  });
   // Passes 2 (y) and 3 (z): lower envelopes along each line.
-  auto pass = [&](int n, int32_t stride, auto&& for_each_line) {
+  auto pass = [&](int n, int32_t stride, int outer, auto&& for_each_line) {
+    parallelFor(outer, [&](int begin, int end) {
     Envelope env(n);
-    for_each_line([&](int32_t start) {
+    for_each_line(begin, end, [&](int32_t start) {
       for (int q = 0; q < n; ++q) {
         env.f[q] = d2[start + q * stride];
         env.site[q] = site_[start + q * stride];
@@ -165,13 +203,14 @@ void DistanceField::transform() {
         site_[start + q * stride] = env.out_site[q];
       }
     });
+    });
   };
-  pass(ny, nx, [&](auto&& line) {
-    for (int z = 0; z < nz; ++z)
+  pass(ny, nx, nz, [&](int begin, int end, auto&& line) {
+    for (int z = begin; z < end; ++z)
       for (int x = 0; x < nx; ++x) line(x + nx * ny * z);
   });
-  pass(nz, nx * ny, [&](auto&& line) {
-    for (int y = 0; y < ny; ++y)
+  pass(nz, nx * ny, ny, [&](int begin, int end, auto&& line) {
+    for (int y = begin; y < end; ++y)
       for (int x = 0; x < nx; ++x) line(x + nx * y);
   });
 }
@@ -215,7 +254,8 @@ void DistanceField::buildFromOctree(const octomap::OcTree& tree, double padding_
 }
 
 Eigen::Vector3i DistanceField::coordsAt(const Eigen::Vector3d& p_M) const {
-  const Eigen::Vector3d f = (p_M - origin_M_) / resolution_m_;
+  // Clamped before the conversion so that far-away points cannot overflow int.
+  const Eigen::Vector3d f = ((p_M - origin_M_) / resolution_m_).cwiseMax(-1e9).cwiseMin(1e9);
   return Eigen::Vector3i(static_cast<int>(std::floor(f.x())), static_cast<int>(std::floor(f.y())),
                          static_cast<int>(std::floor(f.z())));
 }
@@ -246,12 +286,19 @@ int32_t DistanceField::siteAt(const Eigen::Vector3d& p_M) const {
   return c == kNone ? kNone : site_[c];
 }
 
+int32_t DistanceField::siteAtClamped(const Eigen::Vector3d& p_M) const {
+  if (site_.empty() || !p_M.allFinite()) return kNone;
+  const Eigen::Vector3i c = coordsAt(p_M).cwiseMax(Eigen::Vector3i::Zero()).cwiseMin(size_ - Eigen::Vector3i::Ones());
+  return site_[index(c)];
+}
+
 int32_t DistanceField::nearestOccupied(const Eigen::Vector3d& p_M, double* dist_m) const {
   if (site_.empty() || !p_M.allFinite()) return kNone;
-  const Eigen::Vector3d f = (p_M - origin_M_) / resolution_m_ - Eigen::Vector3d::Constant(0.5);
+  const Eigen::Vector3d f = ((p_M - origin_M_) / resolution_m_ - Eigen::Vector3d::Constant(0.5))
+                                .cwiseMax(-2.0)
+                                .cwiseMin(size_.cast<double>() + Eigen::Vector3d::Constant(1.0));
   const Eigen::Vector3i c0(static_cast<int>(std::floor(f.x())), static_cast<int>(std::floor(f.y())),
                            static_cast<int>(std::floor(f.z())));
-  if (!inside(coordsAt(p_M))) return kNone;
   int32_t best = kNone, last = kNone;
   double best_d2 = std::numeric_limits<double>::infinity();
   for (int k = 0; k < 8; ++k) {

@@ -157,6 +157,7 @@ void PrimitiveObstacle::validate() const {
 
 void MapQueryConfig::validate() const {
   requirePositive("query.max_range_m", max_range_m);
+  requireInRange("query.field_padding_m", field_padding_m, 0.0, 100.0);
   requireInRange("query.separation_angle_deg", separation_angle_deg, 0.0, 180.0);
   requireInRange("query.max_obstacles", max_obstacles, 1, 1000);
 }
@@ -210,6 +211,7 @@ MapConfig parseMapConfig(const std::string& yaml_text, const std::string& base_d
   }
   if (const YAML::Node q = root["query"]) {
     if (q["max_range_m"]) cfg.query.max_range_m = map_yaml::number(q["max_range_m"], "query.max_range_m");
+    if (q["field_padding_m"]) cfg.query.field_padding_m = map_yaml::number(q["field_padding_m"], "query.field_padding_m");
     if (q["separation_angle_deg"]) {
       cfg.query.separation_angle_deg = map_yaml::number(q["separation_angle_deg"], "query.separation_angle_deg");
     }

@@ -196,7 +196,7 @@ void ObstacleMap::addOctree(std::shared_ptr<octomap::OcTree> tree, const std::st
   layer.T_W_M = T_W_M;
   layer.T_M_W = T_W_M.inverse();
   layer.tree = std::move(tree);
-  layer.field.buildFromOctree(*layer.tree, config_.max_range_m);
+  layer.field.buildFromOctree(*layer.tree, config_.field_padding_m);
   if (Layer* old = findLayer(name)) {
     *old = std::move(layer);
   } else {
@@ -354,7 +354,6 @@ void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D,
   const Eigen::Vector3d p = layer.T_M_W * T_W_D.translation();  // map frame
   double d0 = 0.0;
   const int32_t s0 = f.nearestOccupied(p, &d0);
-  // Outside the grid every voxel is farther than max_range_m (the grid is padded by it).
   if (s0 == DistanceField::kNone || d0 > range_m) return;
 
   struct Candidate {
@@ -376,24 +375,17 @@ void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D,
   // repeated nearest-site look-ups at the midpoint between the drone and the hit.
   const double res = f.resolution();
   const Eigen::Vector3d n0 = cands.front().normal;
-  Eigen::Vector3d dirs[7] = {n0,
-                             Eigen::Vector3d::UnitX(),
-                             -Eigen::Vector3d::UnitX(),
-                             Eigen::Vector3d::UnitY(),
-                             -Eigen::Vector3d::UnitY(),
-                             Eigen::Vector3d::UnitZ(),
-                             -Eigen::Vector3d::UnitZ()};
-  constexpr int kTraceSteps = 8;
-  constexpr int kSlideSteps = 6;
-  const double cos_toward_nearest = std::cos(30.0 * M_PI / 180.0);
+  // Directions: away from the nearest obstacle, and the four tangents to it (a wall's neighbours: the
+  // floor, the ceiling, the facing wall, a corner).
+  const Eigen::Vector3d t1 = n0.unitOrthogonal(), t2 = n0.cross(t1);
+  const Eigen::Vector3d dirs[5] = {n0, t1, -t1, t2, -t2};
+  constexpr int kTraceSteps = 6;
+  constexpr int kSlideSteps = 5;
   for (const auto& u : dirs) {
-    if (u.dot(-n0) > cos_toward_nearest) continue;  // would find the nearest obstacle again
     double t = std::max(d0, res);
     int32_t s = DistanceField::kNone;
     for (int step = 0; step < kTraceSteps; ++step) {
-      const int32_t c = f.cellAt(p + t * u);
-      if (c == DistanceField::kNone) break;
-      const int32_t sc = f.siteOf(c);
+      const int32_t sc = f.siteAtClamped(p + t * u);
       if (sc == DistanceField::kNone) break;
       s = sc;
       const double dc = (p + t * u - f.cellCenter(sc)).norm();
@@ -402,7 +394,7 @@ void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D,
     }
     if (s == DistanceField::kNone || s == s0) continue;
     for (int k = 0; k < kSlideSteps; ++k) {
-      const int32_t s2 = f.siteAt(0.5 * (p + f.cellCenter(s)));
+      const int32_t s2 = f.siteAtClamped(0.5 * (p + f.cellCenter(s)));
       if (s2 == DistanceField::kNone || s2 == s) break;
       s = s2;
     }

@@ -62,9 +62,12 @@ class DistanceField {
   int32_t siteOf(int32_t cell) const { return site_[static_cast<std::size_t>(cell)]; }
   /// Nearest occupied cell of the cell containing p_M (kNone outside the grid or no obstacle).
   int32_t siteAt(const Eigen::Vector3d& p_M) const;
+  /// Same, with p_M clamped into the grid first (kNone only when there is no obstacle).
+  int32_t siteAtClamped(const Eigen::Vector3d& p_M) const;
   /// The occupied cell whose cube is nearest to p_M: the best of the sites of the 8 cells whose
   /// centres surround p_M, by exact point-to-cube distance. Within 0.37 voxel of the true nearest
-  /// cube (exact in practice). kNone outside the grid. dist_m receives the point-to-cube distance.
+  /// cube (exact in practice). Outside the grid the 8 cells are clamped to its border (the distance is
+  /// then an upper bound). kNone without obstacles. dist_m receives the point-to-cube distance.
   int32_t nearestOccupied(const Eigen::Vector3d& p_M, double* dist_m) const;
 
   bool isOccupied(int32_t cell) const { return cell >= 0 && site_[static_cast<std::size_t>(cell)] == cell; }

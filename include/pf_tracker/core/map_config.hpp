@@ -49,9 +49,13 @@ struct PrimitiveObstacle {
 
 /// How the nearest distinct obstacles are found; see doc/readme/map.md.
 struct MapQueryConfig {
-  /// The distance field covers each map's bounding box plus this margin; octomap obstacles are
-  /// seen up to this centre distance from the drone (influence radius + hull radius) [m].
+  /// Octomap obstacles are seen up to this distance from the hull centre (the query also stops at
+  /// influence radius + hull radius); incremental updates propagate this far [m].
   double max_range_m = 2.0;
+  /// The distance field covers each map's occupied bounding box plus this margin [m]. Inside it the
+  /// nearest voxel is exact; a drone farther outside gets the nearest voxel of the closest boundary cells
+  /// (a true voxel, so the clearance can only be over-estimated, by at most the distance beyond the margin).
+  double field_padding_m = 1.0;
   /// Two octomap contacts of one connected component whose normals differ by less than this are one
   /// obstacle (one wall is one obstacle; a wall and the floor, or two facing walls, are two) [deg].
   double separation_angle_deg = 50.0;

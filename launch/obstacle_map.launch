@@ -1,0 +1,23 @@
+<launch>
+  <!-- Obstacle map for a fleet: publishes /<drone>/obstacles each time /<drone>/odom arrives.
+       roslaunch pf_tracker obstacle_map.launch drones:="[drone1, drone2]"
+       Pass manager:=<name> to load into an existing nodelet manager (zero-copy with the controllers). -->
+  <arg name="config_file" default="$(find pf_tracker)/config/map_paper_lab.yaml"/>
+  <arg name="drones" default="[drone1]"/>
+  <arg name="hull_radius_m" default="0.3"/>
+  <arg name="influence_radius_m" default="1.5"/>
+  <arg name="world_frame" default="world"/>
+  <arg name="bodies_topic" default="bodies"/>
+  <arg name="manager" default="obstacle_map_manager"/>
+  <arg name="start_manager" default="true"/>
+
+  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
+  <node pkg="nodelet" type="nodelet" name="obstacle_map" args="load pf_tracker/ObstacleMapNodelet $(arg manager)" output="screen">
+    <param name="config_file" value="$(arg config_file)"/>
+    <rosparam param="drones" subst_value="true">$(arg drones)</rosparam>
+    <param name="hull_radius_m" value="$(arg hull_radius_m)"/>
+    <param name="influence_radius_m" value="$(arg influence_radius_m)"/>
+    <param name="world_frame" value="$(arg world_frame)"/>
+    <param name="bodies_topic" value="$(arg bodies_topic)"/>
+  </node>
+</launch>

@@ -1,0 +1,196 @@
+// ObstacleMapNodelet: the obstacle map (pf_tracker::ObstacleMap) for a fleet of drones.
+// Event-driven on the control path: each time /<drone>/odom arrives, that drone's nearest obstacles are
+// queried at the odom pose and published on /<drone>/obstacles with the odom's stamp (no timer, no
+// extra latency). Moving bodies come from the mocap body array; services add/move/remove obstacles and
+// load another octomap at run time; the map is published (latched) for rviz.
+#include "pf_tracker/AddObstacle.h"
+#include "pf_tracker/BodyArray.h"
+#include "pf_tracker/LoadMap.h"
+#include "pf_tracker/MoveObstacle.h"
+#include "pf_tracker/ObstacleArray.h"
+#include "pf_tracker/RemoveObstacle.h"
+#include "pf_tracker/core/validation.hpp"
+#include "pf_tracker/ros/obstacle_map_conversions.hpp"
+
+#include <nav_msgs/Odometry.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+
+#include <mutex>
+#include <stdexcept>
+
+namespace pf_tracker {
+
+class ObstacleMapNodelet : public nodelet::Nodelet {
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    std::string config_file, bodies_topic;
+    pnh.param<std::string>("config_file", config_file, "");
+    pnh.param<std::string>("world_frame", world_frame_, "world");
+    pnh.param<std::string>("bodies_topic", bodies_topic, "bodies");
+    pnh.param("hull_radius_m", hull_radius_m_, 0.3);
+    pnh.param("influence_radius_m", influence_radius_m_, 1.5);
+    pnh.param("drone_body_radius_m", drone_body_radius_m_, 0.3);
+    pnh.param("avoid_targets", avoid_targets_, false);
+    requirePositive("~hull_radius_m", hull_radius_m_);
+    requirePositive("~influence_radius_m", influence_radius_m_);
+    requirePositive("~drone_body_radius_m", drone_body_radius_m_);
+    std::vector<std::string> drones;
+    if (!pnh.getParam("drones", drones) || drones.empty()) {
+      throw std::invalid_argument("ObstacleMapNodelet: ~drones must be a non-empty list of drone names");
+    }
+    // A missing or unreadable file throws here (naming the file): the nodelet does not start on an empty map.
+    map_ = config_file.empty() ? ObstacleMap() : ObstacleMap::fromConfig(loadMapConfig(config_file));
+    if (config_file.empty()) NODELET_WARN("~config_file not set: starting with an empty map");
+
+    for (const auto& d : drones) {
+      Drone drone{d, nh.advertise<ObstacleArray>(ros::names::append(d, "obstacles"), 5), {}};
+      drones_.push_back(drone);
+    }
+    for (std::size_t i = 0; i < drones_.size(); ++i) {
+      drones_[i].odom_sub = nh.subscribe<nav_msgs::Odometry>(
+          ros::names::append(drones_[i].name, "odom"), 5,
+          boost::function<void(const nav_msgs::OdometryConstPtr&)>(
+              [this, i](const nav_msgs::OdometryConstPtr& m) { onOdom(drones_[i], *m); }),
+          ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+    }
+    bodies_sub_ = nh.subscribe(bodies_topic, 5, &ObstacleMapNodelet::onBodies, this);
+    markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("map_markers", 1, true);
+    services_ = {pnh.advertiseService("add_obstacle", &ObstacleMapNodelet::onAdd, this),
+                 pnh.advertiseService("move_obstacle", &ObstacleMapNodelet::onMove, this),
+                 pnh.advertiseService("remove_obstacle", &ObstacleMapNodelet::onRemove, this),
+                 pnh.advertiseService("load_map", &ObstacleMapNodelet::onLoad, this)};
+    publishMarkers();
+    NODELET_INFO("obstacle map: %zu octomap layer(s), %zu primitive(s), %zu drone(s)", map_.layers().size(),
+                 map_.primitives().size(), drones_.size());
+  }
+
+  struct Drone {
+    std::string name;
+    ros::Publisher pub;
+    ros::Subscriber odom_sub;
+  };
+
+  void onOdom(const Drone& drone, const nav_msgs::Odometry& odom) {
+    ObstacleArray out;
+    try {
+      const Eigen::Isometry3d T_W_D = toIsometry(odom.pose.pose, drone.name + "/odom pose");
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (const auto& o : map_.query(T_W_D, Shape::sphere(hull_radius_m_), influence_radius_m_, drone.name)) {
+        out.obstacles.push_back(toMsg(o));
+      }
+    } catch (const std::invalid_argument& e) {
+      ++rejected_odom_;  // nothing is published: the controller must not act on an invalid pose
+      NODELET_WARN_THROTTLE(1.0, "odom rejected (%zu so far): %s", rejected_odom_, e.what());
+      return;
+    }
+    if (!odom.header.frame_id.empty() && odom.header.frame_id != world_frame_) {
+      NODELET_WARN_THROTTLE(5.0, "%s/odom is in frame '%s', expected '%s'", drone.name.c_str(),
+                            odom.header.frame_id.c_str(), world_frame_.c_str());
+    }
+    out.header.stamp = odom.header.stamp;
+    out.header.frame_id = world_frame_;
+    out.drone = drone.name;
+    out.influence_radius_m = influence_radius_m_;
+    drone.pub.publish(out);
+  }
+
+  void onBodies(const BodyArray& msg) {
+    std::vector<MovingBody> bodies;
+    for (const auto& b : msg.bodies) {
+      if (b.role == BodyState::ROLE_TARGET && !avoid_targets_) continue;
+      try {
+        bodies.push_back(toMovingBody(b, drone_body_radius_m_));
+      } catch (const std::invalid_argument& e) {
+        NODELET_WARN_THROTTLE(1.0, "mocap body ignored: %s", e.what());
+      }
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    map_.setBodies(bodies);
+  }
+
+  bool onAdd(AddObstacle::Request& req, AddObstacle::Response& res) {
+    return change(res, [&] {
+      PrimitiveObstacle p;
+      p.id = req.id;
+      p.shape = Shape::fromName(req.shape, req.dimensions, "shape");
+      p.T_W_O = toIsometry(req.pose, "pose");
+      p.velocity_W = Eigen::Vector3d(req.velocity.x, req.velocity.y, req.velocity.z);
+      map_.addPrimitive(p);
+      return "added " + p.id;
+    });
+  }
+
+  bool onMove(MoveObstacle::Request& req, MoveObstacle::Response& res) {
+    return change(res, [&] {
+      map_.movePrimitive(req.id, toIsometry(req.pose, "pose"),
+                         Eigen::Vector3d(req.velocity.x, req.velocity.y, req.velocity.z));
+      return "moved " + req.id;
+    });
+  }
+
+  bool onRemove(RemoveObstacle::Request& req, RemoveObstacle::Response& res) {
+    return change(res, [&] {
+      const std::string prefix = "octomap:";
+      const bool removed = req.id.rfind(prefix, 0) == 0 ? map_.removeLayer(req.id.substr(prefix.size()))
+                                                         : map_.removePrimitive(req.id);
+      if (!removed) throw std::out_of_range("no obstacle or layer with id '" + req.id + "'");
+      return "removed " + req.id;
+    });
+  }
+
+  bool onLoad(LoadMap::Request& req, LoadMap::Response& res) {
+    return change(res, [&] {
+      std::string name = req.name;
+      if (name.empty()) {
+        const std::string base = req.file.substr(req.file.find_last_of('/') + 1);
+        name = base.substr(0, base.find_last_of('.'));
+      }
+      map_.loadOctomap(req.file, name, toIsometry(req.pose, "pose"));
+      return "loaded " + req.file + " as layer '" + name + "'";
+    });
+  }
+
+  // Applies one change under the lock; a failure is answered (success=false, message naming the
+  // cause) instead of thrown, so that one bad request cannot take down the manager.
+  template <typename Response, typename F>
+  bool change(Response& res, F&& f) {
+    try {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        res.message = f();
+      }
+      res.success = true;
+      publishMarkers();
+      NODELET_INFO("%s", res.message.c_str());
+    } catch (const std::exception& e) {
+      res.success = false;
+      res.message = e.what();
+      NODELET_WARN("obstacle map change refused: %s", e.what());
+    }
+    return true;
+  }
+
+  void publishMarkers() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    markers_pub_.publish(mapMarkers(map_, world_frame_, ros::Time::now()));
+  }
+
+  std::mutex mutex_;
+  ObstacleMap map_;
+  std::vector<Drone> drones_;
+  std::string world_frame_;
+  double hull_radius_m_ = 0.3, influence_radius_m_ = 1.5, drone_body_radius_m_ = 0.3;
+  bool avoid_targets_ = false;
+  std::size_t rejected_odom_ = 0;
+  ros::Subscriber bodies_sub_;
+  ros::Publisher markers_pub_;
+  std::vector<ros::ServiceServer> services_;
+};
+
+}  // namespace pf_tracker
+
+PLUGINLIB_EXPORT_CLASS(pf_tracker::ObstacleMapNodelet, nodelet::Nodelet)
