@@ -22,7 +22,7 @@ namespace pf_tracker {
 struct BodyFilterConfig {
   double position_noise_m = 1e-3;            ///< measurement noise std per axis [m]
   double yaw_noise_rad = 2e-3;               ///< yaw measurement noise std [rad]
-  double jerk_psd = 3.0;                     ///< white-noise jerk spectral density, position [m^2/s^5]
+  double jerk_psd = 2.0;                     ///< white-noise jerk spectral density, position [m^2/s^5]
   double yaw_jerk_psd = 30.0;                ///< same for yaw [rad^2/s^5]
   double init_velocity_std_mps = 2.0;        ///< prior velocity std at (re)initialisation [m/s]
   double init_acceleration_std_mps2 = 5.0;   ///< prior acceleration std at (re)initialisation [m/s^2]

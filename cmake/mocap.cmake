@@ -1,0 +1,30 @@
+# Motion-capture component: MocapNodelet (pf_tracker::MocapNodelet, nodelet_plugins.xml), the simulated
+# world (mocap_sim, target_sim), benchmark and rostests. The filter, body configuration and trajectories
+# (src/core/body_*.cpp, src/core/trajectory*.cpp) are part of pf_tracker_core.
+
+add_library(pf_tracker_mocap_nodelets src/nodelets/mocap_nodelet.cpp)
+target_include_directories(pf_tracker_mocap_nodelets PRIVATE ${PF_ROS_INCLUDES})
+target_link_libraries(pf_tracker_mocap_nodelets pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
+add_dependencies(pf_tracker_mocap_nodelets ${PF_ROS_DEPS})
+install(TARGETS pf_tracker_mocap_nodelets
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+foreach(tool mocap_sim target_sim bench_mocap)
+  add_executable(${tool} src/tools/${tool}.cpp)
+  target_include_directories(${tool} PRIVATE ${PF_ROS_INCLUDES})
+  target_link_libraries(${tool} pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
+  add_dependencies(${tool} ${PF_ROS_DEPS})
+endforeach()
+install(TARGETS mocap_sim target_sim RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  # Test node for the rostests (gtest inside a ROS node).
+  add_rostest_gtest(mocap_sim_pipeline test/integration/mocap_sim_pipeline.test
+    test/integration/mocap_pipeline_check.cpp)
+  if(TARGET mocap_sim_pipeline)
+    target_include_directories(mocap_sim_pipeline PRIVATE ${PF_ROS_INCLUDES})
+    target_link_libraries(mocap_sim_pipeline pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
+    add_dependencies(mocap_sim_pipeline ${PF_ROS_DEPS} pf_tracker_mocap_nodelets mocap_sim target_sim)
+  endif()
+endif()
