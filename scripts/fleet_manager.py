@@ -6,7 +6,9 @@ fleet-wide mode service.
   /fleet/drones (list of {name, target, mapping}) for tools such as the metrics node and rviz.
 - ~spawn (default true): generates the drone.launch includes (one per drone, in its namespace) and
   runs them with roslaunch's API against the same master; they are shut down with this node.
-  ~sim and ~manager are passed to every drone.launch.
+  ~map (obstacle map config file; "" = none): the obstacle map is started for exactly these drones.
+  ~sim and ~manager are passed to every drone.launch; ~mapping ("paper"/"model") overrides every
+  drone's command mapping; ~require_obstacles (false when no map runs) goes to every controller.
 - /fleet/set_mode (pf_tracker/SetMode): forwards the request to every /<drone>/controller/set_mode,
   in fleet order; success only if every drone accepted; the message lists each drone's answer.
 """
@@ -57,6 +59,15 @@ def main():
     except fleet_launch.FleetError as e:
         rospy.logfatal("fleet: %s", e)
         sys.exit(1)
+    override = rospy.get_param("~mapping", "")
+    if override not in ("", "paper", "model"):
+        rospy.logfatal("fleet: ~mapping must be '', 'paper' or 'model', got '%s'", override)
+        sys.exit(1)
+    for d in drones:
+        if override:
+            d["mapping"] = override
+        if rospy.has_param("~require_obstacles"):
+            d["controller"].setdefault("require_obstacles", bool(rospy.get_param("~require_obstacles")))
     rospy.set_param("/fleet/drones", [{"name": d["name"], "target": d["target"], "mapping": d["mapping"]}
                                       for d in drones])
     fleet = Fleet(drones, rospy.get_param("~call_timeout_s", 2.0))
@@ -66,7 +77,8 @@ def main():
     if rospy.get_param("~spawn", True):
         import roslaunch
         xml = fleet_launch.generate(drones, sim=rospy.get_param("~sim", True),
-                                    manager=rospy.get_param("~manager", ""))
+                                    manager=rospy.get_param("~manager", ""),
+                                    map_config=rospy.get_param("~map", ""))
         fd, path = tempfile.mkstemp(prefix="pf_fleet_", suffix=".launch")
         with os.fdopen(fd, "w") as f:
             f.write(xml)

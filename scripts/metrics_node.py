@@ -5,17 +5,19 @@ Sequence: wait for every drone's controller, TAKEOFF, wait for HOVER, TRACK, rec
 LAND; then compute the metrics of every drone, write <output_dir>/<name>.json and <name>.png and,
 as a rostest (~test:=true), assert the scenario's safety checks and that the goal was reached.
 
-Parameters (usually the `experiment` key of a scenario YAML, loaded into this node's namespace):
-  ~name            experiment name (file names)                     e.g. exp1_static
-  ~kind            static | obstacle | tracking
-  ~duration_s      recording time after TRACK [s]
-  ~standoff_m      standoff radius r_s [m] (1.0)
-  ~settle_band_m   settling band around r_s [m] (0.05)
-  ~skip_s          tracking metrics ignore the first skip_s after TRACK (the approach) [s]
-  ~drones          list of {drone, target, mapping, obstacle (optional body name), obstacle_radius_m,
-                   hull_radius_m}
-  ~checks          {min_target_distance_m, min_obstacle_distance_m, reached, max_tracking_rms_m,
-                   geofence: {min: [x,y,z], max: [x,y,z]}} -- asserted when ~test is true
+Parameters: the whole scenario YAML loaded into this node's namespace, i.e.
+  ~drones          the fleet list (name, target, mapping used here)
+  ~experiment/name          experiment name (file names), e.g. exp1_static
+  ~experiment/kind          static | obstacle | tracking (informational)
+  ~experiment/duration_s    recording time after TRACK [s]
+  ~experiment/standoff_m    standoff radius r_s [m] (1.0)
+  ~experiment/settle_band_m settling band around r_s [m] (0.05)
+  ~experiment/reached_band_m  final |d - r_s| that counts as goal reached [m] (0.1)
+  ~experiment/skip_s        tracking metrics ignore the first skip_s after TRACK (the approach) [s]
+  ~experiment/obstacles     {drone name: obstacle body name} for obstacle distances
+  ~experiment/obstacle_radius_m  radius of those obstacle bodies [m]
+  ~experiment/checks        {min_target_distance_m, min_obstacle_distance_m, reached, max_tracking_rms_m,
+                            geofence: {min: [x,y,z], max: [x,y,z]}} -- asserted when ~test is true
   ~output_dir      where JSON and PNG go ($ROS_HOME/pf_tracker_report by default)
   ~test            run as a rostest (default false)
 
@@ -184,22 +186,29 @@ def plot(path, cfg, recorders):
 
 class Experiment:
     def __init__(self):
+        e = rospy.get_param("~experiment")
         self.cfg = {
-            "name": rospy.get_param("~name", "experiment"),
-            "kind": rospy.get_param("~kind", "static"),
-            "duration_s": float(rospy.get_param("~duration_s", 15.0)),
-            "standoff_m": float(rospy.get_param("~standoff_m", 1.0)),
-            "settle_band_m": float(rospy.get_param("~settle_band_m", 0.05)),
-            "reached_band_m": float(rospy.get_param("~reached_band_m", 0.1)),
-            "skip_s": float(rospy.get_param("~skip_s", 0.0)),
-            "startup_timeout_s": float(rospy.get_param("~startup_timeout_s", 60.0)),
+            "name": e.get("name", "experiment"),
+            "kind": e.get("kind", "static"),
+            "duration_s": float(e.get("duration_s", 15.0)),
+            "standoff_m": float(e.get("standoff_m", 1.0)),
+            "settle_band_m": float(e.get("settle_band_m", 0.05)),
+            "reached_band_m": float(e.get("reached_band_m", 0.1)),
+            "skip_s": float(e.get("skip_s", 0.0)),
+            "startup_timeout_s": float(e.get("startup_timeout_s", 60.0)),
         }
-        self.checks = rospy.get_param("~checks", {})
-        self.specs = rospy.get_param("~drones")
-        for i, s in enumerate(self.specs):
-            for key in ("drone", "target"):
-                if key not in s:
+        self.checks = e.get("checks", {})
+        obstacles = e.get("obstacles", {})
+        self.specs = []
+        for i, d in enumerate(rospy.get_param("~drones")):
+            for key in ("name", "target"):
+                if key not in d:
                     raise ValueError("~drones[%d].%s missing" % (i, key))
+            spec = {"drone": d["name"], "target": d["target"], "mapping": d.get("mapping", "model")}
+            if d["name"] in obstacles:
+                spec["obstacle"] = obstacles[d["name"]]
+                spec["obstacle_radius_m"] = float(e.get("obstacle_radius_m", 0.0))
+            self.specs.append(spec)
         out = rospy.get_param("~output_dir", "")
         self.output_dir = out or os.path.join(os.environ.get("ROS_HOME", os.path.expanduser("~/.ros")),
                                               "pf_tracker_report")
@@ -307,7 +316,7 @@ def main():
     rospy.init_node("metrics")
     if rospy.get_param("~test", False):
         import rostest
-        rostest.rosrun("pf_tracker", rospy.get_param("~name", "experiment"), ExperimentTest, sys.argv)
+        rostest.rosrun("pf_tracker", rospy.get_param("~experiment/name", "experiment"), ExperimentTest, sys.argv)
     else:
         result = Experiment().run()
         if "error" in result:

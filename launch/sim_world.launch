@@ -1,0 +1,33 @@
+<!-- The simulated world, replacing only what is outside the pipeline: emulated AR.Drones speaking the
+     real protocol on 127.0.0.N, targets moving along their trajectories, and a simulated motion-capture
+     system observing every body's ground truth (/sim/<name>/truth) and publishing it as tf.
+     Everything is read from ONE fleet/scenario YAML: `drones` (the emulator's list: name, ip, x, y, z,
+     yaw) and `bodies` (mocap bodies; target_sim moves those with a `trajectory`).
+       roslaunch pf_tracker sim_world.launch fleet:=$(rospack find pf_tracker)/config/fleet_one.yaml -->
+<launch>
+  <arg name="fleet" default="$(find pf_tracker)/config/fleet_one.yaml"/>
+  <arg name="command_latency" default="0.1"/>   <!-- emulated AR.Drone command latency [s] -->
+  <arg name="battery_start" default="100"/>     <!-- [%] -->
+  <arg name="mocap_rate" default="120"/>        <!-- simulated mocap rate [Hz] -->
+  <arg name="mocap_latency" default="0.005"/>   <!-- simulated mocap latency [s] -->
+  <arg name="mocap_noise" default="0.001"/>     <!-- position noise std [m] -->
+  <arg name="output" default="log"/>
+
+  <node pkg="pf_tracker" type="ardrone_emulator" name="ardrone_emulator" output="$(arg output)" required="true">
+    <!-- the file's `drones` list becomes ~drones (extra keys such as target/mapping are ignored) -->
+    <rosparam command="load" file="$(arg fleet)"/>
+    <param name="command_latency" value="$(arg command_latency)" type="double"/>
+    <param name="battery_start" value="$(arg battery_start)" type="double"/>
+  </node>
+
+  <include file="$(find pf_tracker)/launch/target_sim.launch">
+    <arg name="bodies_file" value="$(arg fleet)"/>
+  </include>
+
+  <include file="$(find pf_tracker)/launch/mocap_sim.launch">
+    <arg name="bodies_file" value="$(arg fleet)"/>
+    <arg name="rate" value="$(arg mocap_rate)"/>
+    <arg name="latency" value="$(arg mocap_latency)"/>
+    <arg name="position_noise" value="$(arg mocap_noise)"/>
+  </include>
+</launch>
