@@ -20,3 +20,14 @@ target_link_libraries(bench_latency pf_tracker_core ${catkin_LIBRARIES} pf_track
 add_dependencies(bench_latency ${PF_ROS_DEPS})
 set_target_properties(bench_latency PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# ---- rostests: the paper's experiments on the full stack, the two-drone smoke test, launch checks ----
+if(CATKIN_ENABLE_TESTING)
+  foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones)
+    add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
+  endforeach()
+  # every launch file of this component parses and resolves its includes and arguments
+  roslaunch_add_file_check(launch/full_stack.launch USE_TEST_DEPENDENCIES)
+  roslaunch_add_file_check(launch/drone.launch USE_TEST_DEPENDENCIES)
+  roslaunch_add_file_check(launch/sim_world.launch USE_TEST_DEPENDENCIES)
+endif()

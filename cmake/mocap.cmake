@@ -19,12 +19,20 @@ endforeach()
 install(TARGETS mocap_sim target_sim RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
-  # Test node for the rostests (gtest inside a ROS node).
+  # rostests: each is a gtest inside a ROS node, launched with the nodes under test.
   add_rostest_gtest(mocap_sim_pipeline test/integration/mocap_sim_pipeline.test
     test/integration/mocap_pipeline_check.cpp)
-  if(TARGET mocap_sim_pipeline)
-    target_include_directories(mocap_sim_pipeline PRIVATE ${PF_ROS_INCLUDES})
-    target_link_libraries(mocap_sim_pipeline pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
-    add_dependencies(mocap_sim_pipeline ${PF_ROS_DEPS} pf_tracker_mocap_nodelets mocap_sim target_sim)
-  endif()
+  add_rostest_gtest(mocap_target_sim test/integration/mocap_target_sim.test
+    test/integration/mocap_target_sim_check.cpp)
+  foreach(t mocap_sim_pipeline mocap_target_sim)
+    if(TARGET ${t})
+      target_include_directories(${t} PRIVATE ${PF_ROS_INCLUDES})
+      target_link_libraries(${t} pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
+      add_dependencies(${t} ${PF_ROS_DEPS} pf_tracker_mocap_nodelets mocap_sim target_sim)
+    endif()
+  endforeach()
+  find_package(roslaunch REQUIRED)
+  foreach(f mocap mocap_sim target_sim)
+    roslaunch_add_file_check(launch/${f}.launch)
+  endforeach()
 endif()

@@ -9,13 +9,14 @@
 <launch>
   <arg name="sim" default="true"/>                 <!-- true: emulators, target_sim, mocap_sim -->
   <arg name="fleet" default="$(find pf_tracker)/config/fleet_one.yaml"/>   <!-- drones + bodies -->
-  <arg name="map" default="$(find pf_tracker)/config/map_paper_lab.yaml"/> <!-- obstacle map config; "" = no map -->
+  <arg name="map" default="$(find pf_tracker)/config/map_paper_lab.yaml"/> <!-- obstacle map config; none = no map -->
   <arg name="mapping" default=""/>                 <!-- paper | model: command mapping of every drone; "" = per drone from the fleet YAML -->
   <arg name="rviz" default="true"/>
   <arg name="headless" default="false"/>           <!-- true: never start a GUI (overrides rviz) -->
   <arg name="record" default="false"/>             <!-- rosbag of odom, obstacles, states, commands -->
   <arg name="record_prefix" default="$(env HOME)/pf_tracker"/>
   <arg name="command_latency" default="0.1"/>      <!-- sim: emulated command latency [s] -->
+  <arg name="targets_autostart" default="true"/>   <!-- sim: false = targets wait for /target_sim/control START -->
   <arg name="output" default="log"/>
 
   <!-- one manager for mocap, map and every drone's controller and driver: the path from a mocap sample
@@ -27,6 +28,7 @@
   <include if="$(arg sim)" file="$(find pf_tracker)/launch/sim_world.launch">
     <arg name="fleet" value="$(arg fleet)"/>
     <arg name="command_latency" value="$(arg command_latency)"/>
+    <arg name="targets_autostart" value="$(arg targets_autostart)"/>
     <arg name="output" value="$(arg output)"/>
   </include>
 
@@ -43,7 +45,7 @@
     <param name="manager" value="/pf_manager"/>
     <param name="mapping" value="$(arg mapping)"/>
     <param name="map" value="$(arg map)"/>
-    <param name="require_obstacles" value="$(eval map != '')"/>
+    <param name="require_obstacles" value="$(eval map not in ('', 'none'))"/>
   </node>
 
   <group if="$(eval rviz and not headless)">

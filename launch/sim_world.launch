@@ -11,6 +11,7 @@
   <arg name="mocap_rate" default="120"/>        <!-- simulated mocap rate [Hz] -->
   <arg name="mocap_latency" default="0.005"/>   <!-- simulated mocap latency [s] -->
   <arg name="mocap_noise" default="0.001"/>     <!-- position noise std [m] -->
+  <arg name="targets_autostart" default="true"/> <!-- false: targets wait for /target_sim/control START -->
   <arg name="output" default="log"/>
 
   <node pkg="pf_tracker" type="ardrone_emulator" name="ardrone_emulator" output="$(arg output)" required="true">
@@ -22,6 +23,7 @@
 
   <include file="$(find pf_tracker)/launch/target_sim.launch">
     <arg name="bodies_file" value="$(arg fleet)"/>
+    <arg name="autostart" value="$(arg targets_autostart)"/>
   </include>
 
   <include file="$(find pf_tracker)/launch/mocap_sim.launch">

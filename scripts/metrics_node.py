@@ -148,39 +148,44 @@ def compute_metrics(samples, spec, cfg):
 
 
 def plot(path, cfg, recorders):
+    """One PNG: distance to the target and yaw error over time (all drones), then one x-y path plot
+    per drone (drone, target, obstacle; like the paper's Fig. 8)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
+    n = len(recorders)
+    fig, axes = plt.subplots(1, 2 + n, figsize=(5.2 * (2 + n), 4.8))
     r_s = cfg["standoff_m"]
-    for rec in recorders:
+    for k, rec in enumerate(recorders):
         s = rec.samples
         if not s:
             continue
         label = "%s (%s)" % (rec.name, rec.spec.get("mapping", ""))
         t = [x[0] for x in s]
         axes[0].plot(t, [hdist(x[1:3], x[4:6]) for x in s], label=label)
-        axes[1].plot([x[1] for x in s], [x[2] for x in s], label=label + " drone")
-        axes[1].plot([x[4] for x in s], [x[5] for x in s], "--", label=rec.spec["target"] + " target")
+        axes[1].plot(t, [math.degrees(x[9]) for x in s], label=label)
+        ax = axes[2 + k]
+        ax.plot([x[4] for x in s], [x[5] for x in s], "--", color="tab:red", label=rec.spec["target"] + " (target)")
+        ax.plot([x[1] for x in s], [x[2] for x in s], color="tab:blue", label=rec.name + " (drone)")
+        ax.plot(s[0][1], s[0][2], "o", color="tab:blue")
         if rec.spec.get("obstacle") and not math.isnan(s[0][7]):
-            circle = plt.Circle((s[0][7], s[0][8]), rec.spec.get("obstacle_radius_m", 0.1), color="k", alpha=0.4)
-            axes[1].add_patch(circle)
-        axes[2].plot(t, [math.degrees(x[9]) for x in s], label=label)
+            ax.add_patch(plt.Circle((s[0][7], s[0][8]), rec.spec.get("obstacle_radius_m", 0.1), color="k", alpha=0.5))
+        ax.set_title("path, %s mapping" % rec.spec.get("mapping", ""))
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_aspect("equal", adjustable="datalim")
     axes[0].axhline(r_s, color="k", lw=0.8, ls=":")
     axes[0].axhspan(r_s - cfg["settle_band_m"], r_s + cfg["settle_band_m"], color="g", alpha=0.15)
     axes[0].set_xlabel("time since TRACK [s]")
     axes[0].set_ylabel("horizontal distance to target [m]")
-    axes[1].set_xlabel("x [m]")
-    axes[1].set_ylabel("y [m]")
-    axes[1].set_aspect("equal", adjustable="datalim")
-    axes[2].set_xlabel("time since TRACK [s]")
-    axes[2].set_ylabel("yaw error toward target [deg]")
+    axes[1].set_xlabel("time since TRACK [s]")
+    axes[1].set_ylabel("yaw error toward target [deg]")
     for a in axes:
         a.grid(True, alpha=0.3)
         a.legend(fontsize=7)
     fig.suptitle(cfg["name"])
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
 
 
@@ -215,9 +220,12 @@ class Experiment:
         self.recorders = [DroneRecorder(s) for s in self.specs]
         self.events = []
 
-    def set_mode_all(self, mode):
+    def set_mode_all(self, mode, only=None):
+        """Requests mode from every drone (or those in `only`); returns {drone: (success, message)}."""
         results = {}
         for rec in self.recorders:
+            if only is not None and rec.name not in only:
+                continue
             srv = "/%s/controller/set_mode" % rec.name
             rospy.wait_for_service(srv, timeout=self.cfg["startup_timeout_s"])
             r = rospy.ServiceProxy(srv, SetMode)(mode)
@@ -235,12 +243,15 @@ class Experiment:
         return False
 
     def retry_until(self, mode, wanted, timeout_s):
-        """Requests mode until every drone is in `wanted` (a request may be refused while the
-        stack is still starting, e.g. no navdata or no fresh mocap yet; the reason is kept)."""
+        """Requests mode from the drones not yet in `wanted` until all are (a request may be refused
+        while the stack is still starting, e.g. no navdata or no fresh mocap yet; the reason is kept)."""
         deadline = rospy.get_time() + timeout_s
         last = {}
         while not rospy.is_shutdown() and rospy.get_time() < deadline:
-            last = self.set_mode_all(mode)
+            pending = [r.name for r in self.recorders if r.mode() != wanted]
+            if not pending:
+                return True, last
+            last.update(self.set_mode_all(mode, only=pending))
             if self.wait_modes(wanted, 3.0 if mode == "TAKEOFF" else 1.0):
                 return True, last
             rospy.sleep(0.5)
@@ -260,6 +271,7 @@ class Experiment:
         ok, answers = self.retry_until("TRACK", MODE_NAMES.index("TRACK"), 10.0)
         if not ok:
             return {"error": "TRACK refused: %s" % answers}
+        self.start_targets()
         rospy.loginfo("%s: tracking for %.0f s", self.cfg["name"], self.cfg["duration_s"])
         rospy.sleep(self.cfg["duration_s"])
         for rec in self.recorders:

@@ -138,8 +138,8 @@ void WalkingPersonConfig::validate() const {
   for (int i = 0; i < 2; ++i) {
     requireFinite("walking_person.area_min", area_min_W[i]);
     requireFinite("walking_person.area_max", area_max_W[i]);
-    if (!(area_max_W[i] - area_min_W[i] > 2.0)) {
-      throw std::invalid_argument("walking_person.area_max must exceed area_min by more than 2 m on each axis");
+    if (!(area_max_W[i] - area_min_W[i] > 2.0 * kLookAhead_m)) {
+      throw std::invalid_argument("walking_person.area_max must exceed area_min by more than 1 m on each axis");
     }
     if (start_W[i] < area_min_W[i] || start_W[i] > area_max_W[i]) {
       throw std::invalid_argument("walking_person.start must lie inside [area_min, area_max]");

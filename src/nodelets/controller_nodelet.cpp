@@ -162,7 +162,8 @@ class ControllerNodelet : public nodelet::Nodelet {
       cmd->angular.z = s.mapping.command.angular_z;
       // log when the cause changes (the reason's text without its changing numbers in parentheses)
       const std::string cause = s.hold_reason.substr(0, s.hold_reason.find(" ("));
-      if (cause != last_hold_cause_ && !cause.empty() && isAirborne(s.mode)) {
+      const bool flying = s.mode == MissionMode::Hover || s.mode == MissionMode::Track;
+      if (cause != last_hold_cause_ && !cause.empty() && flying) {
         NODELET_WARN("%s: own hover: %s", drone_.c_str(), s.hold_reason.c_str());
       }
       cmd_pub_.publish(cmd);

@@ -8,6 +8,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <memory>
 #include <limits>
 #include <random>
 #include <vector>
@@ -278,6 +280,31 @@ TEST(BodyConfig, ExampleFileParses) {
     }
   }
   EXPECT_TRUE(drone && target && obstacle);
+}
+
+TEST(BodyConfig, EveryShippedBodiesFileParses) {
+  // Fleet and scenario files of the whole project share this format: a typo there fails here, not in
+  // the middle of a launch.
+  int files = 0;
+  for (const char* dir : {"/config", "/config/scenarios", "/test/integration"}) {
+    const std::filesystem::path d = std::string(PF_SOURCE_DIR) + dir;
+    if (!std::filesystem::is_directory(d)) continue;
+    for (const auto& entry : std::filesystem::directory_iterator(d)) {
+      if (entry.path().extension() != ".yaml") continue;
+      const YAML::Node root = YAML::LoadFile(entry.path().string());
+      if (!root.IsMap() || !root["bodies"]) continue;
+      ++files;
+      std::vector<BodyConfig> bodies;
+      ASSERT_NO_THROW(bodies = loadBodiesFile(entry.path().string())) << entry.path();
+      for (const auto& b : bodies) {
+        if (!b.trajectory.IsMap()) continue;
+        std::unique_ptr<Trajectory> t;
+        ASSERT_NO_THROW(t = makeTrajectory(b.trajectory)) << entry.path() << ": " << b.name;
+        for (double s = 0.0; s < 120.0; s += 0.5) ASSERT_TRUE(t->sample(s).position_W.allFinite());
+      }
+    }
+  }
+  EXPECT_GE(files, 2);
 }
 
 TEST(BodyConfig, DefaultsFrameToName) {
