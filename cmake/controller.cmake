@@ -23,6 +23,7 @@ set_target_properties(bench_latency PROPERTIES
 
 # ---- rostests: the paper's experiments on the full stack, the two-drone smoke test, launch checks ----
 if(CATKIN_ENABLE_TESTING)
+  find_package(roslaunch REQUIRED)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones)
     add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
   endforeach()
