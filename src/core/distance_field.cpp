@@ -32,16 +32,19 @@ struct Envelope {
     for (int q = 0; q < n; ++q) {
       if (f[q] == kInf) continue;
       const double fq = static_cast<double>(f[q]) + static_cast<double>(q) * q;
-      double s = -std::numeric_limits<double>::infinity();
+      // Pop parabolas hidden by q; compare num / den > z[k] as num > z[k] * den (den > 0), dividing
+      // only once for the parabola that stays.
+      double num = 0.0, den = 1.0;
       while (k >= 0) {
         const int p = v[k];
-        s = (fq - (static_cast<double>(f[p]) + static_cast<double>(p) * p)) / (2.0 * (q - p));
-        if (s > z[k]) break;
+        num = fq - (static_cast<double>(f[p]) + static_cast<double>(p) * p);
+        den = 2.0 * (q - p);
+        if (num > z[k] * den) break;
         --k;
       }
       ++k;
       v[k] = q;
-      z[k] = k == 0 ? -std::numeric_limits<double>::infinity() : s;
+      z[k] = k == 0 ? -std::numeric_limits<double>::infinity() : num / den;
       z[k + 1] = std::numeric_limits<double>::infinity();
     }
     if (k < 0) {
@@ -188,31 +191,40 @@ void DistanceField::transform() {
     }
   }
   });
-  // Passes 2 (y) and 3 (z): lower envelopes along each line.
-  auto pass = [&](int n, int32_t stride, int outer, auto&& for_each_line) {
+  // Passes 2 (y) and 3 (z): lower envelopes along each line. Lines are processed in blocks of
+  // kBlock neighbours in x so that every cache line is gathered and scattered once, not kBlock times.
+  // The last pass does not write d2 back (only the sites are kept).
+  constexpr int kBlock = 16;
+  auto pass = [&](int n, int32_t stride, int outer, int32_t outer_stride, bool keep_d2) {
     parallelFor(outer, [&](int begin, int end) {
-    Envelope env(n);
-    for_each_line(begin, end, [&](int32_t start) {
-      for (int q = 0; q < n; ++q) {
-        env.f[q] = d2[start + q * stride];
-        env.site[q] = site_[start + q * stride];
+      std::vector<Envelope> env(kBlock, Envelope(n));
+      for (int o = begin; o < end; ++o) {
+        for (int x0 = 0; x0 < nx; x0 += kBlock) {
+          const int nb = std::min(kBlock, nx - x0);
+          const int32_t start = o * outer_stride + x0;
+          for (int q = 0; q < n; ++q) {
+            const int32_t* fr = d2.data() + start + q * stride;
+            const int32_t* sr = site_.data() + start + q * stride;
+            for (int b = 0; b < nb; ++b) {
+              env[b].f[q] = fr[b];
+              env[b].site[q] = sr[b];
+            }
+          }
+          for (int b = 0; b < nb; ++b) env[b].run(n);
+          for (int q = 0; q < n; ++q) {
+            int32_t* fr = d2.data() + start + q * stride;
+            int32_t* sr = site_.data() + start + q * stride;
+            for (int b = 0; b < nb; ++b) {
+              if (keep_d2) fr[b] = env[b].out_f[q];
+              sr[b] = env[b].out_site[q];
+            }
+          }
+        }
       }
-      env.run(n);
-      for (int q = 0; q < n; ++q) {
-        d2[start + q * stride] = env.out_f[q];
-        site_[start + q * stride] = env.out_site[q];
-      }
-    });
     });
   };
-  pass(ny, nx, nz, [&](int begin, int end, auto&& line) {
-    for (int z = begin; z < end; ++z)
-      for (int x = 0; x < nx; ++x) line(x + nx * ny * z);
-  });
-  pass(nz, nx * ny, ny, [&](int begin, int end, auto&& line) {
-    for (int y = begin; y < end; ++y)
-      for (int x = 0; x < nx; ++x) line(x + nx * y);
-  });
+  pass(ny, nx, nz, nx * ny, true);
+  pass(nz, nx * ny, ny, nx, false);
 }
 
 void DistanceField::buildFromOctree(const octomap::OcTree& tree, double padding_m) {
@@ -336,9 +348,6 @@ std::size_t DistanceField::insertOccupied(const std::vector<Eigen::Vector3i>& ce
   const double range2 = range_cells * range_cells;
   std::deque<int32_t> queue;
   std::size_t added = 0;
-  auto dist2 = [&](int32_t a, int32_t b) {
-    return static_cast<double>((coords(a) - coords(b)).squaredNorm());
-  };
   for (const auto& c : cells) {
     if (!inside(c)) continue;
     const int32_t i = index(c);
@@ -360,7 +369,7 @@ std::size_t DistanceField::insertOccupied(const std::vector<Eigen::Vector3i>& ce
     const int32_t i = queue.front();
     queue.pop_front();
     const int32_t s = site_[i];
-    const Eigen::Vector3i c = coords(i);
+    const Eigen::Vector3i c = coords(i), cs = coords(s);
     for (int k = 0; k < 27; ++k) {
       if (k == 13) continue;
       const Eigen::Vector3i n = c + Eigen::Vector3i(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
@@ -368,9 +377,9 @@ std::size_t DistanceField::insertOccupied(const std::vector<Eigen::Vector3i>& ce
       const int32_t j = index(n);
       const int32_t sj = site_[j];
       if (sj == s) continue;
-      const double d_new = dist2(j, s);
+      const int d_new = (n - cs).squaredNorm();
       if (d_new > range2) continue;
-      if (sj == kNone || d_new < dist2(j, sj)) {
+      if (sj == kNone || d_new < (n - coords(sj)).squaredNorm()) {
         site_[j] = s;
         queue.push_back(j);
       }

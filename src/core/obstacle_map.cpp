@@ -379,27 +379,76 @@ void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D,
   // floor, the ceiling, the facing wall, a corner).
   const Eigen::Vector3d t1 = n0.unitOrthogonal(), t2 = n0.cross(t1);
   const Eigen::Vector3d dirs[5] = {n0, t1, -t1, t2, -t2};
+  // The five probes are advanced in lock-step, prefetching each step's cells first, so that their
+  // (independent, cache-missing) look-ups overlap in memory instead of queueing one after the other.
   constexpr int kTraceSteps = 6;
-  constexpr int kSlideSteps = 5;
-  for (const auto& u : dirs) {
-    double t = std::max(d0, res);
-    int32_t s = DistanceField::kNone;
-    for (int step = 0; step < kTraceSteps; ++step) {
-      const int32_t sc = f.siteAtClamped(p + t * u);
-      if (sc == DistanceField::kNone) break;
-      s = sc;
-      const double dc = (p + t * u - f.cellCenter(sc)).norm();
-      if (dc < res || t > range_m) break;
-      t += dc;
+  constexpr int kSlideSteps = 4;
+  constexpr int kProbes = 5;
+  struct Probe {
+    double t;
+    int32_t cell = DistanceField::kNone, site = DistanceField::kNone;
+    bool tracing = true, reached = false, sliding = false;
+  };
+  Probe probes[kProbes];
+  for (auto& pr : probes) pr.t = std::max(d0, res);
+  for (int step = 0; step < kTraceSteps; ++step) {
+    bool any = false;
+    for (int i = 0; i < kProbes; ++i) {
+      Probe& pr = probes[i];
+      if (pr.tracing && pr.t > range_m) pr.tracing = false;  // left the range: nothing that way
+      if (!pr.tracing) continue;
+      pr.cell = f.cellClamped(p + pr.t * dirs[i]);
+      f.prefetch(pr.cell);
+      any = true;
     }
-    if (s == DistanceField::kNone || s == s0) continue;
-    for (int k = 0; k < kSlideSteps; ++k) {
-      const int32_t s2 = f.siteAtClamped(0.5 * (p + f.cellCenter(s)));
-      if (s2 == DistanceField::kNone || s2 == s) break;
-      s = s2;
+    if (!any) break;
+    for (int i = 0; i < kProbes; ++i) {
+      Probe& pr = probes[i];
+      if (!pr.tracing) continue;
+      pr.site = f.siteOf(pr.cell);
+      if (pr.site == DistanceField::kNone) {
+        pr.tracing = false;
+        continue;
+      }
+      pr.reached = true;  // also when the step budget runs out inside the range (grazing rays)
+      const double dc = (p + pr.t * dirs[i] - f.cellCenter(pr.site)).norm();
+      if (dc < 1.5 * res) {
+        pr.tracing = false;
+      } else {
+        pr.t += dc;
+      }
     }
-    const double d = (f.closestPointOnCell(s, p) - p).norm();
-    if (d <= range_m) cands.push_back(makeCandidate(s, d));
+  }
+  const auto known = [&](int32_t site) {
+    for (const auto& c : cands)
+      if (c.site == site) return true;
+    return false;
+  };
+  for (auto& pr : probes) pr.sliding = pr.reached && pr.site != DistanceField::kNone && !known(pr.site);
+  // Slide each hit toward its foot point: the nearest voxel of the midpoint between drone and hit.
+  for (int k = 0; k < kSlideSteps; ++k) {
+    bool any = false;
+    for (auto& pr : probes) {
+      if (!pr.sliding) continue;
+      pr.cell = f.cellClamped(0.5 * (p + f.cellCenter(pr.site)));
+      f.prefetch(pr.cell);
+      any = true;
+    }
+    if (!any) break;
+    for (auto& pr : probes) {
+      if (!pr.sliding) continue;
+      const int32_t s2 = f.siteOf(pr.cell);
+      if (s2 == pr.site || s2 == DistanceField::kNone) {
+        pr.sliding = false;
+      } else {
+        pr.site = s2;
+      }
+    }
+  }
+  for (const auto& pr : probes) {
+    if (!pr.reached || pr.site == DistanceField::kNone || known(pr.site)) continue;
+    const double d = (f.closestPointOnCell(pr.site, p) - p).norm();
+    if (d <= range_m) cands.push_back(makeCandidate(pr.site, d));
   }
   std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) { return a.dist < b.dist; });
 
@@ -407,16 +456,19 @@ void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D,
   // separation angle of a nearer accepted contact belongs to the same obstacle.
   const double cos_sep = std::cos(config_.separation_angle_deg * M_PI / 180.0);
   std::vector<std::pair<const Candidate*, int32_t>> accepted;  // candidate, component
-  std::map<std::string, int> id_count;
+  std::vector<std::string> ids;
   for (const auto& c : cands) {
-    const int32_t comp = f.component(c.site);
+    int32_t comp = DistanceField::kNone - 1;  // looked up only when needed (a binary search)
     bool same = false;
     for (const auto& a : accepted) {
-      if (a.first->site == c.site || (a.second == comp && a.first->normal.dot(c.normal) > cos_sep)) {
+      if (a.first->normal.dot(c.normal) <= cos_sep) continue;
+      if (comp == DistanceField::kNone - 1) comp = f.component(c.site);
+      if (a.second == comp) {
         same = true;
         break;
       }
     }
+    if (comp == DistanceField::kNone - 1) comp = f.component(c.site);
     if (same) continue;
     accepted.emplace_back(&c, comp);
     ObstacleInfo o;
@@ -425,7 +477,9 @@ void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D,
     o.normal_W = layer.T_W_M.linear() * c.normal;
     std::string id = "octomap:" + layer.name + ":c" + std::to_string(comp);
     if (accepted.size() > 1) id += ":" + axisName(o.normal_W);
-    if (int n = id_count[id]++) id += "#" + std::to_string(n + 1);
+    const auto dup = std::count(ids.begin(), ids.end(), id);
+    ids.push_back(id);
+    if (dup) id += "#" + std::to_string(dup + 1);
     o.id = id;
     if (hull.type == Shape::Type::Sphere) {
       o.clearance_m = c.dist - hull.size.x();

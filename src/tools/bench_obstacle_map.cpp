@@ -13,10 +13,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <fstream>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 using Clock = std::chrono::steady_clock;
@@ -27,6 +29,13 @@ using pf_tracker::Shape;
 namespace {
 
 double us(Clock::duration d) { return std::chrono::duration<double, std::micro>(d).count(); }
+
+// CPU time of the whole process (all threads) [ms]: the build's work, whatever the machine's load.
+double cpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 double percentile(std::vector<double> v, double p) {
   std::sort(v.begin(), v.end());
@@ -50,27 +59,31 @@ int main(int argc, char** argv) {
               cfg.max_range_m);
 
   // ---- build: ours vs DynamicEDT3D, same map, same box (map bbox + padding), same max distance ----
-  std::vector<double> build_ours;
+  std::vector<double> build_ours, build_ours_cpu;
   ObstacleMap map(cfg);
   for (int i = 0; i < 3; ++i) {
     ObstacleMap m(cfg);
+    const double c0 = cpuMs();
     const auto t0 = Clock::now();
     m.addOctree(tree, "geb079", Eigen::Isometry3d::Identity());
     build_ours.push_back(us(Clock::now() - t0) / 1e3);
+    build_ours_cpu.push_back(cpuMs() - c0);
     if (i == 0) map = std::move(m);
   }
   const auto& field = map.layers().front().field;
   const Eigen::Vector3d lo = field.origin();
   const Eigen::Vector3d hi = lo + field.size().cast<double>() * res;
-  double edt_ms = 0.0;
+  double edt_ms = 0.0, edt_cpu_ms = 0.0;
   std::unique_ptr<DynamicEDTOctomap> edt;
   {
+    const double c0 = cpuMs();
     const auto t0 = Clock::now();
     edt = std::make_unique<DynamicEDTOctomap>(static_cast<float>(cfg.max_range_m), tree.get(),
                                               octomap::point3d(lo.x(), lo.y(), lo.z()),
                                               octomap::point3d(hi.x(), hi.y(), hi.z()), false);
     edt->update();
     edt_ms = us(Clock::now() - t0) / 1e3;
+    edt_cpu_ms = cpuMs() - c0;
   }
   std::printf("grid %d x %d x %d = %.1f M cells, %zu occupied voxels\n", field.size().x(), field.size().y(),
               field.size().z(), field.cellCount() / 1e6, field.occupiedCount());
@@ -112,6 +125,22 @@ int main(int argc, char** argv) {
     const auto q = map.query(T, hull, influence);
     t_query.push_back(us(Clock::now() - t0));
     n_obstacles.push_back(static_cast<double>(q.size()));
+  }
+  // Along a flight path (a random walk in 1 cm steps, like a drone's odom at 100 Hz): warm caches.
+  std::vector<double> t_path;
+  {
+    std::normal_distribution<double> step(0.0, 0.01);
+    Eigen::Vector3d p = points[0];
+    for (int i = 0; i < 5000; ++i) {
+      const Eigen::Vector3d next = p + Eigen::Vector3d(step(rng), step(rng), step(rng));
+      ObstacleInfo o;
+      if (map.nearestVoxel(next, &o) && o.clearance_m > 0.1) p = next;
+      const Eigen::Isometry3d T{Eigen::Translation3d(p)};
+      const auto t0 = Clock::now();
+      const auto q = map.query(T, hull, influence);
+      t_path.push_back(us(Clock::now() - t0));
+      g_sink = g_sink + static_cast<double>(q.size());
+    }
   }
   for (const auto& p : points) {
     float d = 0.0f;
@@ -171,6 +200,8 @@ int main(int argc, char** argv) {
                 for (double n : n_obstacles) s += n;
                 return s / n_obstacles.size();
               }());
+  std::printf("  %-44s p50 %9.3f  p99 %9.3f\n", "ours: full query along a flight path (warm)", percentile(t_path, 0.5),
+              percentile(t_path, 0.99));
   std::printf("  %-44s p50 %9.3f  p99 %9.3f\n", "DynamicEDT3D getDistanceAndClosestObstacle", percentile(t_edt, 0.5),
               percentile(t_edt, 0.99));
   std::printf("  %-44s p50 %9.3f  p99 %9.3f\n", "FCL OcTree distance (sphere 0.3 m)", fcl50, fcl99);
@@ -180,14 +211,25 @@ int main(int argc, char** argv) {
               q99 <= 5.0 ? "met" : "NOT met");
   std::printf("  worst |ours - FCL| distance: %.4f m (half voxel %.3f m)\n", worst_err, 0.5 * res);
   std::printf("\nbuild (from the in-memory octree), milliseconds:\n");
-  std::printf("  ours (exact EDT + nearest-voxel index + components): min %.1f  median %.1f   (goal <= 300 ms)\n",
-              *std::min_element(build_ours.begin(), build_ours.end()), percentile(build_ours, 0.5));
-  std::printf("  DynamicEDT3D (construct + update, same box, maxdist %.1f m): %.1f\n", cfg.max_range_m, edt_ms);
-  std::printf("  ratio DynamicEDT3D/ours: %.1fx\n", edt_ms / percentile(build_ours, 0.5));
+  std::printf("  ours (exact EDT + nearest-voxel index + components, up to 2 threads): wall min %.1f median %.1f,"
+              " cpu %.1f   (goal <= 300 ms)\n",
+              *std::min_element(build_ours.begin(), build_ours.end()), percentile(build_ours, 0.5),
+              percentile(build_ours_cpu, 0.5));
+  std::printf("  DynamicEDT3D (construct + update, same box, maxdist %.1f m, 1 thread): wall %.1f, cpu %.1f\n",
+              cfg.max_range_m, edt_ms, edt_cpu_ms);
+  std::printf("  ratio DynamicEDT3D/ours: wall %.1fx, cpu %.1fx\n", edt_ms / percentile(build_ours, 0.5),
+              edt_cpu_ms / percentile(build_ours_cpu, 0.5));
   std::printf("\nadd a 0.4 m box, microseconds:\n");
-  std::printf("  as a primitive (exact, O(1)):            p50 %8.2f  max %8.2f   (goal <= 500 us)\n",
-              percentile(t_add_prim, 0.5), *std::max_element(t_add_prim.begin(), t_add_prim.end()));
-  std::printf("  as 125 voxels into the distance field:   p50 %8.2f  max %8.2f\n", percentile(t_add_voxels, 0.5),
-              *std::max_element(t_add_voxels.begin(), t_add_voxels.end()));
+  std::printf("  as a primitive (exact, O(1)):            p50 %8.2f  p99 %8.2f   (goal <= 500 us)\n",
+              percentile(t_add_prim, 0.5), percentile(t_add_prim, 0.99));
+  std::printf("  as 125 voxels into the distance field:   p50 %8.2f  max %8.2f   (incremental wavefront)\n",
+              percentile(t_add_voxels, 0.5), *std::max_element(t_add_voxels.begin(), t_add_voxels.end()));
+  double load[3] = {0, 0, 0};
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf %lf %lf", &load[0], &load[1], &load[2]) != 3) load[0] = -1;
+    std::fclose(f);
+  }
+  std::printf("\nmachine load average during the run: %.2f (on %u cores): wall times scale with it\n", load[0],
+              std::thread::hardware_concurrency());
   return g_sink > -1.0 ? 0 : 1;
 }

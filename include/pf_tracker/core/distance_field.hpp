@@ -64,6 +64,12 @@ class DistanceField {
   int32_t siteAt(const Eigen::Vector3d& p_M) const;
   /// Same, with p_M clamped into the grid first (kNone only when there is no obstacle).
   int32_t siteAtClamped(const Eigen::Vector3d& p_M) const;
+  /// Linear index of the grid cell nearest to p_M (clamped into the grid; the grid must not be empty).
+  int32_t cellClamped(const Eigen::Vector3d& p_M) const {
+    return index(coordsAt(p_M).cwiseMax(Eigen::Vector3i::Zero()).cwiseMin(size_ - Eigen::Vector3i::Ones()));
+  }
+  /// Hints the CPU to fetch a cell's entry (queries interleave independent look-ups with this).
+  void prefetch(int32_t cell) const { __builtin_prefetch(site_.data() + cell); }
   /// The occupied cell whose cube is nearest to p_M: the best of the sites of the 8 cells whose
   /// centres surround p_M, by exact point-to-cube distance. Within 0.37 voxel of the true nearest
   /// cube (exact in practice). Outside the grid the 8 cells are clamped to its border (the distance is
