@@ -26,3 +26,10 @@ add_dependencies(pf_tracker_ardrone_nodelets ${PF_ROS_DEPS})
 install(TARGETS pf_tracker_ardrone_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+
+# ---- emulator: several protocol-faithful drones in one process ----
+add_executable(ardrone_emulator src/tools/ardrone_emulator.cpp)
+target_include_directories(ardrone_emulator PRIVATE ${PF_ROS_INCLUDES})
+target_link_libraries(ardrone_emulator pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
+add_dependencies(ardrone_emulator ${PF_ROS_DEPS})
+install(TARGETS ardrone_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
