@@ -15,15 +15,15 @@ constexpr double kTwoPi = 6.283185307179586;
 /// A quaternion whose norm is further than this from 1 is rejected rather than normalised silently.
 constexpr double kQuaternionNormTolerance = 0.1;
 
-// Hues chosen to stay apart from each other and from the target (orange) and obstacle (red-magenta)
-// colours under rviz's lighting.
-constexpr std::array<Rgba, 6> kDronePalette{{
+// Hues chosen to stay apart from each other and from the target (green) and obstacle (orange-red)
+// colours under rviz's lighting. Target and obstacle use target_sim's drag-marker colours, so a
+// simulated body looks the same whether its drag handle or only our marker is drawn.
+constexpr std::array<Rgba, 5> kDronePalette{{
     {0.10F, 0.35F, 1.00F, 1.0F},  // blue
-    {0.10F, 0.80F, 0.20F, 1.0F},  // green
     {0.60F, 0.20F, 0.95F, 1.0F},  // purple
     {0.00F, 0.80F, 0.85F, 1.0F},  // cyan
-    {0.55F, 0.35F, 0.15F, 1.0F},  // brown
-    {0.95F, 0.40F, 0.80F, 1.0F},  // pink
+    {0.95F, 0.30F, 0.75F, 1.0F},  // pink
+    {0.95F, 0.85F, 0.10F, 1.0F},  // yellow
 }};
 
 }  // namespace
@@ -31,8 +31,8 @@ constexpr std::array<Rgba, 6> kDronePalette{{
 Rgba droneColour(std::size_t index) { return kDronePalette.at(index % kDronePalette.size()); }
 std::size_t droneColourCount() { return kDronePalette.size(); }
 
-Rgba targetColour() { return {1.00F, 0.55F, 0.00F, 1.0F}; }
-Rgba obstacleColour() { return {0.85F, 0.10F, 0.40F, 0.8F}; }
+Rgba targetColour() { return {0.10F, 0.80F, 0.10F, 1.0F}; }
+Rgba obstacleColour() { return {0.90F, 0.30F, 0.10F, 0.9F}; }
 Rgba attractiveColour() { return {0.70F, 1.00F, 0.10F, 1.0F}; }
 Rgba repulsiveColour() { return {1.00F, 0.10F, 0.10F, 1.0F}; }
 Rgba commandColour() { return {1.00F, 1.00F, 1.00F, 1.0F}; }

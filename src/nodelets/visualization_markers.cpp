@@ -18,6 +18,9 @@ constexpr double kLineWidth_m = 0.03;
 constexpr double kRayWidth_m = 0.015;
 constexpr double kGoalDiameter_m = 0.12;
 constexpr double kLabelLift_m = 0.5;
+/// Obstacle shapes are drawn this much smaller than the body [m]: target_sim's drag handle has the
+/// body's exact size and must stay on top to be grabbed with the mouse (and no z-fighting).
+constexpr double kObstacleInset_m = 0.01;
 
 std_msgs::ColorRGBA colour(const viz::Rgba& c, float alpha_scale = 1.0F) {
   std_msgs::ColorRGBA out;
@@ -171,6 +174,7 @@ void addObstacleShape(Builder& b, const BodyState& body) {
   if (type < 0 || !scale.allFinite() || (scale.array() <= 0.0).any()) {
     return;  // shapeless or malformed: nothing honest to draw
   }
+  scale = (scale.array() - kObstacleInset_m).max(0.5 * scale.array());
   Marker& m = b.add("obstacles", type, viz::obstacleColour());
   m.pose = body.pose;
   m.scale.x = scale.x();

@@ -4,7 +4,8 @@
 obstacle and the control panel are drawn where they should be (world points projected with the camera
 the panel reports); then it presses the panel's buttons with xdotool and checks the drone through
 /<drone>/controller/state and /<drone>/odom: Takeoff -> HOVER and airborne, Track -> TRACK and at the
-standoff distance, a refused fleet command shows the controller's reason, Ctrl+H -> HOVER.
+standoff distance, Ctrl+H -> HOVER, a refused fleet command shows the controller's reason, and
+Emergency on the second drone turns into Reset, which clears it.
 
 Parameters (private): ~drone (default drone1), ~other_drone ("" = none), ~target [x, y, z] (static
 target position; "" = read it from ~target_odom), ~obstacle [x, y, z] ("" = skip), ~standoff_m (1.0),
@@ -28,13 +29,14 @@ import render_util as ru  # noqa: E402
 
 PKG_DIR = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 # The scene's colours (src/core/viz_geometry.cpp); the test's oracle, kept here on purpose.
-DRONE_COLOURS = [(0.10, 0.35, 1.00), (0.10, 0.80, 0.20), (0.60, 0.20, 0.95), (0.00, 0.80, 0.85)]
-TARGET_COLOUR = (1.00, 0.55, 0.00)
-OBSTACLE_COLOUR = (0.85, 0.10, 0.40)
+DRONE_COLOURS = [(0.10, 0.35, 1.00), (0.60, 0.20, 0.95), (0.00, 0.80, 0.85), (0.95, 0.30, 0.75), (0.95, 0.85, 0.10)]
+TARGET_COLOUR = (0.10, 0.80, 0.10)
+OBSTACLE_COLOUR = (0.90, 0.30, 0.10)
 # A marker is "drawn at" a point when this fraction of a small disc around its projection has its hue;
 # trails and arrows (thin lines) crossing the disc stay well below it.
 MIN_FRACTION = 0.3
-SEARCH_RADIUS_PX = 10
+SEARCH_RADIUS_PX = 10  # drones and obstacles are larger than this on screen
+TARGET_RADIUS_PX = 3   # the target (and its drag handle) is about 10 px wide
 
 
 class Watch:
@@ -130,19 +132,19 @@ class RenderPanelTest(unittest.TestCase):
         rospy.loginfo("screenshot %s", path)
         return image, path
 
-    def assert_colour_at(self, image, path, lay, p_W, rgb, what):
+    def assert_colour_at(self, image, path, lay, p_W, rgb, what, radius_px=SEARCH_RADIUS_PX):
         xy = lay.project(p_W)
         self.assertIsNotNone(xy, "%s at %s projects outside the 3D view" % (what, p_W))
-        frac = ru.colour_fraction_near(image, rgb, xy, SEARCH_RADIUS_PX)
+        frac = ru.colour_fraction_near(image, rgb, xy, radius_px)
         self.assertGreater(frac, MIN_FRACTION, "%s not drawn at pixel (%.0f, %.0f) (world %s): %.3f of the pixels "
                            "have its colour; see %s" % (what, xy[0], xy[1], p_W, frac, path))
         return xy
 
-    def assert_no_colour_at(self, image, path, lay, p_W, rgb, what):
+    def assert_no_colour_at(self, image, path, lay, p_W, rgb, what, radius_px=SEARCH_RADIUS_PX):
         xy = lay.project(p_W)
         if xy is None:
             return
-        frac = ru.colour_fraction_near(image, rgb, xy, SEARCH_RADIUS_PX)
+        frac = ru.colour_fraction_near(image, rgb, xy, radius_px)
         self.assertLess(frac, MIN_FRACTION, "%s unexpectedly drawn at (%.0f, %.0f) (world %s); see %s" % (
             what, xy[0], xy[1], p_W, path))
 
@@ -166,8 +168,9 @@ class RenderPanelTest(unittest.TestCase):
         image, path = self.shot("1_landed")
         index = lay.drones[drone][4]
         self.assert_colour_at(image, path, lay, p0, DRONE_COLOURS[index], drone + " body")
-        self.assert_colour_at(image, path, lay, target, TARGET_COLOUR, "target")
-        self.assert_no_colour_at(image, path, lay, target, DRONE_COLOURS[index], drone + " colour at the target")
+        self.assert_colour_at(image, path, lay, target, TARGET_COLOUR, "target", TARGET_RADIUS_PX)
+        self.assert_no_colour_at(image, path, lay, target, DRONE_COLOURS[index], drone + " colour at the target",
+                                 TARGET_RADIUS_PX)
         if self.obstacle:
             self.assert_colour_at(image, path, lay, self.obstacle, OBSTACLE_COLOUR, "obstacle")
         if other:
@@ -221,6 +224,18 @@ class RenderPanelTest(unittest.TestCase):
             lay = self.wait_layout(lambda l: "refused" in l.status and other in l.status, 10.0, "refusal shown")
             self.assertIn("LANDED", lay.status)
             self.assertTrue(ru.wait_for(lambda: self.mode(drone) == ControllerState.HOVER, 10.0), "Hover all")
+
+        # 7. Emergency on the landed drone turns its fifth button into Reset, which clears it.
+        if other:
+            emergency = "pf_emergency_" + other
+            self.press(emergency)
+            self.assertTrue(ru.wait_for(lambda: self.mode(other) == ControllerState.EMERGENCY, 10.0),
+                            "%s not in EMERGENCY (mode %s)" % (other, self.mode(other)))
+            self.wait_layout(lambda l: l.button(emergency)[3] == "Reset" and l.button(emergency)[2], 5.0,
+                             "Reset offered in EMERGENCY")
+            self.press(emergency)
+            self.assertTrue(ru.wait_for(lambda: self.mode(other) == ControllerState.LANDED, 10.0),
+                            "Reset did not clear %s's EMERGENCY (mode %s)" % (other, self.mode(other)))
         self.shot("3_hover_all")
 
 

@@ -143,5 +143,5 @@ TEST(VisualizationMarkers, TargetsStandoffAndObstacleShapes) {
   const auto obstacles = inNamespace(a, "obstacles");
   ASSERT_EQ(obstacles.size(), 1U);  // the malformed box is not drawn
   EXPECT_EQ(obstacles[0]->type, Marker::CUBE);
-  EXPECT_DOUBLE_EQ(obstacles[0]->scale.z, 0.8);
+  EXPECT_NEAR(obstacles[0]->scale.z, 0.8, 0.011);  // drawn a hair smaller, see kObstacleInset_m
 }

@@ -21,15 +21,15 @@ struct Rgba {
 };
 
 /// Colour of the index-th drone of the fleet (0-based): a fixed palette of saturated, well separated
-/// hues (blue, green, purple, cyan, ...), cycling after the palette's end. None of them is the
+/// hues (blue, purple, cyan, pink, yellow), cycling after the palette's end. None of them is the
 /// target's or an obstacle's colour, so the render test can tell them apart from the pixels.
 Rgba droneColour(std::size_t index);
 /// Number of distinct colours before droneColour() cycles.
 std::size_t droneColourCount();
 
 /// Fixed colours of the other scene elements.
-Rgba targetColour();      ///< orange
-Rgba obstacleColour();    ///< red-magenta
+Rgba targetColour();      ///< green (as target_sim's drag handle)
+Rgba obstacleColour();    ///< orange-red (as target_sim's drag handle)
 Rgba attractiveColour();  ///< green-yellow
 Rgba repulsiveColour();   ///< red
 Rgba commandColour();     ///< white
@@ -38,7 +38,9 @@ Rgba commandColour();     ///< white
 struct VisualizationConfig {
   double hull_radius_m = 0.35;           ///< drone hull radius drawn as the body disc [m]
   double standoff_radius_m = 1.0;        ///< standoff circle radius around each target [m]
-  double target_radius_m = 0.15;         ///< target sphere radius [m]
+  /// Target sphere radius [m]; smaller than target_sim's drag handle (0.075 m) so the handle stays
+  /// on top and can be grabbed with the mouse.
+  double target_radius_m = 0.06;
   double heading_length_m = 0.6;         ///< heading arrow length [m]
   double vector_scale_s = 1.0;           ///< field vector length per speed [m per m/s]
   double min_vector_mps = 0.01;          ///< field vectors below this speed are not drawn [m/s]
