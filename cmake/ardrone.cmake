@@ -33,3 +33,16 @@ target_include_directories(ardrone_emulator PRIVATE ${PF_ROS_INCLUDES})
 target_link_libraries(ardrone_emulator pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
 add_dependencies(ardrone_emulator ${PF_ROS_DEPS})
 install(TARGETS ardrone_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# ---- integration rostests: driver + emulator over real UDP on loopback 127.0.0.2-5 ----
+if(CATKIN_ENABLE_TESTING)
+  add_rostest_gtest(ardrone_integration_test test/integration/ardrone_flight.test
+    test/integration/ardrone_integration_test.cpp)
+  if(TARGET ardrone_integration_test)
+    target_include_directories(ardrone_integration_test PRIVATE ${PF_ROS_INCLUDES})
+    target_link_libraries(ardrone_integration_test ${catkin_LIBRARIES} pf_tracker_warnings)
+    add_dependencies(ardrone_integration_test ${PF_ROS_DEPS} ardrone_emulator pf_tracker_ardrone_nodelets)
+    add_rostest(test/integration/ardrone_fleet.test DEPENDENCIES ardrone_integration_test)
+    add_rostest(test/integration/ardrone_watchdog.test DEPENDENCIES ardrone_integration_test)
+  endif()
+endif()

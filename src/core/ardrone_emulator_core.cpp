@@ -330,14 +330,18 @@ void EmulatedDrone::apply(const AtCommand& c, Clock::time_point now) {
       last_ref_ = v;
       const bool select = (v & kRefEmergencyBit) != 0;
       start_level_ = (v & kRefTakeoffBit) != 0;
-      if (emergency_) {
-        if (select) {
+      // SELECT toggles emergency on its 0 -> 1 edge. ARDRONE_PROTOCOL.md suggests "bit 8 = 1 clears"
+      // as a level, but the SDK enters emergency by holding SELECT until it sees bit 31: with a
+      // command latency a level rule would clear the emergency it has just entered. The edge fits
+      // the SDK, node-ar-drone (sets bit 8 while it sees bit 31) and bare REF 256 alike.
+      if (select && !select_prev_) {
+        if (emergency_) {
           emergency_ = false;  // reset: leave emergency, motors stay off
           control_ = ControlState::kLanded;
+        } else {
+          emergency_ = true;  // cut the motors
+          control_ = ControlState::kDefault;
         }
-      } else if (select && !select_prev_) {
-        emergency_ = true;  // 0 -> 1 edge of SELECT: cut the motors
-        control_ = ControlState::kDefault;
       }
       select_prev_ = select;
       if (!emergency_) {
