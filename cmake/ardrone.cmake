@@ -46,3 +46,8 @@ if(CATKIN_ENABLE_TESTING)
     add_rostest(test/integration/ardrone_watchdog.test DEPENDENCIES ardrone_integration_test)
   endif()
 endif()
+
+# ---- benchmark (make bench) ----
+add_executable(bench_ardrone_codec src/tools/bench_ardrone_codec.cpp)
+target_link_libraries(bench_ardrone_codec pf_tracker_core pf_tracker_warnings)
+target_compile_definitions(bench_ardrone_codec PRIVATE PF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
