@@ -45,6 +45,9 @@ if(CATKIN_ENABLE_TESTING)
     add_rostest(test/integration/ardrone_fleet.test DEPENDENCIES ardrone_integration_test)
     add_rostest(test/integration/ardrone_watchdog.test DEPENDENCIES ardrone_integration_test)
   endif()
+  find_package(roslaunch REQUIRED)
+  roslaunch_add_file_check(launch/ardrone_driver.launch)
+  roslaunch_add_file_check(launch/ardrone_emulator.launch)
 endif()
 
 # ---- benchmark (make bench) ----
