@@ -257,6 +257,22 @@ class Experiment:
             rospy.sleep(0.5)
         return False, last
 
+    def start_targets(self):
+        """Simulation: targets start (from the beginning of their trajectories) when tracking starts,
+        so every run sees the same target motion. Absent service (real targets): nothing to do."""
+        try:
+            from pf_tracker.srv import TargetControl
+        except ImportError:
+            return
+        try:
+            rospy.wait_for_service("/target_sim/control", timeout=1.0)
+        except rospy.ROSException:
+            return
+        control = rospy.ServiceProxy("/target_sim/control", TargetControl)
+        control(command=TargetControl._request_class.RESET, name="")
+        control(command=TargetControl._request_class.START, name="")
+        self.events.append({"t": rospy.get_time(), "request": "targets started"})
+
     def run(self):
         rospy.loginfo("%s: waiting for the stack", self.cfg["name"])
         ok, answers = self.retry_until("TAKEOFF", MODE_NAMES.index("HOVER"), self.cfg["startup_timeout_s"])

@@ -18,6 +18,31 @@ void ControllerConfig::validate() const {
   requirePositive("target_stale_after_s", target_stale_after_s);
   requirePositive("navdata_stale_after_s", navdata_stale_after_s);
   requirePositive("obstacles_stale_after_s", obstacles_stale_after_s);
+  requireNonNegative("target_keepout_m", target_keepout_m);
+  requirePositive("target_keepout_gain_per_s", target_keepout_gain_per_s);
+  if (target_keepout_m >= field.standoff_radius_m && field.standoff_radius_m > 0.0) {
+    throw std::invalid_argument("target_keepout_m (" + std::to_string(target_keepout_m) +
+                                ") must be < field.standoff_radius_m (" +
+                                std::to_string(field.standoff_radius_m) + ")");
+  }
+}
+
+Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, const Eigen::Vector3d& velocity_W,
+                                    const Eigen::Vector3d& target_position_W,
+                                    const Eigen::Vector3d& target_velocity_W, double keepout_m, double gain_per_s,
+                                    bool* limited) {
+  Eigen::Vector3d away = drone_position_W - target_position_W;
+  away.z() = 0.0;
+  const double distance = away.norm();
+  if (limited) *limited = false;
+  if (distance < 1e-6) return velocity_W;  // on top of the target: no direction to limit
+  away /= distance;
+  // closing speed of the pair along the line (positive = getting closer)
+  const double closing = -(velocity_W - target_velocity_W).dot(away);
+  const double allowed = gain_per_s * (distance - keepout_m);  // negative inside: must open the gap
+  if (closing <= allowed) return velocity_W;
+  if (limited) *limited = true;
+  return velocity_W + (closing - allowed) * away;
 }
 
 namespace {
@@ -146,6 +171,21 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
       }
     } else {
       f = field_->hold(own_, hold_point_W_, hold_yaw_rad_, obstacles);
+    }
+    if (out.mode == MissionMode::Track) {
+      f.v_command_W = limitTargetApproach(own_.position_W, f.v_command_W, target_.position_W, target_.velocity_W,
+                                          config_.target_keepout_m, config_.target_keepout_gain_per_s,
+                                          &out.keepout_limited);
+      // The drone follows its command with a lag (slowly with the `paper` mapping): when it is
+      // actually closing faster than the barrier allows, command the excess away from the target too.
+      bool measured_limited = false;
+      const Eigen::Vector3d v_measured = limitTargetApproach(own_.position_W, own_.velocity_W, target_.position_W,
+                                                             target_.velocity_W, config_.target_keepout_m,
+                                                             config_.target_keepout_gain_per_s, &measured_limited);
+      if (measured_limited) {
+        f.v_command_W += v_measured - own_.velocity_W;
+        out.keepout_limited = true;
+      }
     }
     bool limited = false;
     f.v_command_W = geofence_.limitVelocity(own_.position_W, f.v_command_W, &limited);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <random>
 
 using namespace pf_tracker;
 
@@ -261,4 +262,40 @@ TEST(ControllerCore, MissingObstaclesHoldWhenRequired) {
   const ControlStep s = core.step(1.0);
   EXPECT_EQ(s.mode, MissionMode::Hover);
   EXPECT_EQ(s.hold_reason, "obstacles never received");
+}
+
+TEST(ControllerCore, KeepOutBarrierLimitsClosingSpeed) {
+  const Eigen::Vector3d target(0, 0, 1), tv(0, 0, 0);
+  bool limited = true;
+  // far away: untouched
+  Eigen::Vector3d v = limitTargetApproach(Eigen::Vector3d(-3, 0, 1), Eigen::Vector3d(2, 0, 0), target, tv, 0.6, 2.0,
+                                          &limited);
+  EXPECT_FALSE(limited);
+  EXPECT_DOUBLE_EQ(v.x(), 2.0);
+  // 1 m away, closing at 2 m/s: limited to 2 * 0.4 = 0.8 m/s, the tangential part kept
+  v = limitTargetApproach(Eigen::Vector3d(-1, 0, 1), Eigen::Vector3d(2, 0.5, 0), target, tv, 0.6, 2.0, &limited);
+  EXPECT_TRUE(limited);
+  EXPECT_NEAR(v.x(), 0.8, 1e-12);
+  EXPECT_DOUBLE_EQ(v.y(), 0.5);
+  // the target walks at the hovering drone at 1 m/s: the drone is sent backwards
+  v = limitTargetApproach(Eigen::Vector3d(-0.8, 0, 1), Eigen::Vector3d::Zero(), target, Eigen::Vector3d(-1, 0, 0), 0.6,
+                          2.0, &limited);
+  EXPECT_TRUE(limited);
+  EXPECT_LT(v.x(), -0.5);
+}
+
+// Property: a point moving with the barrier-limited velocity never enters the keep-out, whatever is asked.
+TEST(ControllerCore, KeepOutBarrierIsNeverEntered) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::Vector3d p(-2.0, 0.5, 1.0), t(0, 0, 1);
+  double closest = 1e9;
+  for (int k = 0; k < 20000; ++k) {
+    const Eigen::Vector3d tv(u(rng), u(rng), 0.0);
+    const Eigen::Vector3d want = 3.0 * Eigen::Vector3d(u(rng), u(rng), 0.0);
+    p += 0.005 * limitTargetApproach(p, want, t, tv, 0.6, 2.0);
+    t += 0.005 * tv;
+    closest = std::min(closest, std::hypot(p.x() - t.x(), p.y() - t.y()));
+  }
+  EXPECT_GT(closest, 0.55);
 }

@@ -38,6 +38,11 @@ struct ControllerConfig {
   double navdata_stale_after_s = 0.5;    ///< navdata older than this -> link lost [s]
   double obstacles_stale_after_s = 0.3;  ///< obstacle list older than this -> own hover [s]
   bool require_obstacles = true;         ///< false: fly without an obstacle map (no repulsion at all)
+  /// TRACK safety: the horizontal closing speed toward the target is limited to
+  /// target_keepout_gain_per_s * (distance - target_keepout_m), so the drone backs off when the target
+  /// walks at it faster than the field alone reacts (a velocity barrier, like the geofence's) [m].
+  double target_keepout_m = 0.7;
+  double target_keepout_gain_per_s = 2.0;  ///< [1/s]
 
   /// Validates every part; throws std::invalid_argument naming the bad field.
   void validate() const;
@@ -55,9 +60,18 @@ struct ControlStep {
   bool computed = false;            ///< the field ran and the command below came from it
   FieldOutput field;                ///< field terms (zero when not computed)
   bool geofence_limited = false;    ///< the geofence changed the goal or the velocity
+  bool keepout_limited = false;     ///< the target keep-out barrier changed the velocity
   MappingOutput mapping;            ///< the command (all zero when hold_reason is set)
   double battery_percent = -1.0;
 };
+
+/// The target keep-out barrier: velocity_W with its horizontal closing speed toward the target (relative
+/// to the target's velocity) limited to gain * (distance - keepout). Inside the keep-out the limit is
+/// negative, i.e. the drone must move away. `limited` (optional) is set when it acted.
+Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, const Eigen::Vector3d& velocity_W,
+                                    const Eigen::Vector3d& target_position_W,
+                                    const Eigen::Vector3d& target_velocity_W, double keepout_m, double gain_per_s,
+                                    bool* limited = nullptr);
 
 class ControllerCore {
  public:

@@ -93,6 +93,8 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "navdata_stale_after_s", c.navdata_stale_after_s);
   get(pnh, "obstacles_stale_after_s", c.obstacles_stale_after_s);
   get(pnh, "require_obstacles", c.require_obstacles);
+  get(pnh, "target_keepout_m", c.target_keepout_m);
+  get(pnh, "target_keepout_gain_per_s", c.target_keepout_gain_per_s);
   c.validate();
   return c;
 }
