@@ -9,7 +9,7 @@ add_dependencies(pf_tracker_controller_nodelets ${PF_ROS_DEPS})
 install(TARGETS pf_tracker_controller_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-install(PROGRAMS scripts/fleet_manager.py scripts/fleet_launch.py
+install(PROGRAMS scripts/fleet_manager.py scripts/fleet_launch.py scripts/demo.sh
   scripts/metrics_node.py scripts/run_experiments.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
