@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <thread>
 
 using namespace pf_tracker::ardrone;
@@ -277,4 +278,27 @@ TEST(AtEmulatorConfig, RejectsBadConfigurationNamingTheField) {
   }
   c = emulatorAt("not-an-ip");
   EXPECT_THROW(EmulatedDrone d(c), std::invalid_argument);
+}
+
+TEST(AtLinkEmulator, SilentNavdataIsLostThenARebootedDroneIsReconfigured) {
+  ArdroneLinkConfig cfg;
+  cfg.drone_ip = "127.0.0.9";
+  cfg.navdata_demo = true;
+  auto drone = std::make_unique<EmulatedDrone>(emulatorAt("127.0.0.9"));
+  drone->start();
+  ArdroneLink link(cfg, nullptr);
+  link.start();
+  ASSERT_TRUE(waitFor([&] { return link.stats().state == LinkState::kConnected; }, 5.0));
+  const auto subscriptions = link.stats().subscriptions_sent;
+  drone.reset();  // the drone goes away (power cycle)
+  ASSERT_TRUE(waitFor([&] { return link.stats().state == LinkState::kLost; }, 3.0)) << linkStateName(link.stats().state);
+  EXPECT_GE(assessLink(link.stats(), 15).level, 2);
+  EXPECT_TRUE(waitFor([&] { return link.stats().subscriptions_sent >= subscriptions + 2; }, 3.0))
+      << "the driver must keep re-subscribing";
+  // A rebooted drone is in bootstrap mode again and counts its sequence from 1.
+  drone = std::make_unique<EmulatedDrone>(emulatorAt("127.0.0.9"));
+  drone->start();
+  ASSERT_TRUE(waitFor([&] { return link.stats().state == LinkState::kConnected; }, 5.0)) << linkStateName(link.stats().state);
+  EXPECT_FALSE(stateHas(drone->snapshot().drone_state, kStateNavdataBootstrap));
+  EXPECT_TRUE(stateHas(drone->snapshot().drone_state, kStateNavdataDemo)) << "configuration pushed again";
 }
