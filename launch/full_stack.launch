@@ -16,6 +16,7 @@
   <arg name="record" default="false"/>             <!-- rosbag of odom, obstacles, states, commands -->
   <arg name="record_prefix" default="$(env HOME)/pf_tracker"/>
   <arg name="command_latency" default="0.1"/>      <!-- sim: emulated command latency [s] -->
+  <arg name="mocap_latency" default="0.005"/>      <!-- sim: simulated mocap latency [s] -->
   <arg name="targets_autostart" default="true"/>   <!-- sim: false = targets wait for /target_sim/control START -->
   <arg name="output" default="log"/>
 
@@ -29,6 +30,7 @@
     <arg name="fleet" value="$(arg fleet)"/>
     <arg name="command_latency" value="$(arg command_latency)"/>
     <arg name="targets_autostart" value="$(arg targets_autostart)"/>
+    <arg name="mocap_latency" value="$(arg mocap_latency)"/>
     <arg name="output" value="$(arg output)"/>
   </include>
 

@@ -5,6 +5,8 @@
 // sits as a UDP proxy between the driver (which talks to 127.0.0.28) and the emulator (127.0.0.29),
 // timestamps every AT datagram as it arrives, and matches each AT*PCMD to the ControllerState whose
 // cmd_vel it carries (the state's stamp is the stamp of the mocap sample the command came from).
+// mocap_sim runs with zero simulated latency here, so the figure is our pipeline alone (mocap_sim tf ->
+// MocapNodelet -> ObstacleMapNodelet -> ControllerNodelet -> ArdroneDriverNodelet -> socket).
 // Baseline measured in the same run: the same stamp to the ControllerState reaching this process
 // (the ROS part of the path); the ratio says what the driver and its socket add on top.
 #include "pf_tracker/ControllerState.h"
@@ -184,7 +186,7 @@ int main(int argc, char** argv) {
     std::freopen(log.c_str(), "w", stdout);
     std::freopen(log.c_str(), "a", stderr);
     ::execlp("roslaunch", "roslaunch", "pf_tracker", "full_stack.launch", "fleet:=$(find pf_tracker)/config/fleet_bench.yaml",
-             "rviz:=false", "headless:=true", static_cast<char*>(nullptr));
+             "rviz:=false", "headless:=true", "mocap_latency:=0.0", static_cast<char*>(nullptr));
     std::_Exit(127);
   }
   int rc = 1;
