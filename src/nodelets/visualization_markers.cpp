@@ -18,6 +18,10 @@ constexpr double kLineWidth_m = 0.03;
 constexpr double kRayWidth_m = 0.015;
 constexpr double kGoalDiameter_m = 0.12;
 constexpr double kLabelLift_m = 0.5;
+/// Heading and field arrows start this far above the body's centre, so the disc does not hide them [m].
+constexpr double kArrowLift_m = 0.06;
+/// The heading arrow is the drone's colour mixed with this much white, to stand out from the disc.
+constexpr float kHeadingTint = 0.5F;
 /// Obstacle shapes are drawn this much smaller than the body [m]: target_sim's drag handle has the
 /// body's exact size and must stay on top to be grabbed with the mouse (and no z-fighting).
 constexpr double kObstacleInset_m = 0.01;
@@ -120,7 +124,10 @@ void addDrone(Builder& b, const std::string& name, const DroneScene& d, const vi
   body.pose = pose;
   body.scale.x = body.scale.y = 2.0 * cfg.hull_radius_m;
   body.scale.z = kBodyThickness_m;
-  b.arrow(name + "/heading", p_W, viz::headingEnd_W(p_W, yaw_rad, cfg.heading_length_m), c);
+  const Eigen::Vector3d arrow_W = p_W + Eigen::Vector3d(0.0, 0.0, kArrowLift_m);
+  const viz::Rgba tint{c.r + (1.0F - c.r) * kHeadingTint, c.g + (1.0F - c.g) * kHeadingTint,
+                       c.b + (1.0F - c.b) * kHeadingTint, 1.0F};
+  b.arrow(name + "/heading", arrow_W, viz::headingEnd_W(arrow_W, yaw_rad, cfg.heading_length_m), tint);
 
   std::string label = name;
   if (d.state) {
@@ -129,8 +136,8 @@ void addDrone(Builder& b, const std::string& name, const DroneScene& d, const vi
       label += "\nhold: " + d.state->hold_reason;
     }
     const auto draw = [&](const geometry_msgs::Vector3& v, const viz::Rgba& colour) {
-      if (const auto end = viz::vectorArrowEnd_W(p_W, vec(v), cfg.vector_scale_s, cfg.min_vector_mps)) {
-        b.arrow(name + "/vectors", p_W, *end, colour);
+      if (const auto end = viz::vectorArrowEnd_W(arrow_W, vec(v), cfg.vector_scale_s, cfg.min_vector_mps)) {
+        b.arrow(name + "/vectors", arrow_W, *end, colour);
       }
     };
     draw(d.state->v_attractive, viz::attractiveColour());

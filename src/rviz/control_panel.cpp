@@ -260,9 +260,15 @@ void ControlPanel::updateRow(const std::string& /*name*/, Row& row) {
   row.link->setStyleSheet(!silent && s.link_state == "OK" ? "" : "QLabel { color: #c0392b; font-weight: bold; }");
   row.clearance->setText(std::isfinite(s.nearest_clearance_m) ? QString("%1 m").arg(s.nearest_clearance_m, 0, 'f', 2)
                                                               : QString("-"));
+  std::string tip = s.hold_reason.empty() ? "" : "own hover: " + s.hold_reason;
   if (!s.last_refusal.empty()) {
-    row.mode->setToolTip(QString::fromStdString("last refusal: " + s.last_refusal));
+    tip += (tip.empty() ? "" : "\n") + std::string("last refusal: ") + s.last_refusal;
   }
+  row.mode->setToolTip(QString::fromStdString(tip));
+  // A drone held in its own hover (stale state, no target) is marked so the operator sees it at once.
+  row.mode->setStyleSheet(s.hold_reason.empty() || s.mode != ControllerState::TRACK
+                              ? ""
+                              : "QLabel { color: #d35400; font-weight: bold; }");
 
   viz::DroneStatus status;
   status.mode = static_cast<MissionMode>(s.mode);

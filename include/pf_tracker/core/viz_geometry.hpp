@@ -41,7 +41,7 @@ struct VisualizationConfig {
   /// Target sphere radius [m]; smaller than target_sim's drag handle (0.075 m) so the handle stays
   /// on top and can be grabbed with the mouse.
   double target_radius_m = 0.06;
-  double heading_length_m = 0.6;         ///< heading arrow length [m]
+  double heading_length_m = 0.7;         ///< heading arrow length [m]
   double vector_scale_s = 1.0;           ///< field vector length per speed [m per m/s]
   double min_vector_mps = 0.01;          ///< field vectors below this speed are not drawn [m/s]
   double trail_horizon_s = 20.0;         ///< how much history a trail shows [s]
