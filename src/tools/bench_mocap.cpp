@@ -4,13 +4,26 @@
 //     MocapNodelet's MocapTracker, build and serialise each Odometry and the BodyArray (what publish()
 //     does for a remote subscriber). Baseline: a relay that deserialises the same TFMessage and
 //     serialises one Odometry per transform without filtering.
-// Prints per-sample / per-message times and ratios. Needs no ROS master.
+//  3. End to end over ROS: starts a private rosmaster (free port), MocapNodelet standalone and, as
+//     baseline, this program in --relay mode (subscribes /tf, republishes each sample as Odometry
+//     unfiltered); publishes 5 bodies at 120 Hz on /tf and measures tf publication -> odom receipt
+//     for both. Skipped with a message if rosmaster or the nodelet cannot be started.
+// Prints per-sample / per-message times and ratios.
+#include <ros/ros.h>
 #include <ros/serialization.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <fcntl.h>
+#include <fstream>
+#include <mutex>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "pf_tracker/ros/mocap_tracker.hpp"
@@ -43,11 +56,149 @@ double percentile(std::vector<double> v, double q) {
 
 volatile double g_sink = 0.0;  // keeps the optimiser from dropping the work
 
+constexpr int kBodies = 5;
+constexpr double kRate = 120.0;
+
+pid_t spawn(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    setpgid(0, 0);  // own process group: stopped as a group, by its id
+    const int devnull = open("/dev/null", O_WRONLY);
+    dup2(devnull, 1);
+    dup2(devnull, 2);
+    execvp(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+void stop(pid_t pid) {
+  if (pid <= 0) return;
+  kill(-pid, SIGINT);
+  for (int i = 0; i < 100; ++i) {
+    if (waitpid(pid, nullptr, WNOHANG) == pid) return;
+    usleep(50000);
+  }
+  kill(-pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+}
+
+// --relay: the baseline of the end-to-end measurement, same transport without the filter.
+int relay(int argc, char** argv) {
+  ros::init(argc, argv, "bench_mocap_relay");
+  ros::NodeHandle nh;
+  ros::Publisher pub = nh.advertise<nav_msgs::Odometry>("relay/odom", 50);
+  ros::Subscriber sub = nh.subscribe<tf2_msgs::TFMessage>(
+      "/tf", 100,
+      boost::function<void(const tf2_msgs::TFMessage::ConstPtr&)>([&pub](const tf2_msgs::TFMessage::ConstPtr& m) {
+        for (const auto& t : m->transforms) {
+          if (t.child_frame_id != "body0") continue;
+          nav_msgs::Odometry o;
+          o.header = t.header;
+          o.pose.pose.position.x = t.transform.translation.x;
+          o.pose.pose.orientation = t.transform.rotation;
+          pub.publish(o);
+        }
+      }),
+      ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+  ros::spin();
+  return 0;
+}
+
+void endToEnd(const char* self) {
+  const int port = 20000 + static_cast<int>(getpid() % 20000);
+  const std::string uri = "http://127.0.0.1:" + std::to_string(port);
+  setenv("ROS_MASTER_URI", uri.c_str(), 1);
+  const std::string bodies = "/tmp/bench_mocap_" + std::to_string(getpid()) + ".yaml";
+  {
+    std::ofstream f(bodies);
+    f << "bodies:\n";
+    for (int b = 0; b < kBodies; ++b) f << "  - {name: body" << b << ", role: target}\n";
+  }
+  const pid_t master = spawn({"rosmaster", "--core", "-p", std::to_string(port)});
+  int argc = 1;
+  char name[] = "bench_mocap";
+  char* argv[] = {name, nullptr};
+  ros::init(argc, argv, "bench_mocap", ros::init_options::NoSigintHandler);
+  bool up = false;
+  for (int i = 0; i < 100 && !up; ++i) {
+    up = ros::master::check();
+    if (!up) usleep(100000);
+  }
+  pid_t nodelet = -1, relay_pid = -1;
+  auto finish = [&](const char* why) {
+    if (why) std::printf("end to end: skipped (%s)\n", why);
+    stop(nodelet);
+    stop(relay_pid);
+    stop(master);
+    std::remove(bodies.c_str());
+  };
+  if (!up) return finish("could not start rosmaster");
+  nodelet = spawn({"rosrun", "nodelet", "nodelet", "standalone", "pf_tracker/MocapNodelet", "__name:=mocap",
+                   "_bodies_file:=" + bodies});
+  relay_pid = spawn({self, "--relay"});
+  {
+    ros::NodeHandle nh;
+    std::mutex mu;
+    std::vector<double> mocap_ms, relay_ms;
+    auto record = [&mu](std::vector<double>* out) {
+      return boost::function<void(const nav_msgs::Odometry::ConstPtr&)>([&mu, out](const nav_msgs::Odometry::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mu);
+        out->push_back((ros::Time::now() - m->header.stamp).toSec() * 1e3);
+      });
+    };
+    const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
+    ros::Subscriber a = nh.subscribe<nav_msgs::Odometry>("body0/odom", 100, record(&mocap_ms), ros::VoidConstPtr(), hints);
+    ros::Subscriber b = nh.subscribe<nav_msgs::Odometry>("relay/odom", 100, record(&relay_ms), ros::VoidConstPtr(), hints);
+    ros::Publisher tf = nh.advertise<tf2_msgs::TFMessage>("/tf", 100);
+    ros::AsyncSpinner spinner(1);
+    spinner.start();
+    bool ready = false;
+    for (int i = 0; i < 300 && !ready; ++i) {  // up to 30 s: rosrun + plugin loading on a busy machine
+      ready = tf.getNumSubscribers() >= 2 && a.getNumPublishers() >= 1 && b.getNumPublishers() >= 1;
+      if (!ready) usleep(100000);
+    }
+    if (!ready) return finish("MocapNodelet or relay did not come up; is the workspace sourced?");
+    constexpr int kFrames = 720, kWarm = 60;
+    ros::WallRate rate(kRate);
+    for (int k = 0; k < kFrames; ++k) {
+      tf2_msgs::TFMessage msg;
+      const ros::Time now = ros::Time::now();
+      for (int i = 0; i < kBodies; ++i) {
+        geometry_msgs::TransformStamped t;
+        t.header.stamp = now;
+        t.header.frame_id = "world";
+        t.child_frame_id = "body" + std::to_string(i);
+        t.transform.translation.x = 0.5 * k / kRate + i;
+        t.transform.rotation.w = 1.0;
+        msg.transforms.push_back(t);
+      }
+      tf.publish(msg);
+      rate.sleep();
+    }
+    usleep(200000);
+    spinner.stop();
+    std::lock_guard<std::mutex> lock(mu);
+    if (mocap_ms.size() < kFrames / 2 || relay_ms.size() < kFrames / 2) return finish("too few odoms received");
+    mocap_ms.erase(mocap_ms.begin(), mocap_ms.begin() + kWarm);
+    relay_ms.erase(relay_ms.begin(), relay_ms.begin() + kWarm);
+    const double m50 = percentile(mocap_ms, 0.5), r50 = percentile(relay_ms, 0.5);
+    std::printf("end to end over ROS TCP (tf published -> odom received), %zu samples:\n", mocap_ms.size());
+    std::printf("  MocapNodelet: median %.3f ms, p99 %.3f ms\n", m50, percentile(mocap_ms, 0.99));
+    std::printf("  relay baseline (no filter): median %.3f ms, p99 %.3f ms; ratio %.2fx, difference %.3f ms\n", r50,
+                percentile(relay_ms, 0.99), m50 / r50, m50 - r50);
+  }
+  finish(nullptr);
+}
+
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "--relay") return relay(argc, argv);
   constexpr int kSamples = 200000;
-  constexpr double kRate = 120.0;
   std::mt19937 rng(1);
   std::normal_distribution<double> noise(0.0, 1e-3);
   std::vector<Eigen::Vector3d> p(kSamples);
@@ -79,7 +230,7 @@ int main() {
   std::printf("  at 120 Hz x 10 bodies the filter uses %.4f %% of one core\n", filter_ns * 1200 * 1e-9 * 100);
 
   // ---- 2. tf arrival -> odom serialised ----
-  constexpr int kBodies = 5, kMessages = 20000;
+  constexpr int kMessages = 20000;
   std::vector<BodyConfig> bodies;
   for (int b = 0; b < kBodies; ++b) {
     BodyConfig c;
@@ -138,5 +289,7 @@ int main() {
   std::printf("relay baseline (deserialise + serialise, no filter): median %.1f us, p99 %.1f us; ratio %.2fx\n", rm,
               percentile(relay_us, 0.99), pm / rm);
   std::printf("  added latency of the mocap nodelet per TFMessage: %.1f us (1 frame at 120 Hz = 8333 us)\n", pm - rm);
+  std::fflush(stdout);
+  endToEnd(argv[0]);
   return 0;
 }
