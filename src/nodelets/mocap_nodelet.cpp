@@ -37,6 +37,7 @@ class MocapNodelet : public nodelet::Nodelet {
   ros::Publisher array_pub_;
   ros::Timer watchdog_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
+  std::vector<std::uint64_t> rejected_;  // jumps + invalid samples per body at the last watchdog tick
   double watchdog_period_s_ = 0.02;
   double last_array_s_ = 0.0;
 };
@@ -57,6 +58,7 @@ void MocapNodelet::onInit() {
   }
   watchdog_period_s_ = 1.0 / watchdog_rate_hz;
   tracker_ = std::make_unique<MocapTracker>(bodies, loadBodyFilterConfig(pnh), world_frame);
+  rejected_.assign(bodies.size(), 0);
 
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
   updater_->setHardwareID("mocap");
@@ -131,6 +133,13 @@ void MocapNodelet::onWatchdog(const ros::TimerEvent&) {
   for (std::size_t i = 0; i < tracker_->size(); ++i) {
     const auto& b = tracker_->body(i);
     if (b.is_static && b.filter.initialized()) fixed.push_back(i);
+    const std::uint64_t rejected = b.counters.jump + b.counters.invalid;
+    if (rejected > rejected_[i]) {
+      NODELET_WARN_THROTTLE(2.0, "mocap %s: samples rejected so far: %lu jumps beyond the gate, %lu invalid",
+                            b.cfg.name.c_str(), static_cast<unsigned long>(b.counters.jump),
+                            static_cast<unsigned long>(b.counters.invalid));
+      rejected_[i] = rejected;
+    }
     if (b.foreign_parent > 0 && !b.filter.initialized()) {
       NODELET_WARN_THROTTLE(10.0, "mocap %s: frame '%s' arrives with a parent other than '%s'; ignored",
                             b.cfg.name.c_str(), b.cfg.frame.c_str(), tracker_->worldFrame().c_str());
