@@ -168,6 +168,7 @@ def plot(path, cfg, recorders):
         ax.plot([x[4] for x in s], [x[5] for x in s], "--", color="tab:red", label=rec.spec["target"] + " (target)")
         ax.plot([x[1] for x in s], [x[2] for x in s], color="tab:blue", label=rec.name + " (drone)")
         ax.plot(s[0][1], s[0][2], "o", color="tab:blue")
+        ax.plot(s[-1][4], s[-1][5], "x", color="tab:red", ms=10, mew=2)
         if rec.spec.get("obstacle") and not math.isnan(s[0][7]):
             ax.add_patch(plt.Circle((s[0][7], s[0][8]), rec.spec.get("obstacle_radius_m", 0.1), color="k", alpha=0.5))
         ax.set_title("path, %s mapping" % rec.spec.get("mapping", ""))
