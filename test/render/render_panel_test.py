@@ -149,7 +149,7 @@ class RenderPanelTest(unittest.TestCase):
             what, xy[0], xy[1], p_W, path))
 
     # -- the test --------------------------------------------------------------------------------
-    def test_scene_and_buttons(self):
+    def test_1_scene_and_buttons(self):
         drone, other = self.drone, self.other
         takeoff, track = "pf_takeoff_" + drone, "pf_track_" + drone
         # 1. The panel found the fleet and disables what the mode machine would refuse.
@@ -225,18 +225,30 @@ class RenderPanelTest(unittest.TestCase):
             self.assertIn("LANDED", lay.status)
             self.assertTrue(ru.wait_for(lambda: self.mode(drone) == ControllerState.HOVER, 10.0), "Hover all")
 
-        # 7. Emergency on the landed drone turns its fifth button into Reset, which clears it.
-        if other:
-            emergency = "pf_emergency_" + other
-            self.press(emergency)
-            self.assertTrue(ru.wait_for(lambda: self.mode(other) == ControllerState.EMERGENCY, 10.0),
-                            "%s not in EMERGENCY (mode %s)" % (other, self.mode(other)))
-            self.wait_layout(lambda l: l.button(emergency)[3] == "Reset" and l.button(emergency)[2], 5.0,
-                             "Reset offered in EMERGENCY")
-            self.press(emergency)
-            self.assertTrue(ru.wait_for(lambda: self.mode(other) == ControllerState.LANDED, 10.0),
-                            "Reset did not clear %s's EMERGENCY (mode %s)" % (other, self.mode(other)))
         self.shot("3_hover_all")
+
+    def test_2_emergency_reset(self):
+        """Emergency on the (landed) second drone turns its fifth button into Reset, which clears it."""
+        other = self.other
+        if not other:
+            self.skipTest("needs ~other_drone")
+        emergency = "pf_emergency_" + other
+        self.wait_layout(lambda l: other in l.drones and l.drones[other][0] == "LANDED", 20.0, other + " LANDED")
+        self.press(emergency)
+        self.assertTrue(ru.wait_for(lambda: self.mode(other) == ControllerState.EMERGENCY, 10.0),
+                        "%s not in EMERGENCY (mode %s)" % (other, self.mode(other)))
+        self.wait_layout(lambda l: l.button(emergency)[3] == "Reset" and l.button(emergency)[2], 5.0,
+                         "Reset offered in EMERGENCY")
+        self.shot("4_emergency")
+        self.press(emergency)
+        # LANDED must hold, not just flicker: the drone's own emergency flag clears a moment later.
+        ok = ru.wait_for(lambda: self.mode(other) == ControllerState.LANDED, 10.0)
+        time.sleep(1.0)
+        self.assertTrue(ok and self.mode(other) == ControllerState.LANDED,
+                        "Reset did not clear %s's EMERGENCY (mode %s, panel: %s)" % (
+                            other, self.mode(other), self.layout().status))
+        lay = self.wait_layout(lambda l: l.button(emergency)[3] == "Emergency", 5.0, "Emergency offered again")
+        self.assertTrue(lay.button("pf_takeoff_" + other)[2], "Takeoff must be enabled again after Reset")
 
 
 if __name__ == "__main__":
