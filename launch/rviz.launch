@@ -4,7 +4,7 @@
   <arg name="config" default="$(find pf_tracker)/rviz/pf_tracker.rviz"/>
   <arg name="visualization" default="true"/>            <!-- also start the marker publisher -->
   <arg name="bodies_topic" default="/mocap/bodies"/>
-  <arg name="hull_radius_m" default="0.35"/>
+  <arg name="hull_radius_m" default="0.3"/>           <!-- as obstacle_map.launch -->
   <arg name="standoff_radius_m" default="1.0"/>
   <arg name="required" default="false"/>                <!-- true: closing rviz ends the launch -->
 

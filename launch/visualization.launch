@@ -6,7 +6,7 @@
   <arg name="drones" default="[]"/>                     <!-- e.g. "[drone1, drone2]"; [] = discover -->
   <arg name="bodies_topic" default="/mocap/bodies"/>    <!-- pf_tracker/BodyArray from MocapNodelet -->
   <arg name="frame_id" default="world"/>
-  <arg name="hull_radius_m" default="0.35"/>
+  <arg name="hull_radius_m" default="0.3"/>           <!-- as obstacle_map.launch -->
   <arg name="standoff_radius_m" default="1.0"/>
   <arg name="trail_horizon_s" default="20.0"/>
   <arg name="vector_scale_s" default="1.0"/>

@@ -21,7 +21,7 @@ TAKEOFF_HEIGHT_M = 1.0
 CLIMB_RATE_MPS = 1.0
 TRACK_SPEED_MPS = 0.8
 STANDOFF_M = 1.0
-HULL_RADIUS_M = 0.35
+HULL_RADIUS_M = 0.3
 NAMES = {ControllerState.LANDED: "LANDED", ControllerState.TAKING_OFF: "TAKING_OFF",
          ControllerState.HOVER: "HOVER", ControllerState.TRACK: "TRACK",
          ControllerState.LANDING: "LANDING", ControllerState.EMERGENCY: "EMERGENCY"}

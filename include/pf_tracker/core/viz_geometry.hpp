@@ -36,7 +36,7 @@ Rgba commandColour();     ///< white
 
 /// Settings of the scene; defaults match the controller's and the paper's values.
 struct VisualizationConfig {
-  double hull_radius_m = 0.35;           ///< drone hull radius drawn as the body disc [m]
+  double hull_radius_m = 0.30;           ///< drone hull radius drawn as the body disc [m]
   double standoff_radius_m = 1.0;        ///< standoff circle radius around each target [m]
   /// Target sphere radius [m]; smaller than target_sim's drag handle (0.075 m) so the handle stays
   /// on top and can be grabbed with the mouse.
