@@ -38,7 +38,7 @@ class MocapNodelet : public nodelet::Nodelet {
   ros::Timer watchdog_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   std::vector<std::uint64_t> rejected_;  // jumps + invalid samples per body at the last watchdog tick
-  double watchdog_period_s_ = 0.02;
+  double watchdog_period_s_ = 0.01;
   double last_array_s_ = 0.0;
 };
 
@@ -51,7 +51,7 @@ void MocapNodelet::onInit() {
   }
   const std::vector<BodyConfig> bodies = loadBodiesFile(bodies_file);  // throws naming the bad entry
   const std::string world_frame = pnh.param<std::string>("world_frame", "world");
-  const double watchdog_rate_hz = pnh.param("watchdog_rate", 50.0);
+  const double watchdog_rate_hz = pnh.param("watchdog_rate", 100.0);
   if (!(watchdog_rate_hz >= 1.0 && watchdog_rate_hz <= 1000.0)) {
     throw std::invalid_argument("MocapNodelet: watchdog_rate must be in [1, 1000] Hz, got " +
                                 std::to_string(watchdog_rate_hz));
