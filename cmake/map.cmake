@@ -34,3 +34,7 @@ if(CATKIN_ENABLE_TESTING AND EXISTS ${PROJECT_SOURCE_DIR}/test/integration/obsta
   target_link_libraries(test_obstacle_map_nodelet ${catkin_LIBRARIES} pf_tracker_warnings)
   add_dependencies(test_obstacle_map_nodelet ${PF_ROS_DEPS} pf_tracker_map_nodelets)
 endif()
+if(CATKIN_ENABLE_TESTING)
+  find_package(roslaunch REQUIRED)
+  roslaunch_add_file_check(launch/obstacle_map.launch)
+endif()

@@ -9,7 +9,7 @@ primitives: []
 # Experiment 2 places its obstacle itself (service add_obstacle or a mocap body), e.g.:
 #  - {id: pillar, shape: cylinder, dimensions: [0.25, 2.0], pose: {xyz: [0.0, 0.0, 1.0]}}
 query:
-  max_range_m: 2.0            # octomap obstacles are seen up to this far from the hull centre [m]
+  max_range_m: 2.5            # octomap obstacles are seen up to this far from the hull centre [m]
   field_padding_m: 1.0        # distance field margin around each map's occupied bounding box [m]
   separation_angle_deg: 50.0  # contacts of one connected piece closer in direction than this merge
   max_obstacles: 8            # per drone per tick, nearest first

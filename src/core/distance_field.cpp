@@ -126,6 +126,9 @@ void DistanceField::build(const Eigen::Vector3d& origin_M, double resolution_m, 
   }
   labelComponents(site_);  // uses site_ as union-find parent storage, then restores it
   transform();
+  for (std::size_t k = 0; k < occupied_cells_.size(); ++k) site_[occupied_cells_[k]] = -2 - occupied_label_[k];
+  occupied_label_.clear();
+  occupied_label_.shrink_to_fit();
 }
 
 void DistanceField::labelComponents(std::vector<int32_t>& parent) {
@@ -295,13 +298,13 @@ Eigen::Vector3d DistanceField::closestPointOnCell(int32_t cell, const Eigen::Vec
 
 int32_t DistanceField::siteAt(const Eigen::Vector3d& p_M) const {
   const int32_t c = cellAt(p_M);
-  return c == kNone ? kNone : site_[c];
+  return c == kNone ? kNone : siteOf(c);
 }
 
 int32_t DistanceField::siteAtClamped(const Eigen::Vector3d& p_M) const {
   if (site_.empty() || !p_M.allFinite()) return kNone;
   const Eigen::Vector3i c = coordsAt(p_M).cwiseMax(Eigen::Vector3i::Zero()).cwiseMin(size_ - Eigen::Vector3i::Ones());
-  return site_[index(c)];
+  return siteOf(index(c));
 }
 
 int32_t DistanceField::nearestOccupied(const Eigen::Vector3d& p_M, double* dist_m) const {
@@ -316,7 +319,7 @@ int32_t DistanceField::nearestOccupied(const Eigen::Vector3d& p_M, double* dist_
   for (int k = 0; k < 8; ++k) {
     Eigen::Vector3i c = c0 + Eigen::Vector3i(k & 1, (k >> 1) & 1, (k >> 2) & 1);
     c = c.cwiseMax(Eigen::Vector3i::Zero()).cwiseMin(size_ - Eigen::Vector3i::Ones());
-    const int32_t s = site_[index(c)];
+    const int32_t s = siteOf(index(c));
     if (s == kNone || s == last || s == best) continue;
     last = s;
     const double d2 = (closestPointOnCell(s, p_M) - p_M).squaredNorm();
@@ -330,10 +333,9 @@ int32_t DistanceField::nearestOccupied(const Eigen::Vector3d& p_M, double* dist_
 }
 
 int32_t DistanceField::component(int32_t cell) const {
-  const auto it = std::lower_bound(occupied_cells_.begin(), occupied_cells_.end(), cell);
-  if (it != occupied_cells_.end() && *it == cell) return occupied_label_[it - occupied_cells_.begin()];
-  const auto e = extra_label_.find(cell);
-  return e == extra_label_.end() ? kNone : e->second;
+  if (cell < 0 || static_cast<std::size_t>(cell) >= site_.size()) return kNone;
+  const int32_t v = site_[static_cast<std::size_t>(cell)];
+  return v <= kNone - 1 ? -2 - v : kNone;
 }
 
 std::vector<int32_t> DistanceField::occupiedCells() const {
@@ -351,8 +353,7 @@ std::size_t DistanceField::insertOccupied(const std::vector<Eigen::Vector3i>& ce
   for (const auto& c : cells) {
     if (!inside(c)) continue;
     const int32_t i = index(c);
-    if (site_[i] == i) continue;
-    site_[i] = i;
+    if (isOccupied(i)) continue;
     ++added;
     // Join the component of an occupied neighbour, if any.
     int32_t label = kNone;
@@ -360,22 +361,24 @@ std::size_t DistanceField::insertOccupied(const std::vector<Eigen::Vector3i>& ce
       const Eigen::Vector3i n = c + Eigen::Vector3i(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
       if (k == 13 || !inside(n)) continue;
       const int32_t j = index(n);
-      if (site_[j] == j) label = component(j);
+      if (isOccupied(j)) label = component(j);
     }
-    extra_label_[i] = label == kNone ? next_label_++ : label;
+    if (label == kNone) label = next_label_++;
+    extra_label_[i] = label;
+    site_[i] = -2 - label;
     queue.push_back(i);
   }
   while (!queue.empty()) {
     const int32_t i = queue.front();
     queue.pop_front();
-    const int32_t s = site_[i];
+    const int32_t s = siteOf(i);
     const Eigen::Vector3i c = coords(i), cs = coords(s);
     for (int k = 0; k < 27; ++k) {
       if (k == 13) continue;
       const Eigen::Vector3i n = c + Eigen::Vector3i(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
       if (!inside(n)) continue;
       const int32_t j = index(n);
-      const int32_t sj = site_[j];
+      const int32_t sj = siteOf(j);
       if (sj == s) continue;
       const int d_new = (n - cs).squaredNorm();
       if (d_new > range2) continue;

@@ -429,3 +429,38 @@ solids:
   EXPECT_THROW(parseMapBuilderSpec("solids:\n  - {type: pyramid}\n"), std::invalid_argument);
   std::remove(file.c_str());
 }
+
+TEST(ObstacleMap, CylinderHullAgainstAWallMatchesFcl) {
+  auto tree = twoWalls();
+  ObstacleMap map;
+  map.addOctree(tree, "corridor", Eigen::Isometry3d::Identity());
+  const Shape hull = Shape::cylinder(0.3, 0.15);
+  for (const double y : {-0.4, -0.1, 0.2, 0.5}) {
+    const Eigen::Isometry3d T = at(0.3, y, 1.2, 0.4);
+    const auto q = map.query(T, hull, 1.5);
+    ASSERT_EQ(q.size(), 2u) << y;
+    fcl::CollisionObjectd walls(std::make_shared<fcl::OcTreed>(std::shared_ptr<const octomap::OcTree>(tree)),
+                                Eigen::Isometry3d::Identity());
+    fcl::CollisionObjectd body(std::make_shared<fcl::Cylinderd>(0.3, 0.15), T);
+    fcl::DistanceRequestd req;
+    fcl::DistanceResultd res;
+    fcl::distance(&walls, &body, req, res);
+    EXPECT_NEAR(q.front().clearance_m, res.min_distance, 0.5 * tree->getResolution()) << y;
+  }
+}
+
+TEST(ObstacleMap, PointCloudIntoALoadedMapAddsANewObstacle) {
+  ObstacleMap map;
+  map.addOctree(twoWalls(), "corridor", Eigen::Isometry3d::Identity());
+  const Eigen::Isometry3d drone = at(0.0, 0.0, 1.2);
+  const auto before = map.query(drone, Shape::sphere(0.2), 1.5);
+  std::vector<Eigen::Vector3d> pole;
+  for (double z = 0.05; z < 2.5; z += 0.1) pole.emplace_back(0.65, 0.05, z);
+  EXPECT_EQ(map.insertPointCloud(pole), 0u);
+  const auto after = map.query(drone, Shape::sphere(0.2), 1.5);
+  ASSERT_FALSE(after.empty());
+  EXPECT_NEAR(after.front().clearance_m, 0.6 - 0.2, 0.06);  // the pole's voxels start at x = 0.6
+  EXPECT_NEAR(after.front().normal_W.x(), -1.0, 0.15);
+  EXPECT_LT(after.front().clearance_m, before.front().clearance_m);
+  EXPECT_EQ(after.size(), before.size() + 1) << "the pole is a new, separate obstacle";
+}

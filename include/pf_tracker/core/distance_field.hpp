@@ -59,7 +59,10 @@ class DistanceField {
   Eigen::Vector3d closestPointOnCell(int32_t cell, const Eigen::Vector3d& p_M) const;
 
   /// Nearest occupied cell to the centre of `cell` (kNone if the field has no obstacle).
-  int32_t siteOf(int32_t cell) const { return site_[static_cast<std::size_t>(cell)]; }
+  int32_t siteOf(int32_t cell) const {
+    const int32_t v = site_[static_cast<std::size_t>(cell)];
+    return v >= kNone ? v : cell;  // v <= -2: the cell itself is occupied (and v encodes its component)
+  }
   /// Nearest occupied cell of the cell containing p_M (kNone outside the grid or no obstacle).
   int32_t siteAt(const Eigen::Vector3d& p_M) const;
   /// Same, with p_M clamped into the grid first (kNone only when there is no obstacle).
@@ -76,7 +79,7 @@ class DistanceField {
   /// then an upper bound). kNone without obstacles. dist_m receives the point-to-cube distance.
   int32_t nearestOccupied(const Eigen::Vector3d& p_M, double* dist_m) const;
 
-  bool isOccupied(int32_t cell) const { return cell >= 0 && site_[static_cast<std::size_t>(cell)] == cell; }
+  bool isOccupied(int32_t cell) const { return cell >= 0 && site_[static_cast<std::size_t>(cell)] <= kNone - 1; }
   /// Connected-component label of an occupied cell (stable for the static part; cells inserted
   /// later join the component of an occupied neighbour or start a new one; components are not merged).
   int32_t component(int32_t occupied_cell) const;
@@ -90,6 +93,8 @@ class DistanceField {
   Eigen::Vector3d origin_M_ = Eigen::Vector3d::Zero();
   double resolution_m_ = 1.0;
   Eigen::Vector3i size_ = Eigen::Vector3i::Zero();
+  // Per cell: index of the nearest occupied cell, kNone, or for an occupied cell -2 - component label
+  // (so that a query reads a contact's component with the same single look-up).
   std::vector<int32_t> site_;
   std::vector<int32_t> occupied_cells_;  // sorted linear indices (built part)
   std::vector<int32_t> occupied_label_;  // component label of occupied_cells_[i]

@@ -51,7 +51,7 @@ struct PrimitiveObstacle {
 struct MapQueryConfig {
   /// Octomap obstacles are seen up to this distance from the hull centre (the query also stops at
   /// influence radius + hull radius); incremental updates propagate this far [m].
-  double max_range_m = 2.0;
+  double max_range_m = 2.5;
   /// The distance field covers each map's occupied bounding box plus this margin [m]. Inside it the
   /// nearest voxel is exact; a drone farther outside gets the nearest voxel of the closest boundary cells
   /// (a true voxel, so the clearance can only be over-estimated, by at most the distance beyond the margin).
