@@ -373,9 +373,9 @@ std::size_t DistanceField::insertOccupied(const std::vector<Eigen::Vector3i>& ce
     queue.pop_front();
     const int32_t s = siteOf(i);
     const Eigen::Vector3i c = coords(i), cs = coords(s);
-    for (int k = 0; k < 27; ++k) {
-      if (k == 13) continue;
-      const Eigen::Vector3i n = c + Eigen::Vector3i(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
+    static const Eigen::Vector3i kFaces[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    for (const auto& off : kFaces) {
+      const Eigen::Vector3i n = c + off;
       if (!inside(n)) continue;
       const int32_t j = index(n);
       const int32_t sj = siteOf(j);

@@ -247,7 +247,10 @@ std::size_t ObstacleMap::insertPointCloud(const std::vector<Eigen::Vector3d>& po
       const Eigen::Vector3d p_M = layers_[i].T_M_W * p_W;
       const Eigen::Vector3i c = layers_[i].field.coordsAt(p_M);
       if (layers_[i].field.cellCount() == 0 || !layers_[i].field.inside(c)) continue;
-      layers_[i].tree->updateNode(octomap::point3d(p_M.x(), p_M.y(), p_M.z()), true);
+      // An inserted point is a certain obstacle, in the tree as in the field (a single log-odds hit
+      // would leave a known-free node free).
+      layers_[i].tree->setNodeValue(octomap::point3d(p_M.x(), p_M.y(), p_M.z()),
+                                    layers_[i].tree->getClampingThresMaxLog());
       cells[i].push_back(c);
       done = true;
     }

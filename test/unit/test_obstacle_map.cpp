@@ -140,6 +140,36 @@ TEST_F(Geb079, PoseOffsetMovesTheMapExactly) {
   }
 }
 
+TEST_F(Geb079, VoxelsInsertedIntoTheFieldAgreeWithBruteForce) {
+  auto tree = std::make_shared<octomap::OcTree>(*tree_);  // a copy: insertion also updates the tree
+  ObstacleMap map;
+  map.addOctree(tree, "geb079", Eigen::Isometry3d::Identity());
+  const double res = tree->getResolution();
+  const auto centres = randomFreePoints(map, *tree, 4, 77, 0.5);
+  for (const auto& c : centres) {  // a 0.4 m box of voxels at each centre
+    std::vector<Eigen::Vector3d> box;
+    for (double dx = -0.2 + 0.5 * res; dx < 0.2; dx += res)
+      for (double dy = -0.2 + 0.5 * res; dy < 0.2; dy += res)
+        for (double dz = -0.2 + 0.5 * res; dz < 0.2; dz += res) box.push_back(c + Eigen::Vector3d(dx, dy, dz));
+    ASSERT_EQ(map.insertPointCloud(box), 0u);
+  }
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(-1.2, 1.2);
+  int checked = 0;
+  for (const auto& c : centres) {
+    for (int i = 0; i < 40; ++i) {
+      const Eigen::Vector3d p = c + Eigen::Vector3d(u(rng), u(rng), u(rng));
+      const octomap::OcTreeNode* n = tree->search(p.x(), p.y(), p.z());
+      if (n && tree->isNodeOccupied(n)) continue;
+      ObstacleInfo o;
+      ASSERT_TRUE(map.nearestVoxel(p, &o));
+      EXPECT_NEAR(o.clearance_m, bruteForceDistance(*tree, p), 0.5 * res) << p.transpose();
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 80);
+}
+
 TEST(ObstacleMap, PrimitiveDistancesAreAnalytic) {
   ObstacleMap map;
   map.addPrimitive({"ball", Shape::sphere(0.5), at(3.0, 0.0, 1.0), Eigen::Vector3d::Zero()});

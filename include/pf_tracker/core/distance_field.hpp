@@ -5,7 +5,7 @@
 // origin_M + [i, i+1) x [j, j+1) x [k, k+1) * resolution. For every cell the field stores the linear
 // index of the occupied cell whose centre is nearest to the cell's centre (Felzenszwalb-Huttenlocher
 // separable transform, exact; O(cells)). Occupied cells added later are propagated by a local
-// wavefront (26-neighbour vector propagation) limited to `propagation_range_m`.
+// wavefront (face-neighbour vector propagation, rarely a cell off) limited to `propagation_range_m`.
 #pragma once
 
 #include <Eigen/Geometry>

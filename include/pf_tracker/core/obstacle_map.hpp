@@ -87,8 +87,9 @@ class ObstacleMap {
   bool removeLayer(const std::string& name);
   const std::vector<Layer>& layers() const { return layers_; }
 
-  /// Marks each world point occupied in the first layer whose grid contains it (tree and field are
-  /// updated incrementally). Non-finite points are rejected. Returns how many points were not inserted.
+  /// Marks each world point occupied (certain: the tree node is set to the clamping maximum) in the first
+  /// layer whose grid contains it; tree and field are updated incrementally (face-neighbour wavefront up to
+  /// max_range_m). Non-finite points are rejected. Returns how many points were not inserted.
   std::size_t insertPointCloud(const std::vector<Eigen::Vector3d>& points_W);
 
   // ---- primitives ----
