@@ -332,16 +332,23 @@ void AtDecoder::decodeLine(std::string_view line, std::vector<AtCommand>& out) {
   }
   if (spec != nullptr) cmd.type = spec->type;
 
-  // Split the rest on commas, honouring quotes (a quoted argument may contain commas).
+  // Split the rest on commas, honouring quotes (a quoted argument may contain commas). A fixed
+  // array: no command has more than 8 fields, so more is a wrong argument count for known commands.
+  constexpr std::size_t kMaxFields = 16;
+  std::array<std::string_view, kMaxFields> fields;
+  std::size_t n_fields = 0;
+  bool too_many = false;
   std::string_view rest = line.substr(eq + 1);
-  std::vector<std::string_view> fields;
-  std::size_t i = 0;
   std::size_t field_start = 0;
   bool in_quote = false;
-  for (; i < rest.size(); ++i) {
+  auto push = [&](std::string_view f) {
+    if (n_fields < kMaxFields) fields[n_fields++] = f;
+    else too_many = true;
+  };
+  for (std::size_t i = 0; i < rest.size(); ++i) {
     if (rest[i] == '"') in_quote = !in_quote;
     if (rest[i] == ',' && !in_quote) {
-      fields.push_back(rest.substr(field_start, i - field_start));
+      push(rest.substr(field_start, i - field_start));
       field_start = i + 1;
     }
   }
@@ -349,13 +356,18 @@ void AtDecoder::decodeLine(std::string_view line, std::vector<AtCommand>& out) {
     reject(AtReject::kBadArgument);
     return;
   }
-  fields.push_back(rest.substr(field_start));
+  push(rest.substr(field_start));
+  if (too_many && spec != nullptr) {
+    reject(AtReject::kWrongArgumentCount);
+    return;
+  }
 
   if (!parseSequence(fields[0], cmd.sequence)) {
     reject(AtReject::kBadSequence);
     return;
   }
-  for (std::size_t k = 1; k < fields.size(); ++k) {
+  cmd.ints.reserve(n_fields);
+  for (std::size_t k = 1; k < n_fields; ++k) {
     const std::string_view f = fields[k];
     if (!f.empty() && f.front() == '"') {
       if (f.size() < 2 || f.back() != '"' || f.substr(1, f.size() - 2).find('"') != std::string_view::npos) {
