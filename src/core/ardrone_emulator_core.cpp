@@ -81,6 +81,8 @@ EmulatedDrone::EmulatedDrone(const EmulatedDroneConfig& config)
   navdata_socket_.bind(Endpoint::parse(config_.ip, config_.navdata_port));
   at_socket_.bind(Endpoint::parse(config_.ip, config_.at_port));
   tcp_ = std::make_unique<TcpListener>(Endpoint::parse(config_.ip, config_.control_port));
+  ftp_ = std::make_unique<MiniFtpServer>(Endpoint::parse(config_.ip, config_.ftp_port),
+                                         std::map<std::string, std::string>{{"version.txt", config_.firmware_version + "\n"}});
   DynamicsState s;
   s.position_W = config_.start_position_W;
   s.yaw_rad = config_.start_yaw_rad;
@@ -185,10 +187,10 @@ void EmulatedDrone::run() {
     const auto deadline = subscriber_.valid() ? std::min(next_step, next_navdata_) : next_step;
     const int timeout_ms = static_cast<int>(std::max<long>(
         0, std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now0).count()));
-    const int fds[4] = {at_socket_.fd(), navdata_socket_.fd(), tcp_->fd(), wake_.fd()};
-    bool readable[4] = {false, false, false, false};
+    const int fds[5] = {at_socket_.fd(), navdata_socket_.fd(), tcp_->fd(), wake_.fd(), ftp_->fd()};
+    bool readable[5] = {false, false, false, false, false};
     try {
-      pollReadable(fds, readable, 4, timeout_ms);
+      pollReadable(fds, readable, 5, timeout_ms);
     } catch (const std::exception&) {
     }
     if (readable[3]) wake_.drain();
@@ -197,6 +199,7 @@ void EmulatedDrone::run() {
     if (readable[0]) receiveCommands(now);
     if (readable[1]) receiveSubscriptions();
     serviceTcp();
+    ftp_->service();  // cheap non-blocking poll of its sessions every loop (<= 5 ms)
     if (now >= next_step) {
       const double dt = std::min(0.1, secondsBetween(last_step, now));
       if (dt > 0) step(now, dt);

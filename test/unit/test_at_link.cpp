@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -301,4 +302,80 @@ TEST(AtLinkEmulator, SilentNavdataIsLostThenARebootedDroneIsReconfigured) {
   ASSERT_TRUE(waitFor([&] { return link.stats().state == LinkState::kConnected; }, 5.0)) << linkStateName(link.stats().state);
   EXPECT_FALSE(stateHas(drone->snapshot().drone_state, kStateNavdataBootstrap));
   EXPECT_TRUE(stateHas(drone->snapshot().drone_state, kStateNavdataDemo)) << "configuration pushed again";
+}
+
+namespace {
+// Blocking line-oriented TCP helper for the FTP test.
+struct TcpClient {
+  int fd = -1;
+  std::string buffer;
+  bool connectTo(std::uint32_t address, std::uint16_t port) {
+    fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    timeval tv{2, 0};
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(port);
+    a.sin_addr.s_addr = address;
+    return ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+  }
+  std::string line() {
+    while (buffer.find("\r\n") == std::string::npos) {
+      char b[256];
+      const ssize_t n = ::recv(fd, b, sizeof b, 0);
+      if (n <= 0) return "";
+      buffer.append(b, static_cast<std::size_t>(n));
+    }
+    const auto eol = buffer.find("\r\n");
+    std::string l = buffer.substr(0, eol);
+    buffer.erase(0, eol + 2);
+    return l;
+  }
+  std::string readAll() {
+    std::string all;
+    char b[256];
+    for (ssize_t n; (n = ::recv(fd, b, sizeof b, 0)) > 0;) all.append(b, static_cast<std::size_t>(n));
+    return all;
+  }
+  void send(const std::string& s) { ::send(fd, s.data(), s.size(), MSG_NOSIGNAL); }
+  ~TcpClient() { if (fd >= 0) ::close(fd); }
+};
+}  // namespace
+
+TEST(AtEmulatorThirdParty, FtpServesVersionTxtLikeArdroneToolExpects) {
+  EmulatedDrone drone(emulatorAt("127.0.0.6"));
+  drone.start();
+  const std::uint32_t ip = Endpoint::parse("127.0.0.6", 0).address;
+  TcpClient ctl;
+  ASSERT_TRUE(ctl.connectTo(ip, kFtpPort));
+  EXPECT_EQ(ctl.line().substr(0, 3), "220");
+  ctl.send("USER anonymous\r\n");
+  EXPECT_EQ(ctl.line().substr(0, 3), "331");
+  ctl.send("PASS \r\n");
+  EXPECT_EQ(ctl.line().substr(0, 3), "230");
+  ctl.send("TYPE I\r\n");
+  EXPECT_EQ(ctl.line().substr(0, 3), "200");
+  ctl.send("SIZE version.txt\r\n");
+  EXPECT_EQ(ctl.line(), "213 6");
+  ctl.send("PASV\r\n");
+  const std::string pasv = ctl.line();
+  ASSERT_EQ(pasv.substr(0, 3), "227") << pasv;
+  unsigned h1, h2, h3, h4, p1, p2;
+  ASSERT_EQ(std::sscanf(pasv.c_str(), "227 Entering Passive Mode (%u,%u,%u,%u,%u,%u)", &h1, &h2, &h3, &h4, &p1, &p2), 6);
+  EXPECT_EQ(h1, 127u);
+  EXPECT_EQ(h4, 6u);
+  TcpClient data;
+  ASSERT_TRUE(data.connectTo(ip, static_cast<std::uint16_t>(p1 * 256 + p2)));
+  ctl.send("RETR version.txt\r\n");
+  EXPECT_EQ(ctl.line().substr(0, 3), "150");
+  const std::string version = data.readAll();
+  EXPECT_EQ(version, "2.4.8\n");
+  unsigned major = 0, minor = 0, rev = 0;
+  EXPECT_EQ(std::sscanf(version.c_str(), "%u.%u.%u", &major, &minor, &rev), 3);  // how ARDroneTool reads it
+  EXPECT_EQ(major, 2u);
+  EXPECT_EQ(ctl.line().substr(0, 3), "226");
+  ctl.send("RETR missing.txt\r\n");
+  EXPECT_EQ(ctl.line().substr(0, 3), "425") << "no PASV for this transfer";
+  ctl.send("QUIT\r\n");
+  EXPECT_EQ(ctl.line().substr(0, 3), "221");
 }

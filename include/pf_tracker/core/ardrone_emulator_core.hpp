@@ -1,6 +1,7 @@
 // One emulated AR.Drone 2.0 speaking the real protocol (ARDRONE_PROTOCOL.md) on its own address,
 // no ROS. UDP 5554 (navdata, sent from the 5554 socket to whoever last sent a datagram there),
-// UDP 5556 (AT commands, CR / LF / CRLF, bare or SDK REF values), TCP 5559 (configuration dump).
+// UDP 5556 (AT commands, CR / LF / CRLF, bare or SDK REF values), TCP 5559 (configuration dump),
+// TCP 5551 (FTP serving version.txt, which ARDroneTool / ardrone_autonomy fetch first).
 // Flight state machine LANDED -> TAKING_OFF -> HOVERING / FLYING -> LANDING -> LANDED, emergency
 // cut-out and reset, CONFIG + ACK handshake, bootstrap, com watchdog (hover after 250 ms without
 // commands) and com lost (2 s), battery drain, command latency, and the flight dynamics of
@@ -20,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "pf_tracker/core/ardrone_ftp.hpp"
 #include "pf_tracker/core/ardrone_udp.hpp"
 #include "pf_tracker/core/at_command.hpp"
 #include "pf_tracker/core/drone_dynamics.hpp"
@@ -34,6 +36,7 @@ struct EmulatedDroneConfig {
   std::uint16_t navdata_port = kNavdataPort;
   std::uint16_t at_port = kAtPort;
   std::uint16_t control_port = kControlPort;
+  std::uint16_t ftp_port = kFtpPort;     ///< serves version.txt (ARDroneTool's version check)
   Eigen::Vector3d start_position_W = Eigen::Vector3d::Zero();  ///< [m], z = ground height
   double start_yaw_rad = 0.0;                                  ///< CCW from world +x [rad]
   double command_latency_s = 0.1;        ///< AT commands take effect this long after arrival [s]
@@ -108,6 +111,7 @@ class EmulatedDrone {
   EmulatedDroneConfig config_;
   UdpSocket navdata_socket_, at_socket_;
   std::unique_ptr<TcpListener> tcp_;
+  std::unique_ptr<MiniFtpServer> ftp_;
   std::vector<FileDescriptor> tcp_clients_;
   WakeEvent wake_;
   std::thread thread_;
