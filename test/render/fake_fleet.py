@@ -7,7 +7,8 @@ LAND, EMERGENCY/RESET) that refuses what the real controller refuses ("TRACK ref
 It also publishes the mocap body array (~bodies_topic) with one static target and one sphere obstacle.
 The point is to test the GUI in seconds with known geometry; launch/full_stack.launch is the real thing.
 
-Parameters: ~drones (list of {name, x, y}), ~target [x, y, z], ~obstacle [x, y, z, radius],
+Parameters: ~drones (list of {name, x, y, delay_s}; delay_s makes that drone's set_mode answer late,
+to show that the panel does not block), ~target [x, y, z], ~obstacle [x, y, z, radius],
 ~bodies_topic (default /mocap/bodies), ~rate_hz (default 20).
 """
 import math
@@ -28,8 +29,8 @@ NAMES = {ControllerState.LANDED: "LANDED", ControllerState.TAKING_OFF: "TAKING_O
 
 
 class FakeDrone:
-    def __init__(self, name, x, y, target, obstacle):
-        self.name, self.target, self.obstacle = name, target, obstacle
+    def __init__(self, name, x, y, target, obstacle, delay_s=0.0):
+        self.name, self.target, self.obstacle, self.delay_s = name, target, obstacle, delay_s
         self.pos = [x, y, 0.0]
         self.yaw = 0.0
         self.mode = ControllerState.LANDED
@@ -44,6 +45,8 @@ class FakeDrone:
         return SetModeResponse(False, self.last_refusal)
 
     def set_mode(self, request):
+        if self.delay_s > 0:
+            rospy.sleep(self.delay_s)
         req = request.mode.strip().upper()
         mode = NAMES[self.mode]
         if req == "TAKEOFF":
@@ -141,7 +144,7 @@ def main():
     rospy.init_node("fake_fleet")
     target = rospy.get_param("~target", [2.0, 0.0, 1.0])
     obstacle = rospy.get_param("~obstacle", [0.0, 2.0, 1.0, 0.3])
-    drones = [FakeDrone(d["name"], d["x"], d["y"], target, obstacle)
+    drones = [FakeDrone(d["name"], d["x"], d["y"], target, obstacle, d.get("delay_s", 0.0))
               for d in rospy.get_param("~drones", [{"name": "drone1", "x": -2.0, "y": 0.0}])]
     bodies_pub = rospy.Publisher(rospy.get_param("~bodies_topic", "/mocap/bodies"), BodyArray, queue_size=2)
     rate_hz = rospy.get_param("~rate_hz", 20.0)

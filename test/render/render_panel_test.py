@@ -9,7 +9,8 @@ Emergency on the second drone turns into Reset, which clears it.
 
 Parameters (private): ~drone (default drone1), ~other_drone ("" = none), ~target [x, y, z] (static
 target position; "" = read it from ~target_odom), ~obstacle [x, y, z] ("" = skip), ~standoff_m (1.0),
-~takeoff_timeout_s, ~track_timeout_s, ~artifacts_dir (default $ROS_HOME/render).
+~takeoff_timeout_s, ~track_timeout_s, ~artifacts_dir (default $ROS_HOME/render),
+~other_service_delay_s (the fake fleet answers other_drone's calls this late: checks the panel stays live).
 Screenshots are kept in artifacts_dir as <test>_*.png."""
 import math
 import os
@@ -64,6 +65,7 @@ class RenderPanelTest(unittest.TestCase):
         cls.name = rospy.get_param("~test_name", "render_panel")
         cls.drone = rospy.get_param("~drone", "drone1")
         cls.other = rospy.get_param("~other_drone", "")
+        cls.other_delay_s = rospy.get_param("~other_service_delay_s", 0.0)
         cls.standoff_m = rospy.get_param("~standoff_m", 1.0)
         cls.target = rospy.get_param("~target", "")
         cls.target_name = rospy.get_param("~target_name", "target1")
@@ -241,6 +243,12 @@ class RenderPanelTest(unittest.TestCase):
                          "Reset offered in EMERGENCY")
         self.shot("4_emergency")
         self.press(emergency)
+        if self.other_delay_s > 0:
+            # The drone answers late: the panel must keep running (its timer publishes the layout with
+            # the call in flight) instead of freezing in the service call.
+            lay = self.wait_layout(lambda l: l.raw.get("calls_in_flight", 0) >= 1, 0.8 * self.other_delay_s,
+                                   "panel alive during a slow service call")
+            self.assertIn("RESET ...", lay.status)
         # LANDED must hold, not just flicker: the drone's own emergency flag clears a moment later.
         ok = ru.wait_for(lambda: self.mode(other) == ControllerState.LANDED, 10.0)
         time.sleep(1.0)
