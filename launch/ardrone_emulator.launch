@@ -8,6 +8,8 @@
   <arg name="takeoff_altitude" default="0.8"/>  <!-- [m] -->
   <arg name="battery_start" default="100"/>     <!-- [%] -->
   <arg name="battery_flight_minutes" default="12"/>
+  <arg name="wind_gust" default="0.0"/>         <!-- gust acceleration std dev [m/s^2], 0 = calm -->
+  <arg name="wind_seed" default="1"/>           <!-- drone i uses wind_seed + i -->
   <arg name="world_frame" default="world"/>
   <arg name="publish_rate" default="100"/>      <!-- truth/status [Hz] -->
   <arg name="output" default="screen"/>
@@ -18,6 +20,8 @@
     <param name="takeoff_altitude" value="$(arg takeoff_altitude)" type="double"/>
     <param name="battery_start" value="$(arg battery_start)" type="double"/>
     <param name="battery_flight_minutes" value="$(arg battery_flight_minutes)" type="double"/>
+    <param name="wind_gust" value="$(arg wind_gust)" type="double"/>
+    <param name="wind_seed" value="$(arg wind_seed)" type="int"/>
     <param name="world_frame" value="$(arg world_frame)"/>
     <param name="publish_rate" value="$(arg publish_rate)" type="double"/>
   </node>

@@ -65,6 +65,8 @@ void EmulatedDroneConfig::validate() const {
   requireInRange("demo_rate", demo_rate_hz, 1.0, 1000.0);
   requireInRange("full_rate", full_rate_hz, 1.0, 1000.0);
   requireInRange("physics_rate", physics_rate_hz, 20.0, 2000.0);
+  requireInRange("wind_gust", wind_gust_mps2, 0.0, 10.0);
+  requirePositive("wind_gust_time_constant", wind_gust_time_constant_s);
   dynamics.validate();
   limits.validate();
 }
@@ -104,6 +106,7 @@ EmulatedDrone::EmulatedDrone(const EmulatedDroneConfig& config)
                {"control:flight_anim", "0,0"},
                {"leds:leds_anim", "0,0,0"}};
   tx_buffer_.reserve(kNavdataMaxSize);
+  wind_rng_.seed(config_.wind_seed);
 }
 
 EmulatedDrone::~EmulatedDrone() { stop(); }
@@ -432,6 +435,14 @@ void EmulatedDrone::step(Clock::time_point now, double dt) {
   } else if (control_ == ControlState::kLanded || control_ == ControlState::kDefault) {
     // On the ground nothing moves.
   } else {
+    if (config_.wind_gust_mps2 > 0.0) {
+      // Ornstein-Uhlenbeck gusts: stationary standard deviation wind_gust_mps2 per horizontal axis.
+      std::normal_distribution<double> normal(0.0, 1.0);
+      const double tau = config_.wind_gust_time_constant_s;
+      const double kick = config_.wind_gust_mps2 * std::sqrt(2.0 * dt / tau);
+      for (int axis = 0; axis < 2; ++axis) wind_W_[axis] += -wind_W_[axis] / tau * dt + kick * normal(wind_rng_);
+      dynamics_.setDisturbance(wind_W_);
+    }
     CommandFractions cmd;
     if (control_ == ControlState::kTakingOff) {
       // Climb with the vertical lag anticipated (stopping distance vz / k) so it does not overshoot.

@@ -7,7 +7,8 @@
 //   drones: list of {name, ip, x, y, z, yaw}   [m, rad]; default one drone "drone1" at 127.0.0.2
 //   command_latency [s] 0.1, takeoff_altitude [m] 0.8, battery_start [%] 100,
 //   battery_flight_minutes 12, world_frame "world", publish_rate [Hz] 100,
-//   euler_angle_max [rad] 0.21, control_vz_max [m/s] 0.7, control_yaw [rad/s] 1.75 (initial limits)
+//   euler_angle_max [rad] 0.21, control_vz_max [m/s] 0.7, control_yaw [rad/s] 1.75 (initial limits),
+//   wind_gust [m/s^2] 0 (off), wind_gust_time_constant [s] 2, wind_seed 1 (drone i uses seed + i)
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <tf2/LinearMath/Quaternion.h>
@@ -77,6 +78,10 @@ int main(int argc, char** argv) {
   pnh.param("euler_angle_max", base.limits.euler_angle_max_rad, base.limits.euler_angle_max_rad);
   pnh.param("control_vz_max", base.limits.control_vz_max_mps, base.limits.control_vz_max_mps);
   pnh.param("control_yaw", base.limits.control_yaw_radps, base.limits.control_yaw_radps);
+  pnh.param("wind_gust", base.wind_gust_mps2, base.wind_gust_mps2);
+  pnh.param("wind_gust_time_constant", base.wind_gust_time_constant_s, base.wind_gust_time_constant_s);
+  int wind_seed = 1;
+  pnh.param("wind_seed", wind_seed, wind_seed);
   const std::string world_frame = pnh.param<std::string>("world_frame", "world");
   const double publish_rate_hz = pnh.param("publish_rate", 100.0);
 
@@ -85,7 +90,11 @@ int main(int argc, char** argv) {
     if (!(publish_rate_hz > 0.0 && publish_rate_hz <= 1000.0)) {
       throw std::invalid_argument("publish_rate must be in (0, 1000] Hz, got " + std::to_string(publish_rate_hz));
     }
-    for (const auto& cfg : readDrones(pnh, base)) {
+    auto drones = readDrones(pnh, base);
+    for (std::size_t i = 0; i < drones.size(); ++i) {
+      drones[i].wind_seed = static_cast<unsigned>(wind_seed) + static_cast<unsigned>(i);  // one stream per drone
+    }
+    for (const auto& cfg : drones) {
       Hosted h;
       h.drone = std::make_unique<EmulatedDrone>(cfg);
       ros::NodeHandle sim(nh, "sim");

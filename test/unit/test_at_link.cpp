@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cmath>
 #include <functional>
+#include <future>
 #include <memory>
 #include <thread>
 
@@ -378,4 +379,31 @@ TEST(AtEmulatorThirdParty, FtpServesVersionTxtLikeArdroneToolExpects) {
   EXPECT_EQ(ctl.line().substr(0, 3), "425") << "no PASV for this transfer";
   ctl.send("QUIT\r\n");
   EXPECT_EQ(ctl.line().substr(0, 3), "221");
+}
+
+TEST(AtEmulatorWind, GustsPushAHoveringDroneOnlyWhenEnabled) {
+  auto hoverDrift = [](double gust, const char* ip) {
+    EmulatedDroneConfig c = emulatorAt(ip);
+    c.wind_gust_mps2 = gust;
+    c.wind_gust_time_constant_s = 0.5;
+    EmulatedDrone drone(c);
+    drone.start();
+    ArdroneLinkConfig cfg;
+    cfg.drone_ip = ip;
+    cfg.navdata_demo = true;
+    ArdroneLink link(cfg, nullptr);
+    link.start();
+    EXPECT_TRUE(waitFor([&] { return link.stats().state == LinkState::kConnected; }, 5.0));
+    link.takeoff();
+    EXPECT_TRUE(waitFor([&] { return drone.snapshot().control_state == ControlState::kHovering; }, 6.0));
+    const Eigen::Vector3d p0 = drone.snapshot().dynamics.position_W;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    const Eigen::Vector3d p1 = drone.snapshot().dynamics.position_W;
+    return (p1 - p0).head<2>().norm();
+  };
+  // Both flights at once (two emulated drones, two links) to keep the test short.
+  auto calm = std::async(std::launch::async, hoverDrift, 0.0, "127.0.0.7");
+  auto windy = std::async(std::launch::async, hoverDrift, 3.0, "127.0.0.8");
+  EXPECT_LT(calm.get(), 0.01) << "no wind: the own hover holds still";
+  EXPECT_GT(windy.get(), 0.02) << "gusts must move a hovering drone";
 }

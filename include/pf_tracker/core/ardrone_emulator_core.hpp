@@ -17,6 +17,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -51,6 +52,11 @@ struct EmulatedDroneConfig {
   double full_rate_hz = 200.0;           ///< navdata rate with navdata_demo FALSE [Hz]
   double physics_rate_hz = 200.0;        ///< dynamics integration rate [Hz]
   std::string firmware_version = "2.4.8";
+  /// Wind gusts: horizontal disturbance acceleration, a seeded Ornstein-Uhlenbeck process per axis
+  /// with this standard deviation [m/s^2] (0 = no wind) and correlation time [s].
+  double wind_gust_mps2 = 0.0;
+  double wind_gust_time_constant_s = 2.0;
+  unsigned wind_seed = 1;
   DynamicsParams dynamics;
   DroneLimits limits;                    ///< initial firmware limits; CONFIG changes them
   /// Throws std::invalid_argument naming the field.
@@ -146,6 +152,8 @@ class EmulatedDrone {
   std::uint64_t navdata_sent_ = 0, configs_applied_ = 0, ftrims_ = 0;
   Navdata packet_;
   std::vector<std::uint8_t> tx_buffer_;
+  std::mt19937 wind_rng_;
+  Eigen::Vector3d wind_W_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace ardrone
