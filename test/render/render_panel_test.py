@@ -131,6 +131,10 @@ class RenderPanelTest(unittest.TestCase):
         time.sleep(0.5)  # at least one marker update and a redraw after the last change
         path = os.path.join(self.artifacts, "%s_%s.png" % (self.name, tag))
         image = ru.screenshot(self.env, path)
+        layout = self.watch.get("layout")
+        if layout is not None:  # kept beside the image: the pixel checks can be redone from both
+            with open(path[:-4] + "_layout.json", "w") as f:
+                f.write(layout.data)
         rospy.loginfo("screenshot %s", path)
         return image, path
 
@@ -175,6 +179,16 @@ class RenderPanelTest(unittest.TestCase):
                                  TARGET_RADIUS_PX)
         if self.obstacle:
             self.assert_colour_at(image, path, lay, self.obstacle, OBSTACLE_COLOUR, "obstacle")
+        # The standoff circle: a thin line through the point standoff_m beside the target, none halfway.
+        on_circle = (target[0], target[1] - self.standoff_m, target[2])
+        inside = (target[0], target[1] - 0.5 * self.standoff_m, target[2])
+        xy_on, xy_in = lay.project(on_circle), lay.project(inside)
+        self.assertIsNotNone(xy_on, "standoff circle outside the view")
+        n_on = ru.colour_count_near(image, TARGET_COLOUR, xy_on, 4)
+        n_in = ru.colour_count_near(image, TARGET_COLOUR, xy_in, 4)
+        self.assertGreaterEqual(n_on, 3, "standoff circle not drawn at (%.0f, %.0f); see %s" % (xy_on[0], xy_on[1], path))
+        self.assertLess(n_in, 3, "target colour inside the standoff circle at (%.0f, %.0f); see %s" % (
+            xy_in[0], xy_in[1], path))
         if other:
             po = ru.wait_for(lambda: self.position(other), 5.0)
             self.assert_colour_at(image, path, lay, po, DRONE_COLOURS[lay.drones[other][4]], other + " body")

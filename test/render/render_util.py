@@ -147,6 +147,16 @@ def colour_fraction_near(image, rgb, xy, radius_px, **kw):
     return float((hue_mask(patch, rgb, **kw) & disc).sum()) / float(disc.sum())
 
 
+def colour_count_near(image, rgb, xy, radius_px, **kw):
+    """Number of pixels within radius_px of xy that have colour rgb's hue (for thin lines)."""
+    x, y = int(round(xy[0])), int(round(xy[1]))
+    h, w = image.shape[:2]
+    x0, x1, y0, y1 = max(0, x - radius_px), min(w, x + radius_px + 1), max(0, y - radius_px), min(h, y + radius_px + 1)
+    if x0 >= x1 or y0 >= y1:
+        return 0
+    return int(hue_mask(image[y0:y1, x0:x1], rgb, **kw).sum())
+
+
 def wait_for(predicate, timeout_s, period_s=0.1):
     deadline = time.time() + timeout_s
     while time.time() < deadline:
