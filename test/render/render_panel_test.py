@@ -24,6 +24,7 @@ import rostest
 from nav_msgs.msg import Odometry
 from pf_tracker.msg import BodyArray, BodyState, ControllerState
 from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import render_util as ru  # noqa: E402
@@ -51,6 +52,9 @@ class Watch:
         def store(msg):
             with self.lock:
                 self.data[key] = msg
+                if key.endswith("/odom"):
+                    p = msg.pose.pose.position
+                    self.data.setdefault(key + "/history", []).append((p.x, p.y, p.z))
         return store
 
     def get(self, key):
@@ -77,7 +81,8 @@ class RenderPanelTest(unittest.TestCase):
         os.makedirs(cls.artifacts, exist_ok=True)
         cls.watch = Watch()
         cls.subs = [rospy.Subscriber(ru.LAYOUT_TOPIC, String, cls.watch.cb("layout")),
-                    rospy.Subscriber("/mocap/bodies", BodyArray, cls.watch.cb("bodies"))]
+                    rospy.Subscriber("/mocap/bodies", BodyArray, cls.watch.cb("bodies")),
+                    rospy.Subscriber("/visualization/markers", MarkerArray, cls.watch.cb("markers"))]
         for d in [cls.drone] + ([cls.other] if cls.other else []):
             cls.subs.append(rospy.Subscriber("/%s/controller/state" % d, ControllerState, cls.watch.cb(d + "/state")))
             cls.subs.append(rospy.Subscriber("/%s/odom" % d, Odometry, cls.watch.cb(d + "/odom")))
@@ -170,7 +175,12 @@ class RenderPanelTest(unittest.TestCase):
         target = ru.wait_for(self.target_position, 10.0)
         self.assertIsNotNone(target, "target position unknown")
 
-        # 2. The scene is drawn where the world says.
+        # 2. The scene is drawn where the world says (once the marker publisher has every drone).
+        def drawn():
+            markers = self.watch.get("markers")
+            spaces = {m.ns for m in markers.markers} if markers else set()
+            return all(d + "/body" in spaces for d in [drone] + ([other] if other else []))
+        self.assertTrue(ru.wait_for(drawn, 15.0), "no body markers for every drone on /visualization/markers")
         image, path = self.shot("1_landed")
         index = lay.drones[drone][4]
         self.assert_colour_at(image, path, lay, p0, DRONE_COLOURS[index], drone + " body")
@@ -225,6 +235,15 @@ class RenderPanelTest(unittest.TestCase):
         self.assert_colour_at(image, path, lay, p, DRONE_COLOURS[index], drone + " body while tracking")
         if math.dist(p[:2], p0[:2]) > 1.0:
             self.assert_no_colour_at(image, path, lay, p0, DRONE_COLOURS[index], drone + " at its old place")
+        # The trail: a thin line in the drone's colour through a flown point away from both ends.
+        with self.watch.lock:
+            history = list(self.watch.data.get(drone + "/odom/history", []))
+        middle = [q for q in history if q[2] > 0.5 and math.dist(q, p) > 0.8 and math.dist(q[:2], p0[:2]) > 0.8]
+        if middle:
+            q = middle[len(middle) // 2]
+            xy = lay.project(q)
+            n = ru.colour_count_near(image, DRONE_COLOURS[index], xy, 4) if xy else 0
+            self.assertGreaterEqual(n, 3, "trail of %s not drawn through %s (pixel %s); see %s" % (drone, q, xy, path))
 
         # 5. Ctrl+H: hover all.
         ru.key(self.env, "ctrl+h")
