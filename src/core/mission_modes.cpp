@@ -129,6 +129,7 @@ void MissionConfig::validate() const {
   }
   requirePositive("takeoff_timeout_s", takeoff_timeout_s);
   requirePositive("landing_timeout_s", landing_timeout_s);
+  requirePositive("reset_clear_timeout_s", reset_clear_timeout_s);
 }
 
 MissionMachine::MissionMachine(const MissionConfig& config) : config_(config) { config_.validate(); }
@@ -194,6 +195,8 @@ Transition MissionMachine::request(ModeRequest request, const MissionInputs& in)
 
     case ModeRequest::Reset:
       if (mode_ != MissionMode::Emergency) return refuse(request, mode_text + " (RESET only clears EMERGENCY)");
+      reset_pending_ = true;
+      reset_sent_s_ = in.now_s;
       return go(MissionMode::Landed, DriverAction::Reset, "emergency cleared", in.now_s);
   }
   return refuse(request, "unknown request");
@@ -201,8 +204,18 @@ Transition MissionMachine::request(ModeRequest request, const MissionInputs& in)
 
 Transition MissionMachine::update(const MissionInputs& in) {
   const Transition none = go(mode_, DriverAction::None, "", in.now_s);
+  if (reset_pending_ && in.flight != FlightState::Emergency && in.flight != FlightState::Unknown) {
+    reset_pending_ = false;  // the drone has left its emergency state
+  }
   if (in.flight == FlightState::Emergency && mode_ != MissionMode::Emergency) {
-    return go(MissionMode::Emergency, DriverAction::None, "drone reports emergency", in.now_s);
+    if (reset_pending_ && in.now_s - reset_sent_s_ <= config_.reset_clear_timeout_s) return none;
+    reset_pending_ = false;
+    return go(MissionMode::Emergency, DriverAction::None,
+              mode_ == MissionMode::Landed && in.now_s - reset_sent_s_ > config_.reset_clear_timeout_s &&
+                      reset_sent_s_ > 0.0
+                  ? "drone reports emergency (RESET did not clear it)"
+                  : "drone reports emergency",
+              in.now_s);
   }
   const bool low_battery = batteryKnown(in.battery_percent) &&
                            in.battery_percent <= config_.battery_land_percent;

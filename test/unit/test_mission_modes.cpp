@@ -267,3 +267,37 @@ TEST(MissionModes, ConfigValidation) {
   c.takeoff_timeout_s = std::nan("");
   EXPECT_THROW(MissionMachine{c}, std::invalid_argument);
 }
+
+TEST(MissionModes, ResetWaitsForTheDronesEmergencyFlagToClear) {
+  MissionMachine m;
+  toHover(m);
+  MissionInputs in = healthy(5.0);
+  in.flight = FlightState::Emergency;
+  m.update(in);
+  ASSERT_EQ(m.mode(), MissionMode::Emergency);
+  ASSERT_TRUE(m.request(ModeRequest::Reset, in).accepted);
+  // the flag is still set for a moment: LANDED holds
+  in.now_s = 5.5;
+  EXPECT_EQ(m.update(in).to, MissionMode::Landed);
+  in.now_s = 6.0;
+  in.flight = FlightState::Landed;  // cleared
+  EXPECT_EQ(m.update(in).to, MissionMode::Landed);
+  // a new emergency afterwards counts at once
+  in.now_s = 6.1;
+  in.flight = FlightState::Emergency;
+  EXPECT_EQ(m.update(in).to, MissionMode::Emergency);
+}
+
+TEST(MissionModes, ResetThatDoesNotClearFallsBackToEmergency) {
+  MissionMachine m;
+  MissionInputs in = healthy(1.0);
+  ASSERT_TRUE(m.request(ModeRequest::Emergency, in).accepted);
+  ASSERT_TRUE(m.request(ModeRequest::Reset, in).accepted);
+  in.flight = FlightState::Emergency;
+  in.now_s = 2.0;
+  EXPECT_EQ(m.update(in).to, MissionMode::Landed);
+  in.now_s = 4.5;  // past reset_clear_timeout_s (3 s)
+  const Transition t = m.update(in);
+  EXPECT_EQ(t.to, MissionMode::Emergency);
+  EXPECT_NE(t.reason.find("RESET did not clear"), std::string::npos) << t.reason;
+}

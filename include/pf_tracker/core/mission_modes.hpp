@@ -83,6 +83,9 @@ struct MissionConfig {
   double takeoff_timeout_s = 10.0;     ///< no flying state reported by then -> land [s]
   double landing_timeout_s = 15.0;     ///< no landed state reported by then -> LANDED anyway [s]
   bool require_navdata = true;         ///< TAKEOFF refused without navdata
+  /// After RESET the drone's emergency flag takes a moment to clear: navdata emergency is ignored for
+  /// up to this long (until the flag has cleared once), then it counts again [s].
+  double reset_clear_timeout_s = 3.0;
 
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
@@ -133,6 +136,8 @@ class MissionMachine {
   MissionMode mode_ = MissionMode::Landed;
   double mode_since_s_ = 0.0;
   std::string last_refusal_;
+  bool reset_pending_ = false;   // RESET sent, the drone's emergency flag not seen clear yet
+  double reset_sent_s_ = 0.0;
 };
 
 }  // namespace pf_tracker
