@@ -5,6 +5,7 @@
 # GUI screenshot of a two-drone scene taken offscreen).
 #   scripts/demo.sh            full stack (default)
 #   scripts/demo.sh --core     only the core closed loop (no ROS), the former demo
+#   scripts/demo.sh --screenshot   only the GUI screenshot of the two-drone scene
 # If the full stack cannot start at all, the core-only demo runs as a fallback.
 set -uo pipefail
 export PATH=/usr/bin:/bin:$PATH   # Debian's python3 with rospy first, not a pyenv one
@@ -51,8 +52,11 @@ else
   echo "demo.sh: no display: headless run, plots and a screenshot go to ${report}"
 fi
 
-/usr/bin/python3 "${root}/scripts/run_experiments.py" --report "${report}" "${rviz_flag[@]}"
-status=$?
+status=0
+if [[ "${1:-}" != "--screenshot" ]]; then
+  /usr/bin/python3 "${root}/scripts/run_experiments.py" --report "${report}" "${rviz_flag[@]}"
+  status=$?
+fi
 
 if ! ls "${report}"/exp*_*.json >/dev/null 2>&1; then
   echo "demo.sh: the full stack produced no results (see ${report}/*.log); core-only fallback:" >&2
@@ -70,11 +74,14 @@ if [[ -x "${screenshot}" ]]; then
   stack=$!
   ok=0
   for _ in $(seq 1 60); do
-    if rosservice call /fleet/set_mode TAKEOFF 2>/dev/null | grep -q "success: True"; then ok=1; break; fi
+    if rosservice list 2>/dev/null | grep -q "^/fleet/set_mode$"; then ok=1; break; fi
     sleep 1
   done
   if [[ ${ok} == 1 ]]; then
-    sleep 6
+    sleep 5   # navdata and mocap up on every drone
+    # a drone still starting refuses with its reason; asking again is harmless for the others
+    for _ in 1 2 3; do rosservice call /fleet/set_mode TAKEOFF > /dev/null 2>&1 || true; sleep 2; done
+    sleep 4
     rosservice call /fleet/set_mode TRACK > /dev/null 2>&1 || true
     sleep 8
     bash "${screenshot}" "${report}/screenshot.png" --wait 40 --settle 4 --width 1280 \

@@ -87,6 +87,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "takeoff_timeout_s", mi.takeoff_timeout_s);
   get(pnh, "landing_timeout_s", mi.landing_timeout_s);
   get(pnh, "require_navdata", mi.require_navdata);
+  get(pnh, "reset_clear_timeout_s", mi.reset_clear_timeout_s);
 
   get(pnh, "own_stale_after_s", c.own_stale_after_s);
   get(pnh, "target_stale_after_s", c.target_stale_after_s);
