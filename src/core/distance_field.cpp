@@ -110,7 +110,7 @@ void DistanceField::build(const Eigen::Vector3d& origin_M, double resolution_m, 
   if (cells > 4.0e8) throw std::invalid_argument("distance field too large: " + std::to_string(cells) + " cells");
   origin_M_ = origin_M;
   resolution_m_ = resolution_m;
-  size_ = size;
+  setSize(size);
   hugeAssign(site_, static_cast<std::size_t>(cells), kNone);
   extra_label_.clear();
   occupied_cells_.clear();
@@ -253,7 +253,7 @@ void DistanceField::buildFromOctree(const octomap::OcTree& tree, double padding_
   if (keys.empty()) {
     origin_M_ = Eigen::Vector3d::Zero();
     resolution_m_ = res;
-    size_ = Eigen::Vector3i::Zero();
+    setSize(Eigen::Vector3i::Zero());
     site_.clear();
     occupied_cells_.clear();
     occupied_label_.clear();
@@ -281,21 +281,6 @@ int32_t DistanceField::cellAt(const Eigen::Vector3d& p_M) const {
   return inside(c) ? index(c) : kNone;
 }
 
-Eigen::Vector3i DistanceField::coords(int32_t cell) const {
-  const int32_t nx = size_.x(), nxy = size_.x() * size_.y();
-  const int32_t z = cell / nxy, r = cell - z * nxy;
-  return Eigen::Vector3i(r % nx, r / nx, z);
-}
-
-Eigen::Vector3d DistanceField::cellCenter(int32_t cell) const {
-  return origin_M_ + (coords(cell).cast<double>() + Eigen::Vector3d::Constant(0.5)) * resolution_m_;
-}
-
-Eigen::Vector3d DistanceField::closestPointOnCell(int32_t cell, const Eigen::Vector3d& p_M) const {
-  const Eigen::Vector3d lo = origin_M_ + coords(cell).cast<double>() * resolution_m_;
-  return p_M.cwiseMax(lo).cwiseMin(lo + Eigen::Vector3d::Constant(resolution_m_));
-}
-
 int32_t DistanceField::siteAt(const Eigen::Vector3d& p_M) const {
   const int32_t c = cellAt(p_M);
   return c == kNone ? kNone : siteOf(c);
@@ -312,8 +297,12 @@ int32_t DistanceField::nearestOccupied(const Eigen::Vector3d& p_M, double* dist_
   const Eigen::Vector3d f = ((p_M - origin_M_) / resolution_m_ - Eigen::Vector3d::Constant(0.5))
                                 .cwiseMax(-2.0)
                                 .cwiseMin(size_.cast<double>() + Eigen::Vector3d::Constant(1.0));
-  const Eigen::Vector3i c0(static_cast<int>(std::floor(f.x())), static_cast<int>(std::floor(f.y())),
-                           static_cast<int>(std::floor(f.z())));
+  // floor without a libm call (f is finite and within [-2, size + 1]).
+  const auto ifloor = [](double v) {
+    const int i = static_cast<int>(v);
+    return i - (v < static_cast<double>(i) ? 1 : 0);
+  };
+  const Eigen::Vector3i c0(ifloor(f.x()), ifloor(f.y()), ifloor(f.z()));
   int32_t best = kNone, last = kNone;
   double best_d2 = std::numeric_limits<double>::infinity();
   for (int k = 0; k < 8; ++k) {
@@ -330,12 +319,6 @@ int32_t DistanceField::nearestOccupied(const Eigen::Vector3d& p_M, double* dist_
   }
   if (dist_m) *dist_m = std::sqrt(best_d2);
   return best;
-}
-
-int32_t DistanceField::component(int32_t cell) const {
-  if (cell < 0 || static_cast<std::size_t>(cell) >= site_.size()) return kNone;
-  const int32_t v = site_[static_cast<std::size_t>(cell)];
-  return v <= kNone - 1 ? -2 - v : kNone;
 }
 
 std::vector<int32_t> DistanceField::occupiedCells() const {

@@ -10,6 +10,7 @@
 #include <octomap/OcTree.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -99,16 +100,46 @@ std::shared_ptr<fcl::CollisionGeometryd> fclGeometry(const Shape& s) {
   return nullptr;
 }
 
-std::string axisName(const Eigen::Vector3d& n) {
-  int axis = 0;
-  n.cwiseAbs().maxCoeff(&axis);
-  static const char* const kAxis[] = {"x", "y", "z"};
-  return std::string(n[axis] >= 0.0 ? "+" : "-") + kAxis[axis];
-}
-
 void validatePose(const std::string& field, const Eigen::Isometry3d& T) {
   requireFinite(field + ".position", Eigen::Vector3d(T.translation()));
   if (!T.linear().allFinite()) throw std::invalid_argument(field + ".orientation must be finite");
+}
+
+// "octomap:<layer>:c<component>[:<axis>][#<n>]" built with one allocation (per-query hot path).
+// axis: -1 none, else 0..5 for +x -x +y -y +z -z; dup: 0 none, else the suffix "#<dup + 1>".
+std::string octomapId(const std::string& layer, int32_t comp, int axis, int dup) {
+  static const char kAxisName[6][2] = {{'+', 'x'}, {'-', 'x'}, {'+', 'y'}, {'-', 'y'}, {'+', 'z'}, {'-', 'z'}};
+  char tail[40];
+  char* w = tail;
+  *w++ = ':';
+  *w++ = 'c';
+  w = std::to_chars(w, tail + sizeof tail, comp).ptr;
+  if (axis >= 0) {
+    *w++ = ':';
+    *w++ = kAxisName[axis][0];
+    *w++ = kAxisName[axis][1];
+  }
+  if (dup > 0) {
+    *w++ = '#';
+    w = std::to_chars(w, tail + sizeof tail, dup + 1).ptr;
+  }
+  std::string id;
+  id.reserve(8 + layer.size() + static_cast<std::size_t>(w - tail));
+  id.append("octomap:", 8).append(layer).append(tail, static_cast<std::size_t>(w - tail));
+  return id;
+}
+
+// Allocation-free checks for the per-tick query: the message-building validators (which name the
+// field, so build strings) run only when a check fails, to throw their error.
+bool poseFinite(const Eigen::Isometry3d& T) { return T.translation().allFinite() && T.linear().allFinite(); }
+bool positive(double v) { return std::isfinite(v) && v > 0.0; }
+bool shapeValid(const Shape& s) {
+  switch (s.type) {
+    case Shape::Type::Sphere: return positive(s.size.x());
+    case Shape::Type::Box: return positive(s.size.x()) && positive(s.size.y()) && positive(s.size.z());
+    case Shape::Type::Cylinder: return positive(s.size.x()) && positive(s.size.y());
+  }
+  return false;
 }
 
 }  // namespace
@@ -307,10 +338,13 @@ void ObstacleMap::setBodies(const std::vector<MovingBody>& bodies) {
 
 std::vector<ObstacleInfo> ObstacleMap::query(const Eigen::Isometry3d& T_W_D, const Shape& hull,
                                              double influence_radius_m, const std::string& exclude_body) const {
-  validatePose("query drone pose", T_W_D);
-  hull.validate("query hull");
-  requireNonNegative("query influence_radius_m", influence_radius_m);
+  if (!poseFinite(T_W_D)) validatePose("query drone pose", T_W_D);
+  if (!shapeValid(hull)) hull.validate("query hull");
+  if (!(std::isfinite(influence_radius_m) && influence_radius_m >= 0.0)) {
+    requireNonNegative("query influence_radius_m", influence_radius_m);
+  }
   std::vector<ObstacleInfo> out;
+  out.reserve(8);
   const Eigen::Vector3d p_W = T_W_D.translation();
   const double hull_r = hull.boundingRadius();
   const double range_m = std::min(config_.max_range_m, influence_radius_m + hull_r);
@@ -344,8 +378,8 @@ std::vector<ObstacleInfo> ObstacleMap::query(const Eigen::Isometry3d& T_W_D, con
     if (kv.first == exclude_body) continue;
     addShape("body:" + kv.first, ObstacleInfo::Source::Body, kv.second.shape, kv.second.T_W_B, kv.second.velocity_W);
   }
-  std::sort(out.begin(), out.end(),
-            [](const ObstacleInfo& a, const ObstacleInfo& b) { return a.clearance_m < b.clearance_m; });
+  const auto nearer = [](const ObstacleInfo& a, const ObstacleInfo& b) { return a.clearance_m < b.clearance_m; };
+  if (!std::is_sorted(out.begin(), out.end(), nearer)) std::sort(out.begin(), out.end(), nearer);
   if (out.size() > static_cast<std::size_t>(config_.max_obstacles)) out.resize(config_.max_obstacles);
   return out;
 }
@@ -369,121 +403,140 @@ void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D,
     const Eigen::Vector3d fallback = safeNormal(p - f.cellCenter(s), Eigen::Vector3d::UnitZ());
     return Candidate{s, d, q, safeNormal(p - q, fallback)};
   };
-  std::vector<Candidate> cands;
-  cands.reserve(8);
-  cands.push_back(makeCandidate(s0, d0));
+  // At most the nearest plus one per probe: a fixed array, no allocation per query.
+  constexpr int kMaxCands = 6;
+  Candidate cands[kMaxCands];
+  int n_cands = 0;
+  cands[n_cands++] = makeCandidate(s0, d0);
 
   // Probe for other obstacles: sphere-trace along the direction away from the nearest one and along
   // the six map axes, then slide each hit to the local foot point (nearest point of that surface) by
   // repeated nearest-site look-ups at the midpoint between the drone and the hit.
   const double res = f.resolution();
-  const Eigen::Vector3d n0 = cands.front().normal;
+  const Eigen::Vector3d n0 = cands[0].normal;
   // Directions: away from the nearest obstacle, and the four tangents to it (a wall's neighbours: the
   // floor, the ceiling, the facing wall, a corner).
   const Eigen::Vector3d t1 = n0.unitOrthogonal(), t2 = n0.cross(t1);
   const Eigen::Vector3d dirs[5] = {n0, t1, -t1, t2, -t2};
-  // The five probes are advanced in lock-step, prefetching each step's cells first, so that their
+  // The five probes are advanced in lock-step, prefetching each round's cells first, so that their
   // (independent, cache-missing) look-ups overlap in memory instead of queueing one after the other.
+  // Each probe runs its own trace (up to kTraceSteps look-ups) and then its slide (up to kSlideSteps)
+  // without waiting for the other probes' traces: the query costs max(trace + slide) rounds of memory
+  // latency instead of max(trace) + max(slide), with the same result per probe.
   constexpr int kTraceSteps = 6;
   constexpr int kSlideSteps = 4;
   constexpr int kProbes = 5;
+  enum class Phase { Trace, Slide, Done };
   struct Probe {
     double t;
     int32_t cell = DistanceField::kNone, site = DistanceField::kNone;
-    bool tracing = true, reached = false, sliding = false;
+    int steps = 0;  // look-ups of the current phase
+    Phase phase = Phase::Trace;
+    bool reached = false;
+  };
+  // During the probes the only candidate is the nearest contact.
+  const int32_t site0 = cands[0].site;
+  f.prefetch(site0);  // its component is read by the clustering
+  const auto endTrace = [&](Probe& pr) {
+    pr.steps = 0;
+    pr.phase = pr.reached && pr.site != DistanceField::kNone && pr.site != site0 ? Phase::Slide : Phase::Done;
+    if (pr.phase == Phase::Slide) f.prefetch(pr.site);
   };
   Probe probes[kProbes];
   for (auto& pr : probes) pr.t = std::max(d0, res);
-  for (int step = 0; step < kTraceSteps; ++step) {
+  for (;;) {
     bool any = false;
     for (int i = 0; i < kProbes; ++i) {
       Probe& pr = probes[i];
-      if (pr.tracing && pr.t > range_m) pr.tracing = false;  // left the range: nothing that way
-      if (!pr.tracing) continue;
-      pr.cell = f.cellClamped(p + pr.t * dirs[i]);
+      if (pr.phase == Phase::Trace && pr.t > range_m) endTrace(pr);  // left the range: nothing that way
+      if (pr.phase == Phase::Done) continue;
+      pr.cell = pr.phase == Phase::Trace ? f.cellClamped(p + pr.t * dirs[i])
+                                         : f.cellClamped(0.5 * (p + f.cellCenter(pr.site)));
       f.prefetch(pr.cell);
       any = true;
     }
     if (!any) break;
     for (int i = 0; i < kProbes; ++i) {
       Probe& pr = probes[i];
-      if (!pr.tracing) continue;
-      pr.site = f.siteOf(pr.cell);
-      if (pr.site == DistanceField::kNone) {
-        pr.tracing = false;
-        continue;
-      }
-      pr.reached = true;  // also when the step budget runs out inside the range (grazing rays)
-      const double dc = (p + pr.t * dirs[i] - f.cellCenter(pr.site)).norm();
-      if (dc < 1.5 * res) {
-        pr.tracing = false;
-      } else {
-        pr.t += dc;
+      if (pr.phase == Phase::Trace) {
+        pr.site = f.siteOf(pr.cell);
+        ++pr.steps;
+        if (pr.site == DistanceField::kNone) {
+          endTrace(pr);
+          continue;
+        }
+        pr.reached = true;  // also when the step budget runs out inside the range (grazing rays)
+        const double dc = (p + pr.t * dirs[i] - f.cellCenter(pr.site)).norm();
+        if (dc < 1.5 * res) {
+          endTrace(pr);
+        } else {
+          pr.t += dc;
+          if (pr.steps == kTraceSteps) endTrace(pr);
+        }
+      } else if (pr.phase == Phase::Slide) {
+        // Slide the hit toward its foot point: the nearest voxel of the midpoint between drone and hit.
+        const int32_t s2 = f.siteOf(pr.cell);
+        ++pr.steps;
+        if (s2 == pr.site || s2 == DistanceField::kNone) {
+          pr.phase = Phase::Done;
+        } else {
+          pr.site = s2;
+          f.prefetch(s2);
+          if (pr.steps == kSlideSteps) pr.phase = Phase::Done;
+        }
       }
     }
   }
   const auto known = [&](int32_t site) {
-    for (const auto& c : cands)
-      if (c.site == site) return true;
+    for (int i = 0; i < n_cands; ++i)
+      if (cands[i].site == site) return true;
     return false;
   };
-  for (auto& pr : probes) pr.sliding = pr.reached && pr.site != DistanceField::kNone && !known(pr.site);
-  // Slide each hit toward its foot point: the nearest voxel of the midpoint between drone and hit.
-  for (int k = 0; k < kSlideSteps; ++k) {
-    bool any = false;
-    for (auto& pr : probes) {
-      if (!pr.sliding) continue;
-      pr.cell = f.cellClamped(0.5 * (p + f.cellCenter(pr.site)));
-      f.prefetch(pr.cell);
-      any = true;
-    }
-    if (!any) break;
-    for (auto& pr : probes) {
-      if (!pr.sliding) continue;
-      const int32_t s2 = f.siteOf(pr.cell);
-      if (s2 == pr.site || s2 == DistanceField::kNone) {
-        pr.sliding = false;
-      } else {
-        pr.site = s2;
-      }
-    }
-  }
   for (const auto& pr : probes) {
     if (!pr.reached || pr.site == DistanceField::kNone || known(pr.site)) continue;
     const double d = (f.closestPointOnCell(pr.site, p) - p).norm();
-    if (d <= range_m) cands.push_back(makeCandidate(pr.site, d));
+    if (d <= range_m && n_cands < kMaxCands) cands[n_cands++] = makeCandidate(pr.site, d);
   }
-  std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) { return a.dist < b.dist; });
+  // The clustering below reads each contact's component (its own cell, elsewhere in memory): fetch
+  // them all at once so that the misses overlap.
+  for (int i = 0; i < n_cands; ++i) f.prefetch(cands[i].site);
+  // Insertion sort by distance (at most six, stable).
+  for (int i = 1; i < n_cands; ++i) {
+    for (int k = i; k > 0 && cands[k].dist < cands[k - 1].dist; --k) std::swap(cands[k], cands[k - 1]);
+  }
 
   // Non-maximum suppression: a contact of the same connected component whose normal is within the
   // separation angle of a nearer accepted contact belongs to the same obstacle.
   const double cos_sep = std::cos(config_.separation_angle_deg * M_PI / 180.0);
-  std::vector<std::pair<const Candidate*, int32_t>> accepted;  // candidate, component
-  std::vector<std::string> ids;
-  for (const auto& c : cands) {
-    int32_t comp = DistanceField::kNone - 1;  // looked up only when needed (a binary search)
+  struct Accepted {
+    const Candidate* cand;
+    int32_t comp;
+    int axis;  // id suffix: -1 none, else 0..5 (+x -x +y -y +z -z)
+  };
+  Accepted accepted[kMaxCands];
+  int n_accepted = 0;
+  for (int ci = 0; ci < n_cands; ++ci) {
+    const Candidate& c = cands[ci];
+    const int32_t comp = f.component(c.site);
     bool same = false;
-    for (const auto& a : accepted) {
-      if (a.first->normal.dot(c.normal) <= cos_sep) continue;
-      if (comp == DistanceField::kNone - 1) comp = f.component(c.site);
-      if (a.second == comp) {
-        same = true;
-        break;
-      }
+    for (int a = 0; a < n_accepted && !same; ++a) {
+      same = accepted[a].cand->normal.dot(c.normal) > cos_sep && accepted[a].comp == comp;
     }
-    if (comp == DistanceField::kNone - 1) comp = f.component(c.site);
     if (same) continue;
-    accepted.emplace_back(&c, comp);
     ObstacleInfo o;
     o.source = ObstacleInfo::Source::Octomap;
     o.nearest_point_W = layer.T_W_M * c.point;
     o.normal_W = layer.T_W_M.linear() * c.normal;
-    std::string id = "octomap:" + layer.name + ":c" + std::to_string(comp);
-    if (accepted.size() > 1) id += ":" + axisName(o.normal_W);
-    const auto dup = std::count(ids.begin(), ids.end(), id);
-    ids.push_back(id);
-    if (dup) id += "#" + std::to_string(dup + 1);
-    o.id = id;
+    int axis = -1;
+    if (n_accepted > 0) {  // the nearest contact of a component is "c<k>", further ones get an axis
+      int ax = 0;
+      o.normal_W.cwiseAbs().maxCoeff(&ax);
+      axis = 2 * ax + (o.normal_W[ax] >= 0.0 ? 0 : 1);
+    }
+    int dup = 0;
+    for (int a = 0; a < n_accepted; ++a) dup += accepted[a].comp == comp && accepted[a].axis == axis;
+    accepted[n_accepted++] = Accepted{&c, comp, axis};
+    o.id = octomapId(layer.name, comp, axis, dup);
     if (hull.type == Shape::Type::Sphere) {
       o.clearance_m = c.dist - hull.size.x();
     } else {
@@ -494,7 +547,7 @@ void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D,
       o.clearance_m = shapeDistance(hull, T_W_D, Shape::box(res, res, res), T_W_V, &on_hull, &on_voxel);
       o.nearest_point_W = on_voxel;
     }
-    if (o.clearance_m <= influence_radius_m) out->push_back(o);
+    if (o.clearance_m <= influence_radius_m) out->push_back(std::move(o));
   }
 }
 
@@ -508,7 +561,7 @@ bool ObstacleMap::nearestVoxel(const Eigen::Vector3d& p_W, ObstacleInfo* out) co
     found = true;
     const Eigen::Vector3d q = layer.field.closestPointOnCell(s, p);
     out->source = ObstacleInfo::Source::Octomap;
-    out->id = "octomap:" + layer.name + ":c" + std::to_string(layer.field.component(s));
+    out->id = octomapId(layer.name, layer.field.component(s), -1, 0);
     out->clearance_m = d;
     out->nearest_point_W = layer.T_W_M * q;
     out->normal_W = layer.T_W_M.linear() * safeNormal(p - q, safeNormal(p - layer.field.cellCenter(s), Eigen::Vector3d::UnitZ()));

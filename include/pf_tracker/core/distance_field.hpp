@@ -50,13 +50,41 @@ class DistanceField {
   /// Cell coordinates of p_M (may be outside the grid).
   Eigen::Vector3i coordsAt(const Eigen::Vector3d& p_M) const;
   int32_t index(const Eigen::Vector3i& c) const { return c.x() + size_.x() * (c.y() + size_.y() * c.z()); }
-  Eigen::Vector3i coords(int32_t cell) const;
+  Eigen::Vector3i coords(int32_t cell) const {
+    // Division-free: a quotient from the double reciprocal is off by at most one, then corrected
+    // (cells < 4e8, so the product's error is far below one). Queries call this dozens of times.
+    const int32_t nx = size_.x(), nxy = nx * size_.y();
+    int32_t z = static_cast<int32_t>(cell * inv_nxy_);
+    int32_t r = cell - z * nxy;
+    if (r < 0) {
+      --z;
+      r += nxy;
+    } else if (r >= nxy) {
+      ++z;
+      r -= nxy;
+    }
+    int32_t y = static_cast<int32_t>(r * inv_nx_);
+    int32_t x = r - y * nx;
+    if (x < 0) {
+      --y;
+      x += nx;
+    } else if (x >= nx) {
+      ++y;
+      x -= nx;
+    }
+    return Eigen::Vector3i(x, y, z);
+  }
   bool inside(const Eigen::Vector3i& c) const {
     return c.x() >= 0 && c.y() >= 0 && c.z() >= 0 && c.x() < size_.x() && c.y() < size_.y() && c.z() < size_.z();
   }
-  Eigen::Vector3d cellCenter(int32_t cell) const;
+  Eigen::Vector3d cellCenter(int32_t cell) const {
+    return origin_M_ + (coords(cell).cast<double>() + Eigen::Vector3d::Constant(0.5)) * resolution_m_;
+  }
   /// Nearest point of the cube of `cell` to p_M (p_M itself when inside the cube).
-  Eigen::Vector3d closestPointOnCell(int32_t cell, const Eigen::Vector3d& p_M) const;
+  Eigen::Vector3d closestPointOnCell(int32_t cell, const Eigen::Vector3d& p_M) const {
+    const Eigen::Vector3d lo = origin_M_ + coords(cell).cast<double>() * resolution_m_;
+    return p_M.cwiseMax(lo).cwiseMin(lo + Eigen::Vector3d::Constant(resolution_m_));
+  }
 
   /// Nearest occupied cell to the centre of `cell` (kNone if the field has no obstacle).
   int32_t siteOf(int32_t cell) const {
@@ -69,7 +97,9 @@ class DistanceField {
   int32_t siteAtClamped(const Eigen::Vector3d& p_M) const;
   /// Linear index of the grid cell nearest to p_M (clamped into the grid; the grid must not be empty).
   int32_t cellClamped(const Eigen::Vector3d& p_M) const {
-    return index(coordsAt(p_M).cwiseMax(Eigen::Vector3i::Zero()).cwiseMin(size_ - Eigen::Vector3i::Ones()));
+    const Eigen::Vector3d f = (p_M - origin_M_) / resolution_m_;
+    return index(Eigen::Vector3i(clampedFloor(f.x(), size_.x()), clampedFloor(f.y(), size_.y()),
+                                 clampedFloor(f.z(), size_.z())));
   }
   /// Hints the CPU to fetch a cell's entry (queries interleave independent look-ups with this).
   void prefetch(int32_t cell) const { __builtin_prefetch(site_.data() + cell); }
@@ -82,17 +112,33 @@ class DistanceField {
   bool isOccupied(int32_t cell) const { return cell >= 0 && site_[static_cast<std::size_t>(cell)] <= kNone - 1; }
   /// Connected-component label of an occupied cell (stable for the static part; cells inserted
   /// later join the component of an occupied neighbour or start a new one; components are not merged).
-  int32_t component(int32_t occupied_cell) const;
+  int32_t component(int32_t occupied_cell) const {
+    if (occupied_cell < 0 || static_cast<std::size_t>(occupied_cell) >= site_.size()) return kNone;
+    const int32_t v = site_[static_cast<std::size_t>(occupied_cell)];
+    return v <= kNone - 1 ? -2 - v : kNone;
+  }
   /// Every occupied cell, as linear indices.
   std::vector<int32_t> occupiedCells() const;
 
  private:
+  /// floor(f) clamped into [0, n - 1] without a libm call (0 for NaN).
+  static int clampedFloor(double f, int n) {
+    if (!(f >= 0.0)) return 0;
+    if (f >= static_cast<double>(n)) return n - 1;
+    return static_cast<int>(f);  // f >= 0: truncation is floor
+  }
+  void setSize(const Eigen::Vector3i& size) {
+    size_ = size;
+    inv_nx_ = size.x() > 0 ? 1.0 / size.x() : 0.0;
+    inv_nxy_ = size.x() > 0 && size.y() > 0 ? 1.0 / (static_cast<double>(size.x()) * size.y()) : 0.0;
+  }
   void labelComponents(std::vector<int32_t>& parent);
   void transform();
 
   Eigen::Vector3d origin_M_ = Eigen::Vector3d::Zero();
   double resolution_m_ = 1.0;
   Eigen::Vector3i size_ = Eigen::Vector3i::Zero();
+  double inv_nx_ = 0.0, inv_nxy_ = 0.0;  // reciprocals of size_.x() and size_.x() * size_.y() for coords()
   // Per cell: index of the nearest occupied cell, kNone, or for an occupied cell -2 - component label
   // (so that a query reads a contact's component with the same single look-up).
   std::vector<int32_t> site_;
