@@ -30,11 +30,31 @@ bool waitFor(const std::function<bool()>& done, double timeout_s) {
   return done();
 }
 
+// Ports for this process: the protocol does not care, and it keeps two concurrent runs of this
+// test on one machine (several engineers' `make test`) from colliding on 127.0.0.6-9.
+std::uint16_t portBase() { return static_cast<std::uint16_t>(30000 + (::getpid() % 5000) * 4); }
+std::uint16_t navPort() { return portBase(); }
+std::uint16_t atPort() { return static_cast<std::uint16_t>(portBase() + 1); }
+std::uint16_t controlPort() { return static_cast<std::uint16_t>(portBase() + 2); }
+std::uint16_t ftpPort() { return static_cast<std::uint16_t>(portBase() + 3); }
+
 EmulatedDroneConfig emulatorAt(const std::string& ip) {
   EmulatedDroneConfig c;
   c.name = "unit";
   c.ip = ip;
   c.command_latency_s = 0.02;
+  c.navdata_port = navPort();
+  c.at_port = atPort();
+  c.control_port = controlPort();
+  c.ftp_port = ftpPort();
+  return c;
+}
+
+ArdroneLinkConfig linkTo(const std::string& ip) {
+  ArdroneLinkConfig c;
+  c.drone_ip = ip;
+  c.navdata_port = navPort();
+  c.at_port = atPort();
   return c;
 }
 
@@ -124,8 +144,7 @@ TEST(AtLinkHealth, EmergencyAndLostAreErrors) {
 TEST(AtLinkEmulator, HandshakeLeavesBootstrapAndPushesTheConfiguration) {
   EmulatedDrone drone(emulatorAt("127.0.0.6"));
   drone.start();
-  ArdroneLinkConfig cfg;
-  cfg.drone_ip = "127.0.0.6";
+  ArdroneLinkConfig cfg = linkTo("127.0.0.6");
   cfg.euler_angle_max_rad = 0.3;
   cfg.control_vz_max_mmps = 1000;
   std::atomic<int> packets{0};
@@ -179,8 +198,7 @@ TEST(AtLinkEmulator, HandshakeLeavesBootstrapAndPushesTheConfiguration) {
 TEST(AtLinkEmulator, RestartedDriverReconnectsAndKeepsSequenceRule) {
   EmulatedDrone drone(emulatorAt("127.0.0.7"));
   drone.start();
-  ArdroneLinkConfig cfg;
-  cfg.drone_ip = "127.0.0.7";
+  ArdroneLinkConfig cfg = linkTo("127.0.0.7");
   cfg.navdata_demo = true;
   for (int round = 0; round < 2; ++round) {
     ArdroneLink link(cfg, nullptr);
@@ -198,7 +216,7 @@ TEST(AtEmulatorThirdParty, NodeArDroneStyleClient) {
   UdpSocket nav, at;
   nav.bind(Endpoint::parse("127.0.0.1", 0));
   at.bind(Endpoint::parse("127.0.0.1", 0));
-  const Endpoint nav_ep = Endpoint::parse("127.0.0.8", kNavdataPort), at_ep = Endpoint::parse("127.0.0.8", kAtPort);
+  const Endpoint nav_ep = Endpoint::parse("127.0.0.8", navPort()), at_ep = Endpoint::parse("127.0.0.8", atPort());
   const std::uint8_t one = 1;  // node-ar-drone subscribes with a single byte
   nav.sendTo(nav_ep, &one, 1);
   Navdata n;
@@ -242,7 +260,7 @@ TEST(AtEmulatorThirdParty, NodeArDroneStyleClient) {
   ASSERT_GE(tcp, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
-  a.sin_port = htons(kControlPort);
+  a.sin_port = htons(controlPort());
   a.sin_addr.s_addr = Endpoint::parse("127.0.0.8", 0).address;
   ASSERT_EQ(::connect(tcp, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -283,8 +301,7 @@ TEST(AtEmulatorConfig, RejectsBadConfigurationNamingTheField) {
 }
 
 TEST(AtLinkEmulator, SilentNavdataIsLostThenARebootedDroneIsReconfigured) {
-  ArdroneLinkConfig cfg;
-  cfg.drone_ip = "127.0.0.9";
+  ArdroneLinkConfig cfg = linkTo("127.0.0.9");
   cfg.navdata_demo = true;
   auto drone = std::make_unique<EmulatedDrone>(emulatorAt("127.0.0.9"));
   drone->start();
@@ -348,7 +365,7 @@ TEST(AtEmulatorThirdParty, FtpServesVersionTxtLikeArdroneToolExpects) {
   drone.start();
   const std::uint32_t ip = Endpoint::parse("127.0.0.6", 0).address;
   TcpClient ctl;
-  ASSERT_TRUE(ctl.connectTo(ip, kFtpPort));
+  ASSERT_TRUE(ctl.connectTo(ip, ftpPort()));
   EXPECT_EQ(ctl.line().substr(0, 3), "220");
   ctl.send("USER anonymous\r\n");
   EXPECT_EQ(ctl.line().substr(0, 3), "331");
@@ -388,8 +405,7 @@ TEST(AtEmulatorWind, GustsPushAHoveringDroneOnlyWhenEnabled) {
     c.wind_gust_time_constant_s = 0.5;
     EmulatedDrone drone(c);
     drone.start();
-    ArdroneLinkConfig cfg;
-    cfg.drone_ip = ip;
+    ArdroneLinkConfig cfg = linkTo(ip);
     cfg.navdata_demo = true;
     ArdroneLink link(cfg, nullptr);
     link.start();
