@@ -61,8 +61,8 @@ UdpSocket::UdpSocket() : fd_(::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK
 }
 
 void UdpSocket::bind(const Endpoint& local) {
-  const int one = 1;
-  ::setsockopt(fd_.get(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  // No SO_REUSEADDR: on Linux it would let a second emulator bind the same UDP address silently and
+  // steal datagrams; UDP has no TIME_WAIT, so a clear "Address already in use" is what we want.
   const sockaddr_in a = toSockaddr(local);
   if (::bind(fd_.get(), reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
     throwErrno("bind UDP " + local.toString());
