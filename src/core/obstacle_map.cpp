@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <stdexcept>
 
@@ -123,9 +124,12 @@ std::string octomapId(const std::string& layer, int32_t comp, int axis, int dup)
     *w++ = '#';
     w = std::to_chars(w, tail + sizeof tail, dup + 1).ptr;
   }
-  std::string id;
-  id.reserve(8 + layer.size() + static_cast<std::size_t>(w - tail));
-  id.append("octomap:", 8).append(layer).append(tail, static_cast<std::size_t>(w - tail));
+  const std::size_t tail_len = static_cast<std::size_t>(w - tail);
+  std::string id(8 + layer.size() + tail_len, ':');
+  char* o = &id[0];
+  std::memcpy(o, "octomap:", 8);
+  std::memcpy(o + 8, layer.data(), layer.size());
+  std::memcpy(o + 8 + layer.size(), tail, tail_len);
   return id;
 }
 
@@ -400,8 +404,11 @@ void ObstacleMap::queryLayer(const Layer& layer, const Eigen::Isometry3d& T_W_D,
   };
   auto makeCandidate = [&](int32_t s, double d) {
     const Eigen::Vector3d q = f.closestPointOnCell(s, p);
-    const Eigen::Vector3d fallback = safeNormal(p - f.cellCenter(s), Eigen::Vector3d::UnitZ());
-    return Candidate{s, d, q, safeNormal(p - q, fallback)};
+    const Eigen::Vector3d pq = p - q;
+    const double n = pq.norm();  // the fallback (p inside the cube) is computed only when needed
+    return Candidate{s, d, q,
+                     n > kEps ? Eigen::Vector3d(pq / n)
+                              : safeNormal(p - f.cellCenter(s), Eigen::Vector3d::UnitZ())};
   };
   // At most the nearest plus one per probe: a fixed array, no allocation per query.
   constexpr int kMaxCands = 6;

@@ -18,6 +18,10 @@ namespace octomap {
 class OcTree;
 }
 
+// The per-query cell helpers below are called dozens of times per obstacle query; GCC at -O2 keeps
+// them out of line (and, in the shared core library, behind the PLT) unless told otherwise.
+#define PF_FIELD_INLINE inline __attribute__((always_inline))
+
 namespace pf_tracker {
 
 class DistanceField {
@@ -49,8 +53,8 @@ class DistanceField {
   int32_t cellAt(const Eigen::Vector3d& p_M) const;
   /// Cell coordinates of p_M (may be outside the grid).
   Eigen::Vector3i coordsAt(const Eigen::Vector3d& p_M) const;
-  int32_t index(const Eigen::Vector3i& c) const { return c.x() + size_.x() * (c.y() + size_.y() * c.z()); }
-  Eigen::Vector3i coords(int32_t cell) const {
+  PF_FIELD_INLINE int32_t index(const Eigen::Vector3i& c) const { return c.x() + size_.x() * (c.y() + size_.y() * c.z()); }
+  PF_FIELD_INLINE Eigen::Vector3i coords(int32_t cell) const {
     // Division-free: a quotient from the double reciprocal is off by at most one, then corrected
     // (cells < 4e8, so the product's error is far below one). Queries call this dozens of times.
     const int32_t nx = size_.x(), nxy = nx * size_.y();
@@ -77,17 +81,17 @@ class DistanceField {
   bool inside(const Eigen::Vector3i& c) const {
     return c.x() >= 0 && c.y() >= 0 && c.z() >= 0 && c.x() < size_.x() && c.y() < size_.y() && c.z() < size_.z();
   }
-  Eigen::Vector3d cellCenter(int32_t cell) const {
+  PF_FIELD_INLINE Eigen::Vector3d cellCenter(int32_t cell) const {
     return origin_M_ + (coords(cell).cast<double>() + Eigen::Vector3d::Constant(0.5)) * resolution_m_;
   }
   /// Nearest point of the cube of `cell` to p_M (p_M itself when inside the cube).
-  Eigen::Vector3d closestPointOnCell(int32_t cell, const Eigen::Vector3d& p_M) const {
+  PF_FIELD_INLINE Eigen::Vector3d closestPointOnCell(int32_t cell, const Eigen::Vector3d& p_M) const {
     const Eigen::Vector3d lo = origin_M_ + coords(cell).cast<double>() * resolution_m_;
     return p_M.cwiseMax(lo).cwiseMin(lo + Eigen::Vector3d::Constant(resolution_m_));
   }
 
   /// Nearest occupied cell to the centre of `cell` (kNone if the field has no obstacle).
-  int32_t siteOf(int32_t cell) const {
+  PF_FIELD_INLINE int32_t siteOf(int32_t cell) const {
     const int32_t v = site_[static_cast<std::size_t>(cell)];
     return v >= kNone ? v : cell;  // v <= -2: the cell itself is occupied (and v encodes its component)
   }
@@ -96,7 +100,7 @@ class DistanceField {
   /// Same, with p_M clamped into the grid first (kNone only when there is no obstacle).
   int32_t siteAtClamped(const Eigen::Vector3d& p_M) const;
   /// Linear index of the grid cell nearest to p_M (clamped into the grid; the grid must not be empty).
-  int32_t cellClamped(const Eigen::Vector3d& p_M) const {
+  PF_FIELD_INLINE int32_t cellClamped(const Eigen::Vector3d& p_M) const {
     const Eigen::Vector3d f = (p_M - origin_M_) / resolution_m_;
     return index(Eigen::Vector3i(clampedFloor(f.x(), size_.x()), clampedFloor(f.y(), size_.y()),
                                  clampedFloor(f.z(), size_.z())));
@@ -122,7 +126,7 @@ class DistanceField {
 
  private:
   /// floor(f) clamped into [0, n - 1] without a libm call (0 for NaN).
-  static int clampedFloor(double f, int n) {
+  PF_FIELD_INLINE static int clampedFloor(double f, int n) {
     if (!(f >= 0.0)) return 0;
     if (f >= static_cast<double>(n)) return n - 1;
     return static_cast<int>(f);  // f >= 0: truncation is floor
