@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <stdexcept>
 #include <thread>
@@ -129,6 +128,7 @@ void DistanceField::build(const Eigen::Vector3d& origin_M, double resolution_m, 
   for (std::size_t k = 0; k < occupied_cells_.size(); ++k) site_[occupied_cells_[k]] = -2 - occupied_label_[k];
   occupied_label_.clear();
   occupied_label_.shrink_to_fit();
+  wave_.reserve(std::size_t{1} << 15);  // a typical insertion's wavefront, so that the first one does not grow it
 }
 
 void DistanceField::labelComponents(std::vector<int32_t>& parent) {
@@ -330,8 +330,13 @@ std::vector<int32_t> DistanceField::occupiedCells() const {
 std::size_t DistanceField::insertOccupied(const std::vector<Eigen::Vector3i>& cells, double propagation_range_m) {
   if (site_.empty()) return 0;
   const double range_cells = propagation_range_m / resolution_m_;
-  const double range2 = range_cells * range_cells;
-  std::deque<int32_t> queue;
+  // Squared distances are integers: d > range2 exactly when d > floor(range2).
+  const int range2 = static_cast<int>(std::min(std::floor(range_cells * range_cells), 2.0e9));
+  // FIFO wavefront in a reused buffer; each entry carries its cell coordinates so that popping
+  // costs no index-to-coordinates conversion (the visiting order is the plain FIFO order).
+  using Item = WaveItem;
+  std::vector<Item>& queue = wave_;
+  queue.clear();
   std::size_t added = 0;
   for (const auto& c : cells) {
     if (!inside(c)) continue;
@@ -349,28 +354,44 @@ std::size_t DistanceField::insertOccupied(const std::vector<Eigen::Vector3i>& ce
     if (label == kNone) label = next_label_++;
     extra_label_[i] = label;
     site_[i] = -2 - label;
-    queue.push_back(i);
+    queue.push_back(Item{i, c});
   }
-  while (!queue.empty()) {
-    const int32_t i = queue.front();
-    queue.pop_front();
+  const int32_t stride[3] = {1, size_.x(), size_.x() * size_.y()};
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    // Software pipelining: fetch the y/z neighbours of an entry a few places ahead in the queue (its
+    // x neighbours share its cache line); the wavefront is otherwise bound by memory latency.
+    constexpr std::size_t kAhead = 12;
+    if (head + kAhead < queue.size()) {
+      const int32_t a = queue[head + kAhead].cell;
+      const int32_t lo = std::max<int32_t>(0, a - stride[2]);
+      const int32_t hi = std::min<int32_t>(static_cast<int32_t>(site_.size()) - 1, a + stride[2]);
+      prefetch(std::max(lo, a - stride[1]));
+      prefetch(std::min(hi, a + stride[1]));
+      prefetch(lo);
+      prefetch(hi);
+    }
+    const int32_t i = queue[head].cell;
+    const Eigen::Vector3i c = queue[head].c;
     const int32_t s = siteOf(i);
-    const Eigen::Vector3i c = coords(i), cs = coords(s);
-    static const Eigen::Vector3i kFaces[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-    for (const auto& off : kFaces) {
-      const Eigen::Vector3i n = c + off;
-      if (!inside(n)) continue;
-      const int32_t j = index(n);
+    const Eigen::Vector3i cs = coords(s);
+    for (int k = 0; k < 6; ++k) {  // faces +x -x +y -y +z -z
+      const int axis = k >> 1, step = (k & 1) ? -1 : 1;
+      const int na = c[axis] + step;
+      if (na < 0 || na >= size_[axis]) continue;
+      const int32_t j = i + step * stride[axis];
       const int32_t sj = siteOf(j);
       if (sj == s) continue;
+      Eigen::Vector3i n = c;
+      n[axis] = na;
       const int d_new = (n - cs).squaredNorm();
       if (d_new > range2) continue;
       if (sj == kNone || d_new < (n - coords(sj)).squaredNorm()) {
         site_[j] = s;
-        queue.push_back(j);
+        queue.push_back(Item{j, n});
       }
     }
   }
+  if (queue.capacity() > (std::size_t{1} << 20)) std::vector<Item>().swap(queue);  // cap the kept buffer
   return added;
 }
 

@@ -150,6 +150,11 @@ class DistanceField {
   std::vector<int32_t> occupied_label_;  // component label of occupied_cells_[i]
   std::unordered_map<int32_t, int32_t> extra_label_;  // cells inserted after build -> label
   int32_t next_label_ = 0;
+  struct WaveItem {
+    int32_t cell;
+    Eigen::Vector3i c;
+  };
+  std::vector<WaveItem> wave_;  // insertOccupied's wavefront queue, kept between calls
 };
 
 }  // namespace pf_tracker
