@@ -15,12 +15,17 @@ all: build
 deps:
 	@bash scripts/install_deps.sh
 
+# catkin caches the test environment when it first configures, and leaves out paths that do not exist
+# yet: devel/lib/python3/dist-packages made beforehand keeps our python messages importable in rostests.
 workspace:
-	@mkdir -p $(WS)/src
+	@mkdir -p $(WS)/src $(WS)/devel/lib/python3/dist-packages
 	@ln -sfn $(CURDIR) $(WS)/src/pf_tracker
 
 build: deps workspace
 	cd $(WS) && catkin_make $(CATKIN_ARGS) -j$(JOBS)
+	@grep -q 'devel/lib/python3/dist-packages' $(WS)/build/catkin_generated/setup_cached.sh || \
+	  (echo "re-configuring: the cached test environment lacks the python path"; \
+	   cd $(WS) && catkin_make --force-cmake $(CATKIN_ARGS) -j$(JOBS))
 
 # Builds and runs every gtest and rostest, then counts the result files (never zero tests).
 test: build
