@@ -64,6 +64,14 @@ set_target_properties(pf_tracker_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 set(PF_ROS_INCLUDES ${PROJECT_SOURCE_DIR}/include ${catkin_INCLUDE_DIRS})
 set(PF_ROS_DEPS ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
 
+# A ROS-side target of ours (nodelet library, node, tool): our and catkin's includes, the core,
+# roscpp & co., our warnings, and generated messages built before it.
+function(pf_ros_target target)
+  target_include_directories(${target} PRIVATE ${PF_ROS_INCLUDES})
+  target_link_libraries(${target} pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
+  add_dependencies(${target} ${PF_ROS_DEPS})
+endfunction()
+
 # ---- core unit tests: every test/unit/test_*.cpp is one gtest linked to the core ----
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)

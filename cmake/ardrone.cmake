@@ -20,18 +20,14 @@ endif()
 
 # ---- driver nodelet (pf_tracker::ArdroneDriverNodelet, nodelet_plugins.xml) ----
 add_library(pf_tracker_ardrone_nodelets src/nodelets/ardrone_driver_nodelet.cpp)
-target_include_directories(pf_tracker_ardrone_nodelets PRIVATE ${PF_ROS_INCLUDES})
-target_link_libraries(pf_tracker_ardrone_nodelets pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
-add_dependencies(pf_tracker_ardrone_nodelets ${PF_ROS_DEPS})
+pf_ros_target(pf_tracker_ardrone_nodelets)
 install(TARGETS pf_tracker_ardrone_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
 # ---- emulator: several protocol-faithful drones in one process ----
 add_executable(ardrone_emulator src/tools/ardrone_emulator.cpp)
-target_include_directories(ardrone_emulator PRIVATE ${PF_ROS_INCLUDES})
-target_link_libraries(ardrone_emulator pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
-add_dependencies(ardrone_emulator ${PF_ROS_DEPS})
+pf_ros_target(ardrone_emulator)
 install(TARGETS ardrone_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---- integration rostests: driver + emulator over real UDP on loopback 127.0.0.2-5 ----

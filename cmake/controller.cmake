@@ -2,9 +2,7 @@
 # benchmark, the fleet/metrics scripts and the rostests (experiments 1-4, two drones, launch checks).
 # The logic (mission modes, geofence, ControllerCore) is part of pf_tracker_core (src/core/).
 add_library(pf_tracker_controller_nodelets src/nodelets/controller_nodelet.cpp)
-target_include_directories(pf_tracker_controller_nodelets PRIVATE ${PF_ROS_INCLUDES})
-target_link_libraries(pf_tracker_controller_nodelets pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
-add_dependencies(pf_tracker_controller_nodelets ${PF_ROS_DEPS})
+pf_ros_target(pf_tracker_controller_nodelets)
 
 install(TARGETS pf_tracker_controller_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -15,9 +13,7 @@ install(PROGRAMS scripts/fleet_manager.py scripts/fleet_launch.py scripts/demo.s
 
 # Latency benchmark (make bench): mocap stamp -> AT*PCMD datagram leaving the driver, in the full stack.
 add_executable(bench_latency src/tools/bench_latency.cpp)
-target_include_directories(bench_latency PRIVATE ${PF_ROS_INCLUDES})
-target_link_libraries(bench_latency pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
-add_dependencies(bench_latency ${PF_ROS_DEPS})
+pf_ros_target(bench_latency)
 set_target_properties(bench_latency PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 

@@ -6,9 +6,7 @@ find_package(dynamicEDT3D REQUIRED)
 # ---- nodelet (pf_tracker::ObstacleMapNodelet, nodelet_plugins.xml) ----
 if(EXISTS ${PROJECT_SOURCE_DIR}/src/nodelets/obstacle_map_nodelet.cpp)
   add_library(pf_tracker_map_nodelets src/nodelets/obstacle_map_nodelet.cpp)
-  target_include_directories(pf_tracker_map_nodelets PRIVATE ${PF_ROS_INCLUDES})
-  target_link_libraries(pf_tracker_map_nodelets pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
-  add_dependencies(pf_tracker_map_nodelets ${PF_ROS_DEPS})
+  pf_ros_target(pf_tracker_map_nodelets)
   install(TARGETS pf_tracker_map_nodelets
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

@@ -3,18 +3,14 @@
 # (src/core/body_*.cpp, src/core/trajectory*.cpp) are part of pf_tracker_core.
 
 add_library(pf_tracker_mocap_nodelets src/nodelets/mocap_nodelet.cpp)
-target_include_directories(pf_tracker_mocap_nodelets PRIVATE ${PF_ROS_INCLUDES})
-target_link_libraries(pf_tracker_mocap_nodelets pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
-add_dependencies(pf_tracker_mocap_nodelets ${PF_ROS_DEPS})
+pf_ros_target(pf_tracker_mocap_nodelets)
 install(TARGETS pf_tracker_mocap_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 
 foreach(tool mocap_sim target_sim bench_mocap)
   add_executable(${tool} src/tools/${tool}.cpp)
-  target_include_directories(${tool} PRIVATE ${PF_ROS_INCLUDES})
-  target_link_libraries(${tool} pf_tracker_core ${catkin_LIBRARIES} pf_tracker_warnings)
-  add_dependencies(${tool} ${PF_ROS_DEPS})
+  pf_ros_target(${tool})
 endforeach()
 install(TARGETS mocap_sim target_sim RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
