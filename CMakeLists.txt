@@ -48,17 +48,40 @@ endif()
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES pf_tracker_core
+  LIBRARIES pf_tracker_util pf_tracker_control pf_tracker_ardrone pf_tracker_mocap pf_tracker_map
+            pf_tracker_viz pf_tracker_sim
   CATKIN_DEPENDS message_runtime ${PF_CATKIN_COMPONENTS}
   DEPENDS EIGEN3)
 
-# ---- the core library: pure C++17 + Eigen + FCL + OctoMap, no ROS ----
-file(GLOB PF_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
-add_library(pf_tracker_core ${PF_CORE_SOURCES})
-target_include_directories(pf_tracker_core PUBLIC
-  ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIR} ${OCTOMAP_INCLUDE_DIRS})
-target_link_libraries(pf_tracker_core PUBLIC ${OCTOMAP_LIBRARIES} fcl yaml-cpp PRIVATE pf_tracker_warnings)
-set_target_properties(pf_tracker_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# ---- the core: pure C++17 + Eigen + FCL + OctoMap, no ROS; one library per component folder ----
+# src/core/<component>/ and include/pf_tracker/core/<component>/ hold the same boxes; the links below
+# are the allowed dependencies. The product (control, ardrone, mocap, map) never links sim.
+function(pf_core_component name)
+  cmake_parse_arguments(ARG "" "" "DEPENDS;LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/${name}/*.cpp)
+  add_library(pf_tracker_${name} ${sources})
+  target_include_directories(pf_tracker_${name} PUBLIC
+    ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIR} ${OCTOMAP_INCLUDE_DIRS})
+  set(deps "")
+  foreach(d ${ARG_DEPENDS})
+    list(APPEND deps pf_tracker_${d})
+  endforeach()
+  target_link_libraries(pf_tracker_${name} PUBLIC ${deps} ${ARG_LIBS} PRIVATE pf_tracker_warnings)
+  set_target_properties(pf_tracker_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+pf_core_component(util)
+pf_core_component(control DEPENDS util)
+pf_core_component(ardrone DEPENDS util)
+pf_core_component(mocap   DEPENDS util control)
+pf_core_component(map     DEPENDS util LIBS ${OCTOMAP_LIBRARIES} fcl yaml-cpp)
+pf_core_component(viz     DEPENDS util control)
+pf_core_component(sim     DEPENDS util control ardrone mocap map LIBS yaml-cpp)
+set(PF_CORE_COMPONENTS util control ardrone mocap map viz sim)
+# pf_tracker_core: every component at once, for the ROS-side targets and the tests.
+add_library(pf_tracker_core INTERFACE)
+foreach(c ${PF_CORE_COMPONENTS})
+  target_link_libraries(pf_tracker_core INTERFACE pf_tracker_${c})
+endforeach()
 
 # Includes for ROS-side targets (nodelets, tools, rviz plugin).
 set(PF_ROS_INCLUDES ${PROJECT_SOURCE_DIR}/include ${catkin_INCLUDE_DIRS})
@@ -72,15 +95,47 @@ function(pf_ros_target target)
   add_dependencies(${target} ${PF_ROS_DEPS})
 endfunction()
 
-# ---- core unit tests: every test/unit/test_*.cpp is one gtest linked to the core ----
+# ---- rostests on a loopback block of their own ----
+# pf_add_rostest() registers a rostest like add_rostest(), but runs it through scripts/rostest_isolated.py,
+# which takes a free loopback block (127.77.K.0/24) under a lock file and exports it as PF_LOOPBACK_NET:
+# the emulator and fleet_launch.py put the simulated drones there, so two `make test` runs on one machine
+# never share an address. rostest itself already starts its master on a free port.
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  file(GLOB PF_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/test_*.cpp)
-  foreach(t ${PF_UNIT_TESTS})
-    get_filename_component(name ${t} NAME_WE)
-    catkin_add_gtest(${name} ${t} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_link_libraries(${name} pf_tracker_core pf_tracker_warnings gtest_main)
-    target_compile_definitions(${name} PRIVATE PF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  function(pf_add_rostest file)
+    cmake_parse_arguments(ARG "" "" "DEPENDENCIES" ${ARGN})
+    set(path ${PROJECT_SOURCE_DIR}/${file})
+    if(NOT EXISTS ${path})
+      message(FATAL_ERROR "pf_add_rostest: no rostest file ${file}")
+    endif()
+    string(REPLACE "/" "_" testname ${file})
+    get_filename_component(output ${testname} NAME_WE)
+    set(cmd "${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/rostest_isolated.py --pkgdir=${PROJECT_SOURCE_DIR} --package=${PROJECT_NAME} --results-filename ${output}.xml --results-base-dir \"${CATKIN_TEST_RESULTS_DIR}\" ${path}")
+    catkin_run_tests_target("rostest" ${testname} "rostest-${output}.xml" COMMAND ${cmd}
+      DEPENDENCIES ${ARG_DEPENDENCIES})
+  endfunction()
+  # A gtest executable (built by `make tests`) and the rostest that runs it.
+  function(pf_add_rostest_gtest target file)
+    add_executable(${target} EXCLUDE_FROM_ALL ${ARGN})
+    target_include_directories(${target} PRIVATE ${GTEST_INCLUDE_DIRS})
+    target_link_libraries(${target} ${GTEST_LIBRARIES})
+    if(TARGET tests)
+      add_dependencies(tests ${target})
+    endif()
+    pf_add_rostest(${file} DEPENDENCIES ${target})
+  endfunction()
+endif()
+
+# ---- core unit tests: every test/unit/<component>/test_*.cpp is one gtest linked to the core ----
+if(CATKIN_ENABLE_TESTING)
+  foreach(c ${PF_CORE_COMPONENTS})
+    file(GLOB PF_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/${c}/test_*.cpp)
+    foreach(t ${PF_UNIT_TESTS})
+      get_filename_component(name ${t} NAME_WE)
+      catkin_add_gtest(${name} ${t} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+      target_link_libraries(${name} pf_tracker_core pf_tracker_warnings gtest_main)
+      target_compile_definitions(${name} PRIVATE PF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    endforeach()
   endforeach()
 endif()
 
@@ -90,7 +145,8 @@ foreach(component ardrone mocap map controller viz rviz tools)
 endforeach()
 
 # ---- install ----
-install(TARGETS pf_tracker_core
+install(TARGETS pf_tracker_util pf_tracker_control pf_tracker_ardrone pf_tracker_mocap pf_tracker_map
+  pf_tracker_viz pf_tracker_sim
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/pf_tracker/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

@@ -6,6 +6,8 @@ JOBS    ?= 2
 export PATH := /usr/bin:/bin:$(PATH)
 export ROS_HOME ?= $(WS)/ros_home
 export ROS_LOG_DIR ?= $(WS)/ros_home/log
+# Experiment reports of `make test` stay inside this workspace (two clones never share one).
+export PF_REPORT_DIR ?= $(WS)/test_report
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 

@@ -1,12 +1,13 @@
 # AR.Drone 2.0 component: codec fuzz test (sanitized), driver nodelet, emulator, benchmark, rostests.
-# The codec itself (src/core/at_command.cpp, src/core/navdata.cpp) is part of pf_tracker_core.
+# The codec, link, UDP and FTP are the core library pf_tracker_ardrone (src/core/ardrone/); the emulated
+# drone is in pf_tracker_sim (src/core/sim/ardrone_emulator_core.cpp).
 
 # ---- fuzz-style mutation test, built with AddressSanitizer + UndefinedBehaviorSanitizer ----
 # It compiles the codec sources itself so that the code under test is instrumented too.
 if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(fuzz_navdata_mutations
-    test/unit/fuzz_navdata_mutations.cpp
-    src/core/navdata.cpp src/core/at_command.cpp src/core/validation.cpp
+    test/unit/ardrone/fuzz_navdata_mutations.cpp
+    src/core/ardrone/navdata.cpp src/core/ardrone/at_command.cpp src/core/util/validation.cpp
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   if(TARGET fuzz_navdata_mutations)
     target_include_directories(fuzz_navdata_mutations PRIVATE ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIR})
@@ -32,14 +33,14 @@ install(TARGETS ardrone_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTIN
 
 # ---- integration rostests: driver + emulator over real UDP on loopback 127.0.0.2-5 ----
 if(CATKIN_ENABLE_TESTING)
-  add_rostest_gtest(ardrone_integration_test test/integration/ardrone_flight.test
+  pf_add_rostest_gtest(ardrone_integration_test test/integration/ardrone_flight.test
     test/integration/ardrone_integration_test.cpp)
   if(TARGET ardrone_integration_test)
     target_include_directories(ardrone_integration_test PRIVATE ${PF_ROS_INCLUDES})
     target_link_libraries(ardrone_integration_test ${catkin_LIBRARIES} pf_tracker_warnings)
     add_dependencies(ardrone_integration_test ${PF_ROS_DEPS} ardrone_emulator pf_tracker_ardrone_nodelets)
-    add_rostest(test/integration/ardrone_fleet.test DEPENDENCIES ardrone_integration_test)
-    add_rostest(test/integration/ardrone_watchdog.test DEPENDENCIES ardrone_integration_test)
+    pf_add_rostest(test/integration/ardrone_fleet.test DEPENDENCIES ardrone_integration_test)
+    pf_add_rostest(test/integration/ardrone_watchdog.test DEPENDENCIES ardrone_integration_test)
   endif()
   find_package(roslaunch REQUIRED)
   roslaunch_add_file_check(launch/ardrone_driver.launch)

@@ -1,6 +1,7 @@
 # Controller component: ControllerNodelet (lib/libpf_tracker_controller_nodelets), the latency
 # benchmark, the fleet/metrics scripts and the rostests (experiments 1-4, two drones, launch checks).
-# The logic (mission modes, geofence, ControllerCore) is part of pf_tracker_core (src/core/).
+# The logic (field, mapping, mission modes, geofence, ControllerCore) is the core library
+# pf_tracker_control (src/core/control/).
 add_library(pf_tracker_controller_nodelets src/nodelets/controller_nodelet.cpp)
 pf_ros_target(pf_tracker_controller_nodelets)
 
@@ -21,7 +22,7 @@ set_target_properties(bench_latency PROPERTIES
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones)
-    add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
+    pf_add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
   endforeach()
   # every launch file of this component parses and resolves its includes and arguments
   roslaunch_add_file_check(launch/full_stack.launch USE_TEST_DEPENDENCIES)

@@ -1,6 +1,6 @@
 # Obstacle map component: ObstacleMapNodelet (lib/libpf_tracker_map_nodelets), the make_map tool,
 # the benchmark against FCL and DynamicEDT3D, and the rostest. The logic (ObstacleMap, DistanceField,
-# map config, map builder) is part of pf_tracker_core (src/core/).
+# map config, map builder) is the core library pf_tracker_map (src/core/map/).
 find_package(dynamicEDT3D REQUIRED)
 
 # ---- nodelet (pf_tracker::ObstacleMapNodelet, nodelet_plugins.xml) ----
@@ -26,7 +26,7 @@ target_compile_definitions(bench_obstacle_map PRIVATE PF_SOURCE_DIR="${PROJECT_S
 
 # ---- rostest: the nodelet publishes obstacles per drone and reacts to the services ----
 if(CATKIN_ENABLE_TESTING AND EXISTS ${PROJECT_SOURCE_DIR}/test/integration/obstacle_map_rostest.cpp)
-  add_rostest_gtest(test_obstacle_map_nodelet test/integration/obstacle_map.test
+  pf_add_rostest_gtest(test_obstacle_map_nodelet test/integration/obstacle_map.test
     test/integration/obstacle_map_rostest.cpp)
   target_include_directories(test_obstacle_map_nodelet PRIVATE ${PF_ROS_INCLUDES})
   target_link_libraries(test_obstacle_map_nodelet ${catkin_LIBRARIES} pf_tracker_warnings)

@@ -1,6 +1,6 @@
 # Motion-capture component: MocapNodelet (pf_tracker::MocapNodelet, nodelet_plugins.xml), the simulated
-# world (mocap_sim, target_sim), benchmark and rostests. The filter, body configuration and trajectories
-# (src/core/body_*.cpp, src/core/trajectory*.cpp) are part of pf_tracker_core.
+# world (mocap_sim, target_sim), benchmark and rostests. The filter and body configuration, and the trajectories,
+# are the core libraries pf_tracker_mocap (src/core/mocap/) and pf_tracker_sim (src/core/sim/).
 
 add_library(pf_tracker_mocap_nodelets src/nodelets/mocap_nodelet.cpp)
 pf_ros_target(pf_tracker_mocap_nodelets)
@@ -16,9 +16,9 @@ install(TARGETS mocap_sim target_sim RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DE
 
 if(CATKIN_ENABLE_TESTING)
   # rostests: each is a gtest inside a ROS node, launched with the nodes under test.
-  add_rostest_gtest(mocap_sim_pipeline test/integration/mocap_sim_pipeline.test
+  pf_add_rostest_gtest(mocap_sim_pipeline test/integration/mocap_sim_pipeline.test
     test/integration/mocap_pipeline_check.cpp)
-  add_rostest_gtest(mocap_target_sim test/integration/mocap_target_sim.test
+  pf_add_rostest_gtest(mocap_target_sim test/integration/mocap_target_sim.test
     test/integration/mocap_target_sim_check.cpp)
   foreach(t mocap_sim_pipeline mocap_target_sim)
     if(TARGET ${t})

@@ -16,11 +16,11 @@ install(TARGETS pf_tracker_rviz
 
 if(CATKIN_ENABLE_TESTING)
   # Offscreen GUI tests (Xvfb + rviz + xdotool), see test/render/.
-  add_rostest(test/integration/render_panel.test)
+  pf_add_rostest(test/integration/render_panel.test)
   find_package(roslaunch REQUIRED)
   roslaunch_add_file_check(launch/rviz.launch)
   roslaunch_add_file_check(launch/visualization.launch)
-  add_rostest(test/integration/render_full_stack.test)
+  pf_add_rostest(test/integration/render_full_stack.test)
   catkin_add_gtest(test_background_worker test/render/test_background_worker.cpp)
   target_link_libraries(test_background_worker gtest_main pthread pf_tracker_warnings)
 endif()

@@ -21,6 +21,7 @@ Fleet YAML (top-level keys; the same file configures the simulated world, see do
 Used by scripts/fleet_spawner.py (which full_stack.launch starts); also usable by hand, e.g. to
 write one launch file per machine.
 """
+import os
 import sys
 import xml.sax.saxutils as su
 
@@ -28,6 +29,15 @@ import yaml
 
 DRONE_KEYS = {"name", "ip", "real_ip", "driver_ip", "x", "y", "z", "yaw", "target", "mapping", "controller",
               "machine"}
+
+
+def in_loopback_net(ip):
+    """127.0.0.N -> $PF_LOOPBACK_NET.N when that variable is set (scripts/rostest_isolated.py sets it so
+    that concurrent test runs use disjoint emulator addresses; the emulator moves its drones the same way)."""
+    net = os.environ.get("PF_LOOPBACK_NET")
+    if net and ip.startswith("127.0.0."):
+        return "%s.%s" % (net, ip[len("127.0.0."):])
+    return ip
 
 
 class FleetError(ValueError):
@@ -101,7 +111,7 @@ def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_i
         lines.append("  </include>")
     for d in drones:
         if sim:
-            ip = d.get("driver_ip", d["ip"])
+            ip = in_loopback_net(d.get("driver_ip", d["ip"]))
         else:
             ip = d.get("real_ip", d["ip"])
         if d.get("controller"):

@@ -2,7 +2,7 @@
 // -> cmd_vel / ardrone/{takeoff,land,reset} / controller/state. The control step runs in the
 // callback of the message that completes a sample (obstacles, or own odom without a map): no timer
 // sits on the mocap -> cmd_vel path. A slow watchdog timer only enforces holds and idle state output.
-#include "pf_tracker/core/navdata.hpp"
+#include "pf_tracker/core/ardrone/navdata.hpp"
 #include "pf_tracker/ros/controller_params.hpp"
 
 #include "pf_tracker/ControllerState.h"

@@ -9,7 +9,7 @@
 #include "pf_tracker/MoveObstacle.h"
 #include "pf_tracker/ObstacleArray.h"
 #include "pf_tracker/RemoveObstacle.h"
-#include "pf_tracker/core/validation.hpp"
+#include "pf_tracker/core/util/validation.hpp"
 #include "pf_tracker/ros/obstacle_map_conversions.hpp"
 
 #include <nav_msgs/Odometry.h>

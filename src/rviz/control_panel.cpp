@@ -1,7 +1,7 @@
 #include "control_panel.hpp"
 
-#include "pf_tracker/core/viz_geometry.hpp"
-#include "pf_tracker/core/viz_mode_buttons.hpp"
+#include "pf_tracker/core/viz/viz_geometry.hpp"
+#include "pf_tracker/core/viz/viz_mode_buttons.hpp"
 
 #include <OGRE/OgreCamera.h>
 #include <pf_tracker/SetMode.h>

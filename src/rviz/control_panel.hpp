@@ -8,7 +8,7 @@
 #ifndef Q_MOC_RUN
 #include "background_worker.hpp"
 
-#include "pf_tracker/core/mission_modes.hpp"
+#include "pf_tracker/core/control/mission_modes.hpp"
 
 #include <pf_tracker/ControllerState.h>
 #include <ros/ros.h>

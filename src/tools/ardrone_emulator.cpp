@@ -9,22 +9,33 @@
 //   battery_flight_minutes 12, world_frame "world", publish_rate [Hz] 100,
 //   euler_angle_max [rad] 0.21, control_vz_max [m/s] 0.7, control_yaw [rad/s] 1.75 (initial limits),
 //   wind_gust [m/s^2] 0 (off), wind_gust_time_constant [s] 2, wind_seed 1 (drone i uses seed + i)
+// Environment: PF_LOOPBACK_NET=a.b.c moves every 127.0.0.N address to a.b.c.N (scripts/rostest_isolated.py
+// sets it so that concurrent test runs use disjoint addresses; fleet_launch.py moves the drivers too).
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <tf2/LinearMath/Quaternion.h>
 
+#include <cstdlib>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "pf_tracker/ArdroneEmulatorStatus.h"
-#include "pf_tracker/core/ardrone_emulator_core.hpp"
+#include "pf_tracker/core/sim/ardrone_emulator_core.hpp"
 
 namespace {
 
 using pf_tracker::ardrone::EmulatedDrone;
 using pf_tracker::ardrone::EmulatedDroneConfig;
+
+// 127.0.0.N -> $PF_LOOPBACK_NET.N when that variable is set; other addresses are left alone.
+std::string inLoopbackNet(const std::string& ip) {
+  const char* net = std::getenv("PF_LOOPBACK_NET");
+  const std::string prefix = "127.0.0.";
+  if (net == nullptr || *net == '\0' || ip.compare(0, prefix.size(), prefix) != 0) return ip;
+  return std::string(net) + "." + ip.substr(prefix.size());
+}
 
 double number(XmlRpc::XmlRpcValue& v, const std::string& field) {
   if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) return static_cast<double>(v);
@@ -35,7 +46,9 @@ double number(XmlRpc::XmlRpcValue& v, const std::string& field) {
 std::vector<EmulatedDroneConfig> readDrones(ros::NodeHandle& pnh, const EmulatedDroneConfig& base) {
   XmlRpc::XmlRpcValue list;
   if (!pnh.getParam("drones", list)) {
-    return {base};
+    EmulatedDroneConfig only = base;
+    only.ip = inLoopbackNet(only.ip);
+    return {only};
   }
   if (list.getType() != XmlRpc::XmlRpcValue::TypeArray || list.size() == 0) {
     throw std::invalid_argument("drones must be a non-empty list of {name, ip, x, y, z, yaw}");
@@ -48,7 +61,7 @@ std::vector<EmulatedDroneConfig> readDrones(ros::NodeHandle& pnh, const Emulated
     }
     EmulatedDroneConfig c = base;
     c.name = static_cast<std::string>(d["name"]);
-    c.ip = static_cast<std::string>(d["ip"]);
+    c.ip = inLoopbackNet(static_cast<std::string>(d["ip"]));
     for (const char* k : {"x", "y", "z"}) {
       if (d.hasMember(k)) c.start_position_W[k[0] - 'x'] = number(d[k], k);
     }

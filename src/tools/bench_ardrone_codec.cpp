@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "pf_tracker/core/at_command.hpp"
-#include "pf_tracker/core/navdata.hpp"
+#include "pf_tracker/core/ardrone/at_command.hpp"
+#include "pf_tracker/core/ardrone/navdata.hpp"
 
 using namespace pf_tracker::ardrone;
 using Clock = std::chrono::steady_clock;

@@ -11,7 +11,7 @@
 // (the ROS part of the path); the ratio says what the driver and its socket add on top.
 #include "pf_tracker/ControllerState.h"
 #include "pf_tracker/SetMode.h"
-#include "pf_tracker/core/at_command.hpp"
+#include "pf_tracker/core/ardrone/at_command.hpp"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>

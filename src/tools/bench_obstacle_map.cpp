@@ -3,7 +3,7 @@
 //   full build of our distance field vs DynamicEDT3D on the same map and bounding box;
 //   adding a 0.4 m box (as a primitive, and as voxels into the distance field).
 // Usage: bench_obstacle_map [map.bt]   (default: the shared geb079.bt, relative to the source tree)
-#include "pf_tracker/core/obstacle_map.hpp"
+#include "pf_tracker/core/map/obstacle_map.hpp"
 
 #include <dynamicEDT3D/dynamicEDTOctomap.h>
 #include <fcl/geometry/octree/octree.h>

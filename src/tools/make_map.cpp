@@ -1,6 +1,6 @@
 // make_map: writes a small OctoMap (.bt) from a YAML list of solids (boxes, cylinders, spheres, walls).
 // Usage: make_map <spec.yaml> <out.bt>      (see maps/paper_lab.yaml for the format)
-#include "pf_tracker/core/map_builder.hpp"
+#include "pf_tracker/core/map/map_builder.hpp"
 
 #include <octomap/OcTree.h>
 

@@ -11,9 +11,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "pf_tracker/core/body_config.hpp"
-#include "pf_tracker/core/body_filter_sim.hpp"
-#include "pf_tracker/core/validation.hpp"
+#include "pf_tracker/core/mocap/body_config.hpp"
+#include "pf_tracker/core/sim/body_filter_sim.hpp"
+#include "pf_tracker/core/util/validation.hpp"
 #include "pf_tracker/ros/mocap_conversions.hpp"
 
 namespace {

@@ -2,7 +2,7 @@
 // mapping, 100 ms command latency, 40 Hz control) on the paper's experiments 1 and 2, for both
 // command mappings. Prints settling time, overshoot, closest approach and obstacle clearance.
 // No ROS master needed. Usage: pf_demo_core [--csv DIR]   (DIR: one trajectory CSV per run)
-#include "pf_tracker/core/closed_loop_sim.hpp"
+#include "pf_tracker/core/sim/closed_loop_sim.hpp"
 
 #include <cstdio>
 #include <cstring>

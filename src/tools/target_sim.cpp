@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "pf_tracker/TargetControl.h"
-#include "pf_tracker/core/body_config.hpp"
-#include "pf_tracker/core/trajectory.hpp"
-#include "pf_tracker/core/validation.hpp"
+#include "pf_tracker/core/mocap/body_config.hpp"
+#include "pf_tracker/core/sim/trajectory.hpp"
+#include "pf_tracker/core/util/validation.hpp"
 #include "pf_tracker/ros/mocap_conversions.hpp"
 
 namespace {

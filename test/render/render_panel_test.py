@@ -30,7 +30,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import render_util as ru  # noqa: E402
 
 PKG_DIR = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-# The scene's colours (src/core/viz_geometry.cpp); the test's oracle, kept here on purpose.
+# The scene's colours (src/core/viz/viz_geometry.cpp); the test's oracle, kept here on purpose.
 DRONE_COLOURS = [(0.10, 0.35, 1.00), (0.60, 0.20, 0.95), (0.00, 0.80, 0.85), (0.95, 0.30, 0.75), (0.95, 0.85, 0.10)]
 TARGET_COLOUR = (0.10, 0.80, 0.10)
 OBSTACLE_COLOUR = (0.90, 0.30, 0.10)

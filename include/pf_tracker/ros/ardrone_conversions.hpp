@@ -9,7 +9,7 @@
 #include <string>
 
 #include "pf_tracker/Navdata.h"
-#include "pf_tracker/core/ardrone_link.hpp"
+#include "pf_tracker/core/ardrone/ardrone_link.hpp"
 
 namespace pf_tracker {
 

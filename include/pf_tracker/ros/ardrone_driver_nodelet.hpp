@@ -21,7 +21,7 @@
 
 #include "pf_tracker/FlightAnim.h"
 #include "pf_tracker/LedAnim.h"
-#include "pf_tracker/core/ardrone_link.hpp"
+#include "pf_tracker/core/ardrone/ardrone_link.hpp"
 
 namespace pf_tracker {
 

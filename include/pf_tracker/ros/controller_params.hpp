@@ -4,8 +4,8 @@
 #pragma once
 
 #include "pf_tracker/ControllerGainsConfig.h"
-#include "pf_tracker/core/closed_loop_sim.hpp"  // recommendedFieldConfig
-#include "pf_tracker/core/controller_core.hpp"
+#include "pf_tracker/core/control/field_config.hpp"
+#include "pf_tracker/core/control/controller_core.hpp"
 
 #include <ros/node_handle.h>
 

@@ -12,8 +12,8 @@
 #include <string>
 
 #include "pf_tracker/BodyState.h"
-#include "pf_tracker/core/body_config.hpp"
-#include "pf_tracker/core/body_filter.hpp"
+#include "pf_tracker/core/mocap/body_config.hpp"
+#include "pf_tracker/core/mocap/body_filter.hpp"
 
 namespace pf_tracker {
 

@@ -3,7 +3,7 @@
 
 #include "pf_tracker/BodyState.h"
 #include "pf_tracker/Obstacle.h"
-#include "pf_tracker/core/obstacle_map.hpp"
+#include "pf_tracker/core/map/obstacle_map.hpp"
 
 #include <geometry_msgs/Pose.h>
 #include <visualization_msgs/MarkerArray.h>

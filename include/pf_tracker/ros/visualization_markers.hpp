@@ -1,8 +1,8 @@
 // ROS side of the rviz scene: the latest messages of every drone and body, turned into one MarkerArray.
-// Geometry comes from pf_tracker/core/viz_geometry.hpp; this file only fills marker messages.
+// Geometry comes from pf_tracker/core/viz/viz_geometry.hpp; this file only fills marker messages.
 #pragma once
 
-#include "pf_tracker/core/viz_geometry.hpp"
+#include "pf_tracker/core/viz/viz_geometry.hpp"
 
 #include <nav_msgs/Odometry.h>
 #include <pf_tracker/BodyArray.h>

@@ -4,7 +4,7 @@
 // instantiate it directly, without a pluginlib lookup.
 #pragma once
 
-#include "pf_tracker/core/viz_geometry.hpp"
+#include "pf_tracker/core/viz/viz_geometry.hpp"
 #include "pf_tracker/ros/visualization_markers.hpp"
 
 #include <nodelet/nodelet.h>

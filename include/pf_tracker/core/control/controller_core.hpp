@@ -1,0 +1,133 @@
+// The controller of one drone, without ROS: mission mode machine + potential field + geofence +
+// command mapping. The ControllerNodelet only converts messages into the set*() calls and publishes
+// what step() returns.
+//
+// Time: every call carries now_s / stamp_s on one monotonic clock chosen by the caller (the nodelet
+// uses ROS time; the stamps of odometry are the mocap sample stamps).
+//
+// Safety contract of step():
+//  - a computed (non-zero) command is returned only in HOVER or TRACK with a fresh, finite own state,
+//    fresh navdata, fresh obstacles (when required) and, in TRACK, a fresh finite target; otherwise the
+//    command is all zero (the drone's own hover) and hold_reason says why;
+//  - the goal is clamped inside the geofence and the velocity is limited so the box is not left;
+//  - an exception from the field or the mapping (bad input) gives a zero command with the message
+//    as hold_reason, never a command computed from that input.
+#pragma once
+
+#include "pf_tracker/core/control/command_mapping.hpp"
+#include "pf_tracker/core/control/controller_geofence.hpp"
+#include "pf_tracker/core/control/field_config.hpp"
+#include "pf_tracker/core/control/mission_modes.hpp"
+#include "pf_tracker/core/control/potential_field.hpp"
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pf_tracker {
+
+struct ControllerConfig {
+  FieldConfig field;
+  MappingConfig mapping;
+  GeofenceConfig geofence;
+  MissionConfig mission;
+  double own_stale_after_s = 0.2;        ///< own odometry older than this -> own hover [s]
+  double target_stale_after_s = 0.3;     ///< target odometry older than this -> own hover in TRACK [s]
+  double navdata_stale_after_s = 0.5;    ///< navdata older than this -> link lost [s]
+  double obstacles_stale_after_s = 0.3;  ///< obstacle list older than this -> own hover [s]
+  bool require_obstacles = true;         ///< false: fly without an obstacle map (no repulsion at all)
+  /// TRACK safety: the horizontal closing speed toward the target is limited to
+  /// target_keepout_gain_per_s * (distance - target_keepout_m), so the drone backs off when the target
+  /// walks at it faster than the field alone reacts (a velocity barrier, like the geofence's) [m].
+  double target_keepout_m = 0.7;
+  double target_keepout_gain_per_s = 2.0;  ///< [1/s]
+
+  /// Validates every part; throws std::invalid_argument naming the bad field.
+  void validate() const;
+};
+
+/// Everything one control step produced (the content of pf_tracker/ControllerState).
+struct ControlStep {
+  double stamp_s = 0.0;
+  MissionMode mode = MissionMode::Landed;
+  Transition transition;            ///< automatic transition made in this step (changed=false if none)
+  bool own_state_ok = false;
+  bool target_ok = false;
+  bool navdata_ok = false;
+  std::string hold_reason;          ///< why the command is all zero ("" when computed)
+  bool computed = false;            ///< the field ran and the command below came from it
+  FieldOutput field;                ///< field terms (zero when not computed)
+  bool geofence_limited = false;    ///< the geofence changed the goal or the velocity
+  bool keepout_limited = false;     ///< the target keep-out barrier changed the velocity
+  MappingOutput mapping;            ///< the command (all zero when hold_reason is set)
+  double battery_percent = -1.0;
+};
+
+/// The target keep-out barrier: velocity_W with its horizontal closing speed toward the target (relative
+/// to the target's velocity) limited to gain * (distance - keepout). Inside the keep-out the limit is
+/// negative, i.e. the drone must move away. `limited` (optional) is set when it acted.
+Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, const Eigen::Vector3d& velocity_W,
+                                    const Eigen::Vector3d& target_position_W,
+                                    const Eigen::Vector3d& target_velocity_W, double keepout_m, double gain_per_s,
+                                    bool* limited = nullptr);
+
+class ControllerCore {
+ public:
+  /// Throws std::invalid_argument when config is invalid.
+  explicit ControllerCore(const ControllerConfig& config);
+
+  // ---- inputs (each validated at use: a NaN state is reported as "... not finite") ----
+  void setOwnState(const DroneState& drone, double stamp_s);
+  void setTarget(const TargetState& target, double stamp_s);
+  void setObstacles(const std::vector<ObstacleSample>& obstacles, double stamp_s);
+  /// battery_percent < 0 means unknown.
+  void setNavdata(double battery_percent, FlightState flight, double stamp_s);
+
+  /// Operator request (service). Entering HOVER fixes the hold point at the current position.
+  Transition request(ModeRequest request, double now_s);
+
+  /// Runs the automatic transitions and computes the command at now_s (see the safety contract).
+  /// compute=false (watchdog): transitions and hold reason only; when nothing holds, no command is
+  /// produced (computed=false, hold_reason "") and the caller publishes nothing.
+  ControlStep step(double now_s, bool compute = true);
+
+  /// Replaces gains and mapping at run time (dynamic_reconfigure). Throws std::invalid_argument
+  /// naming the bad field and keeps the old configuration when the new one is invalid.
+  void reconfigure(const FieldConfig& field, const MappingConfig& mapping);
+
+  MissionMode mode() const { return machine_.mode(); }
+  const std::string& lastRefusal() const { return machine_.lastRefusal(); }
+  const ControllerConfig& config() const { return config_; }
+  /// The HOVER hold point (valid once HOVER has been entered with a fresh own state).
+  bool holdPoint(Eigen::Vector3d* point_W, double* yaw_rad) const;
+
+ private:
+  MissionInputs inputs(double now_s) const;
+  void captureHoldPoint(const MissionInputs& in);
+
+  ControllerConfig config_;
+  MissionMachine machine_;
+  std::unique_ptr<PotentialField> field_;
+  std::unique_ptr<CommandMapper> mapper_;
+  Geofence geofence_;
+
+  bool have_own_ = false, have_target_ = false, have_obstacles_ = false, have_navdata_ = false;
+  DroneState own_;
+  double own_stamp_s_ = 0.0;
+  TargetState target_;
+  double target_stamp_s_ = 0.0;
+  std::vector<ObstacleSample> obstacles_;
+  double obstacles_stamp_s_ = 0.0;
+  double battery_percent_ = -1.0;
+  FlightState flight_ = FlightState::Unknown;
+  double navdata_stamp_s_ = 0.0;
+
+  bool hold_valid_ = false;
+  Eigen::Vector3d hold_point_W_ = Eigen::Vector3d::Zero();
+  double hold_yaw_rad_ = 0.0;
+  bool was_holding_ = true;  // the mapper's memory is reset when a computed stream (re)starts
+};
+
+}  // namespace pf_tracker

@@ -1,0 +1,160 @@
+// One emulated AR.Drone 2.0 speaking the real protocol (ARDRONE_PROTOCOL.md) on its own address,
+// no ROS. UDP 5554 (navdata, sent from the 5554 socket to whoever last sent a datagram there),
+// UDP 5556 (AT commands, CR / LF / CRLF, bare or SDK REF values), TCP 5559 (configuration dump),
+// TCP 5551 (FTP serving version.txt, which ARDroneTool / ardrone_autonomy fetch first).
+// Flight state machine LANDED -> TAKING_OFF -> HOVERING / FLYING -> LANDING -> LANDED, emergency
+// cut-out and reset, CONFIG + ACK handshake, bootstrap, com watchdog (hover after 250 ms without
+// commands) and com lost (2 s), battery drain, command latency, and the flight dynamics of
+// DESIGN.md section 5 (pf_tracker::DroneDynamics). Runs its own thread.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "pf_tracker/core/ardrone/ardrone_ftp.hpp"
+#include "pf_tracker/core/ardrone/ardrone_udp.hpp"
+#include "pf_tracker/core/ardrone/at_command.hpp"
+#include "pf_tracker/core/sim/drone_dynamics.hpp"
+#include "pf_tracker/core/ardrone/navdata.hpp"
+
+namespace pf_tracker {
+namespace ardrone {
+
+struct EmulatedDroneConfig {
+  std::string name = "drone1";
+  std::string ip = "127.0.0.2";
+  std::uint16_t navdata_port = kNavdataPort;
+  std::uint16_t at_port = kAtPort;
+  std::uint16_t control_port = kControlPort;
+  std::uint16_t ftp_port = kFtpPort;     ///< serves version.txt (ARDroneTool's version check)
+  Eigen::Vector3d start_position_W = Eigen::Vector3d::Zero();  ///< [m], z = ground height
+  double start_yaw_rad = 0.0;                                  ///< CCW from world +x [rad]
+  double command_latency_s = 0.1;        ///< AT commands take effect this long after arrival [s]
+  double takeoff_altitude_m = 0.8;       ///< climb target of a takeoff above the start height [m]
+  double landing_speed_mps = 0.5;        ///< descent rate of a landing [m/s]
+  double com_watchdog_s = 0.25;          ///< no command this long: bit 30 and hover [s]
+  double com_lost_s = 2.0;               ///< no command this long: bit 13 (com lost) [s]
+  double battery_start_percent = 100.0;  ///< [%]
+  double battery_flight_minutes = 12.0;  ///< 100 % -> 0 % while the motors run [min]
+  double vbat_low_percent = 20.0;        ///< VBAT_LOW (bit 15) below this [%]
+  double demo_rate_hz = 15.0;            ///< navdata rate in demo / bootstrap mode [Hz]
+  double full_rate_hz = 200.0;           ///< navdata rate with navdata_demo FALSE [Hz]
+  double physics_rate_hz = 200.0;        ///< dynamics integration rate [Hz]
+  std::string firmware_version = "2.4.8";
+  /// Wind gusts: horizontal disturbance acceleration, a seeded Ornstein-Uhlenbeck process per axis
+  /// with this standard deviation [m/s^2] (0 = no wind) and correlation time [s].
+  double wind_gust_mps2 = 0.0;
+  double wind_gust_time_constant_s = 2.0;
+  unsigned wind_seed = 1;
+  DynamicsParams dynamics;
+  DroneLimits limits;                    ///< initial firmware limits; CONFIG changes them
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// A consistent snapshot of the emulated drone (for /sim/<name>/truth and tests).
+struct EmulatorSnapshot {
+  DynamicsState dynamics;                ///< world frame ENU
+  std::uint32_t drone_state = 0;         ///< the navdata state word
+  ControlState control_state = ControlState::kLanded;
+  double battery_percent = 0.0;
+  bool subscribed = false;               ///< a client asked for navdata
+  // Last PCMD received (at arrival, before the latency).
+  bool pcmd_progressive = false;
+  float pcmd_roll = 0.f, pcmd_pitch = 0.f, pcmd_gaz = 0.f, pcmd_yaw = 0.f;
+  double pcmd_age_s = -1.0;              ///< since the last PCMD arrived; -1 never
+  double hover_since_s = -1.0;           ///< since arriving PCMDs switched to hover; -1 progressive
+  bool watchdog_hold = false;            ///< the com watchdog is holding hover
+  std::uint32_t last_ref = 0;
+  std::uint64_t at_accepted = 0, at_rejected = 0, navdata_sent = 0;
+  std::uint64_t configs_applied = 0, ftrims = 0;
+};
+
+class EmulatedDrone {
+ public:
+  using Clock = std::chrono::steady_clock;
+  /// Validates the configuration and binds ip:5554, ip:5556 (UDP) and ip:5559 (TCP); throws
+  /// std::invalid_argument / std::runtime_error naming what failed.
+  explicit EmulatedDrone(const EmulatedDroneConfig& config);
+  ~EmulatedDrone();
+  EmulatedDrone(const EmulatedDrone&) = delete;
+  EmulatedDrone& operator=(const EmulatedDrone&) = delete;
+
+  void start();
+  void stop();
+  EmulatorSnapshot snapshot() const;
+  const EmulatedDroneConfig& config() const { return config_; }
+  /// The configuration dump text (`section:key = value` lines), as sent on TCP 5559.
+  std::string configDump() const;
+
+ private:
+  struct Queued {
+    Clock::time_point due;
+    AtCommand command;
+  };
+  void run();
+  void receiveCommands(Clock::time_point now);
+  void receiveSubscriptions();
+  void serviceTcp();
+  void apply(const AtCommand& c, Clock::time_point now);
+  void applyConfig(const std::string& key, const std::string& value);
+  void step(Clock::time_point now, double dt);
+  void sendNavdata(Clock::time_point now);
+  std::uint32_t stateWord() const;
+  bool airborne() const;
+
+  EmulatedDroneConfig config_;
+  UdpSocket navdata_socket_, at_socket_;
+  std::unique_ptr<TcpListener> tcp_;
+  std::unique_ptr<MiniFtpServer> ftp_;
+  std::vector<FileDescriptor> tcp_clients_;
+  WakeEvent wake_;
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+  mutable std::mutex mutex_;  // guards everything below (the thread holds it while stepping)
+
+  AtDecoder decoder_;
+  std::deque<Queued> queue_;
+  DroneDynamics dynamics_;
+  DroneLimits limits_;
+  ControlState control_ = ControlState::kLanded;
+  bool emergency_ = false, select_prev_ = false, start_level_ = false;
+  bool ack_ = false, bootstrap_ = true, demo_ = false, com_watchdog_bit_ = false, com_lost_bit_ = false;
+  std::uint32_t options_mask_ = kDemoOptionsMask;
+  std::uint32_t last_ref_ = 0;
+  // PCMD in effect (after latency)
+  bool pcmd_progressive_ = false;
+  CommandFractions pcmd_fractions_;
+  // PCMD as received (before latency), for the snapshot
+  bool rx_progressive_ = false;
+  float rx_roll_ = 0, rx_pitch_ = 0, rx_gaz_ = 0, rx_yaw_ = 0;
+  Clock::time_point rx_pcmd_time_{}, rx_hover_since_{};
+  bool rx_pcmd_seen_ = false;
+  Clock::time_point last_command_{}, start_time_{}, next_navdata_{};
+  bool watchdog_hold_ = false;
+  double battery_percent_ = 100.0;
+  double ground_z_m_ = 0.0;
+  Endpoint subscriber_;
+  std::uint32_t navdata_sequence_ = 0;
+  std::map<std::string, std::string> settings_;
+  bool dump_requested_ = false;
+  std::uint64_t navdata_sent_ = 0, configs_applied_ = 0, ftrims_ = 0;
+  Navdata packet_;
+  std::vector<std::uint8_t> tx_buffer_;
+  std::mt19937 wind_rng_;
+  Eigen::Vector3d wind_W_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace ardrone
+}  // namespace pf_tracker

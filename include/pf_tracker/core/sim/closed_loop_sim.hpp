@@ -1,0 +1,91 @@
+// Core-only closed loop: DroneDynamics + PotentialField + CommandMapper with a command latency and
+// a fixed control rate, on the paper's experiments 1 and 2. No ROS, no network: used by the unit tests
+// and by pf_demo_core. (The full stack, with emulator, mocap and driver, is measured elsewhere.)
+#pragma once
+
+#include "pf_tracker/core/control/command_mapping.hpp"
+#include "pf_tracker/core/sim/drone_dynamics.hpp"
+#include "pf_tracker/core/control/field_config.hpp"
+#include "pf_tracker/core/control/potential_field.hpp"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace pf_tracker {
+
+/// A static or moving vertical cylinder (infinite height): clearance is measured horizontally.
+struct CylinderObstacle {
+  std::string id = "cylinder";
+  Eigen::Vector3d center_W = Eigen::Vector3d::Zero();    ///< axis point; z ignored [m]
+  double radius_m = 0.25;                                ///< [m]
+  Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();  ///< [m/s]
+};
+
+/// What the drone's hull of radius hull_radius_m sees of the cylinder (clearance may be negative
+/// when they intersect). Throws std::invalid_argument if the drone is on the axis.
+ObstacleSample sampleCylinder(const CylinderObstacle& obstacle, const Eigen::Vector3d& drone_position_W,
+                              double hull_radius_m);
+
+struct ClosedLoopConfig {
+  FieldConfig field;
+  MappingConfig mapping;
+  DynamicsParams dynamics;
+  double command_latency_s = 0.1;   ///< cmd_vel takes this long to act on the drone [s]
+  /// The controller sees the drone's state this old (mocap + filter delay) [s].
+  double measurement_latency_s = 0.0;
+  double control_rate_hz = 40.0;    ///< the controller's update rate [Hz]
+  double physics_dt_s = 0.002;      ///< integration step [s]
+  double duration_s = 12.0;         ///< simulated time [s]
+  double hull_radius_m = 0.3;       ///< AR.Drone 2.0 with indoor hull, centre to hull edge [m]
+  double settle_band_m = 0.05;      ///< settling band around the standoff distance [m]
+  DynamicsState initial;            ///< drone start (hovering at the tracking altitude)
+  /// Target at t = 0; it moves with its constant velocity_W (zero: static, as in experiments 1-2).
+  TargetState target;
+  std::vector<CylinderObstacle> obstacles;
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// One logged control tick.
+struct ClosedLoopSample {
+  double t_s = 0.0;
+  Eigen::Vector3d position_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+  double target_distance_m = 0.0;   ///< horizontal drone centre to target [m]
+  double min_clearance_m = 0.0;     ///< smallest hull clearance to any obstacle; +inf if none [m]
+  CommandFractions command;
+};
+
+struct ClosedLoopResult {
+  std::vector<ClosedLoopSample> samples;
+  /// Time after which | horizontal distance to target - standoff | stays <= settle_band for the rest
+  /// of the run; negative if it never settles [s].
+  double settling_time_s = -1.0;
+  /// How far the drone went past the standoff circle toward the target: max(0, r_s - closest) [m].
+  double overshoot_m = 0.0;
+  double closest_approach_m = 0.0;  ///< smallest horizontal drone-centre-to-target distance [m]
+  /// Smallest hull-to-surface clearance to any obstacle over the run; +inf if none [m].
+  double min_clearance_m = 0.0;
+  /// Smallest drone-centre-to-obstacle-surface distance (= min clearance + hull radius) [m].
+  double min_center_distance_m = 0.0;
+  bool entered_safety_margin = false;  ///< clearance ever < field.safety_margin_m
+  bool reached = false;                ///< settled by the end of the run
+  double final_error_m = 0.0;          ///< | distance to target - standoff | at the end [m]
+  /// RMS and max of | distance to target - standoff | over the second half of the run [m]
+  /// (the steady tracking error for a moving target).
+  double tracking_rms_m = 0.0;
+  double tracking_max_m = 0.0;
+};
+
+/// Runs the loop. Throws std::invalid_argument (config) or propagates a core exception.
+ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config);
+
+/// The paper's experiment 1: static target at the origin, drone 4.2 m away on -x, altitude 1 m.
+ClosedLoopConfig experiment1(MappingKind mapping);
+/// Experiment 2: drone 5.2 m away, a 0.2 m-radius cylinder exactly on the line, its axis 2.6 m from the target.
+ClosedLoopConfig experiment2(MappingKind mapping);
+
+}  // namespace pf_tracker

@@ -1,0 +1,224 @@
+#include "pf_tracker/core/control/controller_core.hpp"
+
+#include "pf_tracker/core/control/frames.hpp"
+#include "pf_tracker/core/util/validation.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace pf_tracker {
+
+void ControllerConfig::validate() const {
+  field.validate();
+  mapping.validate();
+  geofence.validate();
+  mission.validate();
+  requirePositive("own_stale_after_s", own_stale_after_s);
+  requirePositive("target_stale_after_s", target_stale_after_s);
+  requirePositive("navdata_stale_after_s", navdata_stale_after_s);
+  requirePositive("obstacles_stale_after_s", obstacles_stale_after_s);
+  requireNonNegative("target_keepout_m", target_keepout_m);
+  requirePositive("target_keepout_gain_per_s", target_keepout_gain_per_s);
+  if (target_keepout_m >= field.standoff_radius_m && field.standoff_radius_m > 0.0) {
+    throw std::invalid_argument("target_keepout_m (" + std::to_string(target_keepout_m) +
+                                ") must be < field.standoff_radius_m (" +
+                                std::to_string(field.standoff_radius_m) + ")");
+  }
+}
+
+Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, const Eigen::Vector3d& velocity_W,
+                                    const Eigen::Vector3d& target_position_W,
+                                    const Eigen::Vector3d& target_velocity_W, double keepout_m, double gain_per_s,
+                                    bool* limited) {
+  Eigen::Vector3d away = drone_position_W - target_position_W;
+  away.z() = 0.0;
+  const double distance = away.norm();
+  if (limited) *limited = false;
+  if (distance < 1e-6) return velocity_W;  // on top of the target: no direction to limit
+  away /= distance;
+  // closing speed of the pair along the line (positive = getting closer)
+  const double closing = -(velocity_W - target_velocity_W).dot(away);
+  const double allowed = gain_per_s * (distance - keepout_m);  // negative inside: must open the gap
+  if (closing <= allowed) return velocity_W;
+  if (limited) *limited = true;
+  return velocity_W + (closing - allowed) * away;
+}
+
+namespace {
+const ControllerConfig& validated(const ControllerConfig& c) {
+  c.validate();
+  return c;
+}
+}  // namespace
+
+ControllerCore::ControllerCore(const ControllerConfig& config)
+    : config_(validated(config)),
+      machine_(config_.mission),
+      field_(std::make_unique<PotentialField>(config_.field)),
+      mapper_(std::make_unique<CommandMapper>(config_.mapping)),
+      geofence_(config_.geofence) {}
+
+void ControllerCore::setOwnState(const DroneState& drone, double stamp_s) {
+  own_ = drone;
+  own_stamp_s_ = stamp_s;
+  have_own_ = true;
+}
+
+void ControllerCore::setTarget(const TargetState& target, double stamp_s) {
+  target_ = target;
+  target_stamp_s_ = stamp_s;
+  have_target_ = true;
+}
+
+void ControllerCore::setObstacles(const std::vector<ObstacleSample>& obstacles, double stamp_s) {
+  obstacles_ = obstacles;
+  obstacles_stamp_s_ = stamp_s;
+  have_obstacles_ = true;
+}
+
+void ControllerCore::setNavdata(double battery_percent, FlightState flight, double stamp_s) {
+  battery_percent_ = std::isfinite(battery_percent) ? battery_percent : -1.0;
+  flight_ = flight;
+  navdata_stamp_s_ = stamp_s;
+  have_navdata_ = true;
+}
+
+MissionInputs ControllerCore::inputs(double now_s) const {
+  MissionInputs in;
+  in.now_s = now_s;
+  in.own = checkState("own odom", have_own_, own_stamp_s_, now_s, own_.position_W, own_.velocity_W,
+                      config_.own_stale_after_s);
+  if (in.own.ok && !std::isfinite(own_.yaw_rad)) in.own = StateCheck{false, "own odom not finite"};
+  in.target = checkState("target odom", have_target_, target_stamp_s_, now_s, target_.position_W,
+                         target_.velocity_W, config_.target_stale_after_s);
+  const bool navdata_fresh = have_navdata_ && now_s - navdata_stamp_s_ <= config_.navdata_stale_after_s;
+  in.navdata_ok = navdata_fresh;
+  in.battery_percent = navdata_fresh ? battery_percent_ : -1.0;
+  in.flight = navdata_fresh ? flight_ : FlightState::Unknown;
+  return in;
+}
+
+void ControllerCore::captureHoldPoint(const MissionInputs& in) {
+  if (!in.own.ok) {
+    hold_valid_ = false;  // captured at the first step with a fresh own state
+    return;
+  }
+  hold_point_W_ = geofence_.clampGoal(own_.position_W);
+  hold_yaw_rad_ = own_.yaw_rad;
+  hold_valid_ = true;
+}
+
+Transition ControllerCore::request(ModeRequest request, double now_s) {
+  const MissionInputs in = inputs(now_s);
+  const MissionMode before = machine_.mode();
+  Transition t = machine_.request(request, in);
+  if (t.accepted && machine_.mode() == MissionMode::Hover && before != MissionMode::Hover) {
+    captureHoldPoint(in);
+  }
+  return t;
+}
+
+bool ControllerCore::holdPoint(Eigen::Vector3d* point_W, double* yaw_rad) const {
+  if (!hold_valid_) return false;
+  if (point_W) *point_W = hold_point_W_;
+  if (yaw_rad) *yaw_rad = hold_yaw_rad_;
+  return true;
+}
+
+ControlStep ControllerCore::step(double now_s, bool compute) {
+  ControlStep out;
+  out.stamp_s = now_s;
+  const MissionInputs in = inputs(now_s);
+  out.transition = machine_.update(in);
+  if (out.transition.changed && machine_.mode() == MissionMode::Hover) captureHoldPoint(in);
+  out.mode = machine_.mode();
+  out.own_state_ok = in.own.ok;
+  out.target_ok = in.target.ok;
+  out.navdata_ok = in.navdata_ok;
+  out.battery_percent = in.battery_percent;
+  out.field.nearest_clearance_m = std::numeric_limits<double>::infinity();
+
+  out.hold_reason = machine_.holdReason(in);
+  if (out.hold_reason.empty() && config_.require_obstacles) {
+    if (!have_obstacles_) {
+      out.hold_reason = "obstacles never received";
+    } else if (now_s - obstacles_stamp_s_ > config_.obstacles_stale_after_s) {
+      out.hold_reason = "obstacles stale";
+    }
+  }
+  if (out.hold_reason.empty() && out.mode == MissionMode::Hover && !hold_valid_) captureHoldPoint(in);
+
+  if (!out.hold_reason.empty()) {
+    was_holding_ = true;
+    return out;  // all-zero command
+  }
+  if (!compute) return out;
+
+  static const std::vector<ObstacleSample> kNone;
+  const std::vector<ObstacleSample>& obstacles = config_.require_obstacles ? obstacles_ : kNone;
+  try {
+    FieldOutput f;
+    if (out.mode == MissionMode::Track) {
+      f = field_->track(own_, target_, obstacles);
+      const Eigen::Vector3d clamped = geofence_.clampGoal(f.goal_W);
+      if (!clamped.isApprox(f.goal_W, 1e-12)) {
+        // The standoff goal is outside the fence: hold the nearest point inside, still facing the target.
+        const Eigen::Vector3d d = target_.position_W - own_.position_W;
+        const double face = std::hypot(d.x(), d.y()) > 1e-6 ? std::atan2(d.y(), d.x()) : own_.yaw_rad;
+        f = field_->hold(own_, clamped, face, obstacles);
+        out.geofence_limited = true;
+      }
+    } else {
+      f = field_->hold(own_, hold_point_W_, hold_yaw_rad_, obstacles);
+    }
+    if (out.mode == MissionMode::Track) {
+      f.v_command_W = limitTargetApproach(own_.position_W, f.v_command_W, target_.position_W, target_.velocity_W,
+                                          config_.target_keepout_m, config_.target_keepout_gain_per_s,
+                                          &out.keepout_limited);
+      // The drone follows its command with a lag (slowly with the `paper` mapping): when it is
+      // actually closing faster than the barrier allows, command the excess away from the target too.
+      bool measured_limited = false;
+      const Eigen::Vector3d v_measured = limitTargetApproach(own_.position_W, own_.velocity_W, target_.position_W,
+                                                             target_.velocity_W, config_.target_keepout_m,
+                                                             config_.target_keepout_gain_per_s, &measured_limited);
+      if (measured_limited) {
+        f.v_command_W += v_measured - own_.velocity_W;
+        out.keepout_limited = true;
+      }
+    }
+    bool limited = false;
+    f.v_command_W = geofence_.limitVelocity(own_.position_W, f.v_command_W, &limited);
+    out.geofence_limited = out.geofence_limited || limited;
+
+    if (was_holding_) mapper_->reset();
+    MappingInput mi;
+    mi.velocity_command_W = f.v_command_W;
+    mi.yaw_rate_command_radps = f.yaw_rate_command_radps;
+    mi.velocity_W = own_.velocity_W;
+    mi.yaw_rad = own_.yaw_rad;
+    mi.stamp_s = now_s;
+    out.mapping = mapper_->map(mi);
+    out.field = f;
+    out.computed = true;
+    was_holding_ = false;
+  } catch (const std::invalid_argument& e) {
+    out.hold_reason = std::string("rejected input: ") + e.what();
+    out.mapping = MappingOutput();
+    out.computed = false;
+    was_holding_ = true;
+  }
+  return out;
+}
+
+void ControllerCore::reconfigure(const FieldConfig& field, const MappingConfig& mapping) {
+  auto new_field = std::make_unique<PotentialField>(field);  // throws before anything changes
+  auto new_mapper = std::make_unique<CommandMapper>(mapping);
+  field_ = std::move(new_field);
+  mapper_ = std::move(new_mapper);
+  config_.field = field;
+  config_.mapping = mapping;
+  was_holding_ = true;
+}
+
+}  // namespace pf_tracker

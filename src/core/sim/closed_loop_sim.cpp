@@ -1,0 +1,190 @@
+#include "pf_tracker/core/sim/closed_loop_sim.hpp"
+
+#include "pf_tracker/core/util/validation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <stdexcept>
+
+namespace pf_tracker {
+
+ObstacleSample sampleCylinder(const CylinderObstacle& obstacle, const Eigen::Vector3d& drone_position_W,
+                              double hull_radius_m) {
+  Eigen::Vector3d offset = drone_position_W - obstacle.center_W;
+  offset.z() = 0.0;
+  const double distance = offset.norm();
+  if (distance < 1e-9) throw std::invalid_argument("drone_position_W is on the axis of obstacle " + obstacle.id);
+  ObstacleSample s;
+  s.id = obstacle.id;
+  s.normal_W = offset / distance;
+  s.clearance_m = distance - obstacle.radius_m - hull_radius_m;
+  s.nearest_point_W = obstacle.center_W + obstacle.radius_m * s.normal_W;
+  s.nearest_point_W.z() = drone_position_W.z();
+  s.velocity_W = obstacle.velocity_W;
+  return s;
+}
+
+void ClosedLoopConfig::validate() const {
+  field.validate();
+  mapping.validate();
+  dynamics.validate();
+  requireInRange("ClosedLoopConfig.command_latency_s", command_latency_s, 0.0, 1.0);
+  requireInRange("ClosedLoopConfig.measurement_latency_s", measurement_latency_s, 0.0, 1.0);
+  requirePositive("ClosedLoopConfig.control_rate_hz", control_rate_hz);
+  requirePositive("ClosedLoopConfig.physics_dt_s", physics_dt_s);
+  requireInRange("ClosedLoopConfig.physics_dt_s", physics_dt_s, 0.0, 0.01);
+  requirePositive("ClosedLoopConfig.duration_s", duration_s);
+  requireNonNegative("ClosedLoopConfig.hull_radius_m", hull_radius_m);
+  requirePositive("ClosedLoopConfig.settle_band_m", settle_band_m);
+  requireFinite("ClosedLoopConfig.target.position_W", target.position_W);
+  requireFinite("ClosedLoopConfig.target.velocity_W", target.velocity_W);
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const std::string name = "ClosedLoopConfig.obstacles[" + std::to_string(i) + "]";
+    requireFinite(name + ".center_W", obstacles[i].center_W);
+    requirePositive(name + ".radius_m", obstacles[i].radius_m);
+    requireFinite(name + ".velocity_W", obstacles[i].velocity_W);
+  }
+}
+
+ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
+  config.validate();
+  const PotentialField field(config.field);
+  CommandMapper mapper(config.mapping);
+  DroneDynamics drone(config.dynamics, config.mapping.limits);
+  drone.reset(config.initial);
+  drone.setHover();
+
+  struct Pending {
+    double apply_at_s;
+    CommandFractions command;
+  };
+  std::deque<Pending> in_flight;  // the command latency
+  std::deque<std::pair<double, DynamicsState>> history;  // true states, for the measurement latency
+
+  ClosedLoopResult result;
+  const double inf = std::numeric_limits<double>::infinity();
+  result.min_clearance_m = inf;
+  result.closest_approach_m = inf;
+  const double r_s = config.field.standoff_radius_m;
+  const double control_period = 1.0 / config.control_rate_hz;
+  const long steps = static_cast<long>(std::ceil(config.duration_s / config.physics_dt_s));
+  double next_control_s = 0.0;
+  double last_outside_band_s = 0.0;
+  bool ever_outside = false;
+  double tracking_sq_sum = 0.0;
+  long tracking_count = 0;
+  double final_band_error = 0.0;
+
+  for (long k = 0; k <= steps; ++k) {
+    const double t = k * config.physics_dt_s;
+    const DynamicsState& s = drone.state();
+    const Eigen::Vector3d target_now_W = config.target.position_W + config.target.velocity_W * t;
+    const double target_distance = (s.position_W - target_now_W).head<2>().norm();
+
+    std::vector<ObstacleSample> obstacles;
+    double clearance = inf;
+    for (const CylinderObstacle& o : config.obstacles) {
+      CylinderObstacle moved = o;
+      moved.center_W += o.velocity_W * t;
+      obstacles.push_back(sampleCylinder(moved, s.position_W, config.hull_radius_m));
+      clearance = std::min(clearance, obstacles.back().clearance_m);
+    }
+    result.min_clearance_m = std::min(result.min_clearance_m, clearance);
+    result.closest_approach_m = std::min(result.closest_approach_m, target_distance);
+    const double band_error = std::abs(target_distance - r_s);
+    final_band_error = band_error;
+    if (t >= 0.5 * config.duration_s) {
+      tracking_sq_sum += band_error * band_error;
+      ++tracking_count;
+      result.tracking_max_m = std::max(result.tracking_max_m, band_error);
+    }
+    if (band_error > config.settle_band_m) {
+      last_outside_band_s = t;
+      ever_outside = true;
+    }
+
+    history.emplace_back(t, s);
+    while (history.size() > 1 && history[1].first <= t - config.measurement_latency_s + 1e-12) history.pop_front();
+
+    if (t + 1e-12 >= next_control_s) {
+      next_control_s += control_period;
+      const DynamicsState& seen = history.front().second;  // what mocap reports now
+      DroneState measured;
+      measured.position_W = seen.position_W;
+      measured.velocity_W = seen.velocity_W;
+      measured.yaw_rad = seen.yaw_rad;
+      std::vector<ObstacleSample> seen_obstacles;
+      for (const CylinderObstacle& o : config.obstacles) {
+        CylinderObstacle moved = o;
+        moved.center_W += o.velocity_W * (t - config.measurement_latency_s);
+        seen_obstacles.push_back(sampleCylinder(moved, seen.position_W, config.hull_radius_m));
+      }
+      TargetState target = config.target;  // as mocap reports it now
+      target.position_W += config.target.velocity_W * (t - config.measurement_latency_s);
+      const FieldOutput out = field.track(measured, target, seen_obstacles);
+      MappingInput in;
+      in.velocity_command_W = out.v_command_W;
+      in.yaw_rate_command_radps = out.yaw_rate_command_radps;
+      in.velocity_W = measured.velocity_W;
+      in.yaw_rad = measured.yaw_rad;
+      in.stamp_s = t;
+      const MappingOutput mapped = mapper.map(in);
+      in_flight.push_back({t + config.command_latency_s, mapped.command});
+
+      ClosedLoopSample sample;
+      sample.t_s = t;
+      sample.position_W = s.position_W;
+      sample.velocity_W = s.velocity_W;
+      sample.yaw_rad = s.yaw_rad;
+      sample.target_distance_m = target_distance;
+      sample.min_clearance_m = clearance;
+      sample.command = mapped.command;
+      result.samples.push_back(sample);
+    }
+    while (!in_flight.empty() && in_flight.front().apply_at_s <= t + 1e-12) {
+      drone.setCommand(in_flight.front().command);
+      in_flight.pop_front();
+    }
+    if (k < steps) drone.step(config.physics_dt_s);
+  }
+
+  result.final_error_m = final_band_error;
+  result.tracking_rms_m = tracking_count > 0 ? std::sqrt(tracking_sq_sum / tracking_count) : 0.0;
+  result.reached = result.final_error_m <= config.settle_band_m;
+  result.settling_time_s = result.reached ? (ever_outside ? last_outside_band_s : 0.0) : -1.0;
+  result.overshoot_m = std::max(0.0, r_s - result.closest_approach_m);
+  result.min_center_distance_m = result.min_clearance_m + config.hull_radius_m;
+  result.entered_safety_margin = result.min_clearance_m < config.field.safety_margin_m;
+  return result;
+}
+
+namespace {
+
+ClosedLoopConfig experimentBase(MappingKind mapping, double start_distance_m) {
+  ClosedLoopConfig c;
+  c.field = recommendedFieldConfig(mapping);
+  c.mapping.kind = mapping;
+  c.initial.position_W = Eigen::Vector3d(-start_distance_m, 0.0, c.field.tracking_altitude_m);
+  c.initial.yaw_rad = 0.0;  // facing the target
+  c.target.position_W = Eigen::Vector3d::Zero();
+  return c;
+}
+
+}  // namespace
+
+ClosedLoopConfig experiment1(MappingKind mapping) { return experimentBase(mapping, 4.2); }
+
+ClosedLoopConfig experiment2(MappingKind mapping) {
+  ClosedLoopConfig c = experimentBase(mapping, 5.2);
+  c.duration_s = 15.0;
+  CylinderObstacle pole;
+  pole.id = "pole";
+  pole.center_W = Eigen::Vector3d(-2.6, 0.0, 0.0);  // exactly on the line, halfway
+  pole.radius_m = 0.2;
+  c.obstacles.push_back(pole);
+  return c;
+}
+
+}  // namespace pf_tracker

@@ -1,0 +1,236 @@
+// Command mappings: ardrone_autonomy signs and scales, clamping that keeps direction, the model
+// mapping's drag feed-forward and velocity loop on the identified dynamics, and refusal of bad input.
+#include "pf_tracker/core/control/command_mapping.hpp"
+#include "pf_tracker/core/sim/drone_dynamics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <functional>
+#include <limits>
+
+using namespace pf_tracker;
+
+namespace {
+
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+MappingConfig config(MappingKind kind) {
+  MappingConfig c;
+  c.kind = kind;
+  return c;
+}
+
+MappingInput input(const Eigen::Vector3d& v_cmd, double yaw, double stamp = 0.0,
+                   const Eigen::Vector3d& v = Eigen::Vector3d::Zero(), double yaw_rate = 0.0) {
+  MappingInput in;
+  in.velocity_command_W = v_cmd;
+  in.yaw_rad = yaw;
+  in.stamp_s = stamp;
+  in.velocity_W = v;
+  in.yaw_rate_command_radps = yaw_rate;
+  return in;
+}
+
+std::string thrownMessage(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "<nothing thrown>";
+}
+
+// Closes the loop: mapping -> latency -> identified dynamics, constant desired velocity.
+struct LoopResult {
+  Eigen::Vector3d velocity_W;
+  CommandFractions last_command;
+};
+LoopResult flyAtVelocity(const MappingConfig& mc, const Eigen::Vector3d& v_des_W, double yaw, double seconds,
+                         double latency_s = 0.1) {
+  CommandMapper mapper(mc);
+  DroneDynamics drone(DynamicsParams{}, mc.limits);
+  DynamicsState s0;
+  s0.position_W.z() = 1.0;
+  s0.yaw_rad = yaw;
+  drone.reset(s0);
+  std::deque<std::pair<double, CommandFractions>> queue;
+  const double dt = 0.005;
+  const int per_control = 5;  // 40 Hz control
+  CommandFractions last;
+  for (int k = 0; k * dt < seconds; ++k) {
+    const double t = k * dt;
+    if (k % per_control == 0) {
+      last = mapper.map(input(v_des_W, drone.state().yaw_rad, t, drone.state().velocity_W)).command;
+      queue.emplace_back(t + latency_s, last);
+    }
+    while (!queue.empty() && queue.front().first <= t + 1e-9) {
+      drone.setCommand(queue.front().second);
+      queue.pop_front();
+    }
+    drone.step(dt);
+  }
+  return {drone.state().velocity_W, last};
+}
+
+}  // namespace
+
+TEST(CommandMapping, ParsesMappingNames) {
+  EXPECT_EQ(parseMappingKind("paper"), MappingKind::Paper);
+  EXPECT_EQ(parseMappingKind("model"), MappingKind::Model);
+  EXPECT_STREQ(toString(MappingKind::Paper), "paper");
+  EXPECT_NE(thrownMessage([] { parseMappingKind("Model"); }).find("got 'Model'"), std::string::npos);
+}
+
+TEST(CommandMapping, PaperScalesBodyVelocityIntoTiltFractions) {
+  CommandMapper mapper(config(MappingKind::Paper));
+  const double k = mapper.config().paper_tilt_per_mps;
+  // Heading 0: world = body.
+  MappingOutput out = mapper.map(input(Eigen::Vector3d(0.4, 0.2, 0.35), 0.0));
+  EXPECT_NEAR(out.command.linear_x, k * 0.4, 1e-12);
+  EXPECT_NEAR(out.command.linear_y, k * 0.2, 1e-12);
+  EXPECT_NEAR(out.command.linear_z, 0.5, 1e-12);  // 0.35 m/s of 0.7 m/s
+  // Heading 90 deg: world +y is forward, world +x is to the right (negative linear_y).
+  out = mapper.map(input(Eigen::Vector3d(0.0, 1.0, 0.0), M_PI / 2));
+  EXPECT_NEAR(out.command.linear_x, k, 1e-12);
+  EXPECT_NEAR(out.command.linear_y, 0.0, 1e-12);
+  out = mapper.map(input(Eigen::Vector3d(1.0, 0.0, 0.0), M_PI / 2));
+  EXPECT_NEAR(out.command.linear_x, 0.0, 1e-12);
+  EXPECT_NEAR(out.command.linear_y, -k, 1e-12);
+}
+
+TEST(CommandMapping, ClampKeepsDirectionAndYawScale) {
+  for (MappingKind kind : {MappingKind::Paper, MappingKind::Model}) {
+    CommandMapper mapper(config(kind));
+    const MappingOutput out = mapper.map(input(Eigen::Vector3d(8.0, 4.0, 5.0), 0.0, 0.0,
+                                               Eigen::Vector3d::Zero(), 0.875));
+    EXPECT_TRUE(out.clamped) << toString(kind);
+    EXPECT_NEAR(out.command.linear_x, 1.0, 1e-12) << toString(kind);
+    // Direction kept: the ratio of the fractions is that of the request (exact for paper; for model
+    // the asin of small tilts is nearly linear).
+    EXPECT_NEAR(out.command.linear_y / out.command.linear_x, 0.5, kind == MappingKind::Paper ? 1e-12 : 0.01);
+    EXPECT_DOUBLE_EQ(out.command.linear_z, 1.0);
+    EXPECT_NEAR(out.command.angular_z, 0.5, 1e-12);  // 0.875 rad/s of 1.75 rad/s, CCW positive
+    for (double f : {out.command.linear_x, out.command.linear_y, out.command.linear_z, out.command.angular_z}) {
+      EXPECT_LE(std::abs(f), 1.0);
+    }
+  }
+  CommandMapper mapper(config(MappingKind::Model));
+  const MappingOutput spin = mapper.map(input(Eigen::Vector3d::Zero(), 0.0, 0.0, Eigen::Vector3d::Zero(), -9.0));
+  EXPECT_DOUBLE_EQ(spin.command.angular_z, -1.0);
+  EXPECT_TRUE(spin.clamped);
+}
+
+TEST(CommandMapping, ModelHoldsVelocityWithTheDragFeedForwardTilt) {
+  // At steady state the commanded tilt must be the one that balances drag: sin(tilt) = v / c2.
+  const MappingConfig mc = config(MappingKind::Model);
+  const Eigen::Vector3d v_des(1.5, 0.0, 0.0);
+  const LoopResult r = flyAtVelocity(mc, v_des, 0.0, 4.0);
+  EXPECT_NEAR(r.velocity_W.x(), 1.5, 0.02);
+  EXPECT_NEAR(r.velocity_W.y(), 0.0, 0.02);
+  const double feed_forward = std::asin(1.5 / mc.thrust_speed_mps) / mc.limits.euler_angle_max_rad;
+  EXPECT_NEAR(r.last_command.linear_x, feed_forward, 0.01);
+  EXPECT_NEAR(r.last_command.linear_y, 0.0, 0.01);
+}
+
+TEST(CommandMapping, ModelVelocityLoopTracksAtAnyHeadingDespiteLatency) {
+  const MappingConfig mc = config(MappingKind::Model);
+  for (double yaw : {0.0, M_PI / 2, M_PI, -M_PI / 2, 2.0}) {
+    const Eigen::Vector3d v_des(1.0, -0.8, 0.0);
+    const LoopResult r = flyAtVelocity(mc, v_des, yaw, 3.0);
+    EXPECT_LT((r.velocity_W - v_des).head<2>().norm(), 0.03) << "yaw " << yaw << ": " << r.velocity_W.transpose();
+  }
+  // Heading 90 deg, world +x requested: the drone must fly to its right, i.e. linear_y < 0.
+  const LoopResult r = flyAtVelocity(mc, Eigen::Vector3d(1.0, 0.0, 0.0), M_PI / 2, 3.0);
+  EXPECT_LT(r.last_command.linear_y, -0.1);
+  EXPECT_NEAR(r.last_command.linear_x, 0.0, 0.02);
+}
+
+TEST(CommandMapping, ModelPredictorIsWhatMakesTheFastLoopStableUnderLatency) {
+  // Without the prediction, the same loop gain under 100 ms latency rings: the test shows the
+  // predictor is doing the work (and would catch it being switched off by mistake).
+  MappingConfig with = config(MappingKind::Model);
+  MappingConfig without = with;
+  without.prediction_horizon_s = 0.0;
+  const Eigen::Vector3d v_des(1.0, 0.0, 0.0);
+  auto peak = [&](const MappingConfig& mc) {
+    CommandMapper mapper(mc);
+    DroneDynamics drone(DynamicsParams{}, mc.limits);
+    std::deque<std::pair<double, CommandFractions>> queue;
+    double peak_v = 0.0;
+    for (int k = 0; k < 800; ++k) {
+      const double t = k * 0.005;
+      if (k % 5 == 0) queue.emplace_back(t + 0.1, mapper.map(input(v_des, 0.0, t, drone.state().velocity_W)).command);
+      while (!queue.empty() && queue.front().first <= t + 1e-9) {
+        drone.setCommand(queue.front().second);
+        queue.pop_front();
+      }
+      drone.step(0.005);
+      peak_v = std::max(peak_v, drone.state().velocity_W.x());
+    }
+    return peak_v;
+  };
+  const double with_peak = peak(with);
+  const double without_peak = peak(without);
+  std::printf("velocity step 0 -> 1 m/s, peak: %.3f with predictor, %.3f without\n", with_peak, without_peak);
+  EXPECT_LT(with_peak, 1.08);
+  EXPECT_GT(without_peak, with_peak + 0.1);
+}
+
+TEST(CommandMapping, NonFiniteInputIsRejectedNamingTheFieldAndLeavesNoTrace) {
+  CommandMapper mapper(config(MappingKind::Model));
+  CommandMapper reference(config(MappingKind::Model));
+  mapper.map(input(Eigen::Vector3d(1.0, 0.0, 0.0), 0.0, 0.0));
+  reference.map(input(Eigen::Vector3d(1.0, 0.0, 0.0), 0.0, 0.0));
+  EXPECT_NE(thrownMessage([&] { mapper.map(input(Eigen::Vector3d(1.0, kNaN, 0.0), 0.0, 0.025)); })
+                .find("input.velocity_command_W.y"),
+            std::string::npos);
+  EXPECT_NE(thrownMessage([&] { mapper.map(input(Eigen::Vector3d::Zero(), kNaN, 0.025)); }).find("input.yaw_rad"),
+            std::string::npos);
+  EXPECT_NE(thrownMessage([&] {
+              mapper.map(input(Eigen::Vector3d::Zero(), 0.0, 0.025, Eigen::Vector3d(0, 0, kNaN)));
+            }).find("input.velocity_W.z"),
+            std::string::npos);
+  EXPECT_NE(thrownMessage([&] {
+              mapper.map(input(Eigen::Vector3d::Zero(), 0.0, 0.025, Eigen::Vector3d::Zero(),
+                               std::numeric_limits<double>::infinity()));
+            }).find("input.yaw_rate_command_radps"),
+            std::string::npos);
+  EXPECT_NE(thrownMessage([&] { mapper.map(input(Eigen::Vector3d::Zero(), 0.0, -1.0)); })
+                .find("input.stamp_s must not go backwards"),
+            std::string::npos);
+  // The refused inputs changed nothing: the next valid step equals the reference's.
+  const MappingOutput a = mapper.map(input(Eigen::Vector3d(1.0, 0.5, 0.0), 0.0, 0.025, Eigen::Vector3d(0.1, 0, 0)));
+  const MappingOutput b = reference.map(input(Eigen::Vector3d(1.0, 0.5, 0.0), 0.0, 0.025, Eigen::Vector3d(0.1, 0, 0)));
+  EXPECT_EQ(a.command.linear_x, b.command.linear_x);
+  EXPECT_EQ(a.command.linear_y, b.command.linear_y);
+}
+
+TEST(CommandMapping, ConfigValidationNamesTheField) {
+  MappingConfig c;
+  c.limits.euler_angle_max_rad = 0.6;
+  EXPECT_NE(thrownMessage([&] { CommandMapper m(c); }).find("DroneLimits.euler_angle_max_rad"), std::string::npos);
+  c = MappingConfig{};
+  c.limits.control_vz_max_mps = 0.0;
+  EXPECT_NE(thrownMessage([&] { CommandMapper m(c); }).find("DroneLimits.control_vz_max_mps"), std::string::npos);
+  c = MappingConfig{};
+  c.velocity_loop_gain_per_s = kNaN;
+  EXPECT_NE(thrownMessage([&] { CommandMapper m(c); }).find("MappingConfig.velocity_loop_gain_per_s"),
+            std::string::npos);
+  c = MappingConfig{};
+  c.prediction_horizon_s = -0.1;
+  EXPECT_NE(thrownMessage([&] { CommandMapper m(c); }).find("MappingConfig.prediction_horizon_s"), std::string::npos);
+  c = MappingConfig{};
+  c.paper_tilt_per_mps = 0.0;
+  EXPECT_NE(thrownMessage([&] { CommandMapper m(c); }).find("MappingConfig.paper_tilt_per_mps"), std::string::npos);
+}
+
+TEST(CommandMapping, ZeroRequestAtRestIsAnExactHoverCommand) {
+  // At rest with nothing asked, both mappings give all-zero fractions (the driver's hover flag).
+  for (MappingKind kind : {MappingKind::Paper, MappingKind::Model}) {
+    CommandMapper mapper(config(kind));
+    EXPECT_TRUE(mapper.map(input(Eigen::Vector3d::Zero(), 0.7)).command.isHover()) << toString(kind);
+  }
+}

@@ -1,0 +1,301 @@
+// ControllerCore: modes + field + geofence + mapping, closed around the emulated dynamics
+// (DroneDynamics) with a command latency, without ROS.
+#include "pf_tracker/core/control/controller_core.hpp"
+#include "pf_tracker/core/sim/closed_loop_sim.hpp"
+#include "pf_tracker/core/sim/drone_dynamics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <random>
+
+using namespace pf_tracker;
+
+namespace {
+
+constexpr double kDt = 0.02;  // 50 Hz control, like a mocap-driven loop
+
+ControllerConfig baseConfig(MappingKind kind = MappingKind::Model) {
+  ControllerConfig c;
+  c.mapping.kind = kind;
+  c.field = recommendedFieldConfig(kind);
+  c.geofence.min_W = Eigen::Vector3d(-6.0, -4.0, 0.0);
+  c.geofence.max_W = Eigen::Vector3d(6.0, 4.0, 3.0);
+  return c;
+}
+
+/// A drone, its controller and a static or moving target, stepped together.
+struct Loop {
+  explicit Loop(const ControllerConfig& c, const Eigen::Vector3d& start_W)
+      : core(c), dyn(DynamicsParams(), c.mapping.limits) {
+    DynamicsState s;
+    s.position_W = start_W;
+    dyn.reset(s);
+    core.setNavdata(90.0, FlightState::Landed, t);
+    feed();
+  }
+  void feed() {
+    DroneState d;
+    d.position_W = dyn.state().position_W;
+    d.velocity_W = dyn.state().velocity_W;
+    d.yaw_rad = dyn.state().yaw_rad;
+    if (own_fresh) core.setOwnState(d, t);
+    if (target_fresh) core.setTarget(target, t);
+    core.setObstacles(obstacles(), t);
+    core.setNavdata(90.0, flight, t);
+  }
+  std::vector<ObstacleSample> obstacles() const {
+    std::vector<ObstacleSample> out;
+    if (!has_obstacle) return out;
+    Eigen::Vector3d d = dyn.state().position_W - obstacle_W;
+    d.z() = 0.0;
+    ObstacleSample o;
+    o.id = "pillar";
+    o.normal_W = d.normalized();
+    o.clearance_m = d.norm() - obstacle_radius_m - 0.3;
+    o.nearest_point_W = obstacle_W + obstacle_radius_m * o.normal_W;
+    out.push_back(o);
+    return out;
+  }
+  ControlStep tick() {
+    feed();
+    ControlStep s = core.step(t);
+    latency.push_back(s.mapping.command);
+    if (latency.size() > 5) latency.pop_front();  // 100 ms at 50 Hz
+    const CommandFractions& c = latency.front();
+    if (c.isHover()) dyn.setHover(); else dyn.setCommand(c);
+    for (int i = 0; i < 4; ++i) dyn.step(kDt / 4);
+    t += kDt;
+    target.position_W += kDt * target.velocity_W;
+    return s;
+  }
+  void takeoffToHover() {
+    ASSERT_TRUE(core.request(ModeRequest::Takeoff, t).accepted);
+    flight = FlightState::Hovering;
+    tick();
+    ASSERT_EQ(core.mode(), MissionMode::Hover);
+  }
+  ControllerCore core;
+  DroneDynamics dyn;
+  std::deque<CommandFractions> latency;
+  TargetState target;
+  FlightState flight = FlightState::Landed;
+  bool own_fresh = true, target_fresh = true, has_obstacle = false;
+  Eigen::Vector3d obstacle_W = Eigen::Vector3d::Zero();
+  double obstacle_radius_m = 0.25;
+  double t = 100.0;
+};
+
+double horizontalDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::hypot(a.x() - b.x(), a.y() - b.y());
+}
+
+}  // namespace
+
+TEST(ControllerCore, LandedSendsZeroAndTrackIsRefused) {
+  Loop l(baseConfig(), Eigen::Vector3d(-4.2, 0.0, 1.0));
+  const ControlStep s = l.tick();
+  EXPECT_EQ(s.mode, MissionMode::Landed);
+  EXPECT_TRUE(s.mapping.command.isHover());
+  EXPECT_FALSE(s.hold_reason.empty());
+  const Transition t = l.core.request(ModeRequest::Track, l.t);
+  EXPECT_FALSE(t.accepted);
+  EXPECT_EQ(l.core.lastRefusal(), t.reason);
+}
+
+TEST(ControllerCore, TracksStaticTargetToStandoffForBothMappings) {
+  for (MappingKind kind : {MappingKind::Model, MappingKind::Paper}) {
+    Loop l(baseConfig(kind), Eigen::Vector3d(-4.2, 0.0, 1.0));
+    l.takeoffToHover();
+    ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+    double closest = 1e9;
+    for (int k = 0; k < 20.0 / kDt; ++k) {
+      const ControlStep s = l.tick();
+      ASSERT_TRUE(s.computed) << s.hold_reason;
+      closest = std::min(closest, horizontalDistance(l.dyn.state().position_W, l.target.position_W));
+    }
+    const double final_distance = horizontalDistance(l.dyn.state().position_W, l.target.position_W);
+    EXPECT_NEAR(final_distance, 1.0, 0.1) << toString(kind);
+    EXPECT_GT(closest, 0.5) << toString(kind);
+  }
+}
+
+TEST(ControllerCore, StaleOwnStateGivesZeroAtOnceWithReason) {
+  Loop l(baseConfig(), Eigen::Vector3d(-4.2, 0.0, 1.0));
+  l.takeoffToHover();
+  ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  for (int k = 0; k < 25; ++k) l.tick();
+  l.own_fresh = false;
+  // the first step after the stale limit (0.2 s) gives zero
+  bool zero_seen = false;
+  for (int k = 0; k < 15; ++k) {
+    const ControlStep s = l.tick();
+    if (s.mapping.command.isHover()) {
+      zero_seen = true;
+      EXPECT_NE(s.hold_reason.find("own odom stale"), std::string::npos) << s.hold_reason;
+      EXPECT_FALSE(s.computed);
+    }
+  }
+  EXPECT_TRUE(zero_seen);
+  EXPECT_EQ(l.core.mode(), MissionMode::Track);
+}
+
+TEST(ControllerCore, StaleTargetInTrackGivesZero) {
+  Loop l(baseConfig(), Eigen::Vector3d(-4.2, 0.0, 1.0));
+  l.takeoffToHover();
+  ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  l.target_fresh = false;
+  ControlStep s;
+  for (int k = 0; k < 20; ++k) s = l.tick();  // 0.4 s > 0.3 s
+  EXPECT_TRUE(s.mapping.command.isHover());
+  EXPECT_NE(s.hold_reason.find("target odom stale"), std::string::npos) << s.hold_reason;
+}
+
+TEST(ControllerCore, NaNObstacleIsRejectedNotFlown) {
+  Loop l(baseConfig(), Eigen::Vector3d(-4.2, 0.0, 1.0));
+  l.takeoffToHover();
+  std::vector<ObstacleSample> bad(1);
+  bad[0].clearance_m = std::numeric_limits<double>::quiet_NaN();
+  l.core.setObstacles(bad, l.t);
+  const ControlStep s = l.core.step(l.t);
+  EXPECT_FALSE(s.computed);
+  EXPECT_TRUE(s.mapping.command.isHover());
+  EXPECT_NE(s.hold_reason.find("rejected input"), std::string::npos) << s.hold_reason;
+}
+
+TEST(ControllerCore, NaNOwnStateIsRejected) {
+  Loop l(baseConfig(), Eigen::Vector3d(-4.2, 0.0, 1.0));
+  l.takeoffToHover();
+  DroneState d;
+  d.position_W.x() = std::numeric_limits<double>::quiet_NaN();
+  l.core.setOwnState(d, l.t);
+  const ControlStep s = l.core.step(l.t);
+  EXPECT_TRUE(s.mapping.command.isHover());
+  EXPECT_EQ(s.hold_reason, "own odom not finite");
+}
+
+TEST(ControllerCore, HoverHoldsThePointWhereItWasAsked) {
+  Loop l(baseConfig(), Eigen::Vector3d(-4.2, 0.0, 1.0));
+  l.takeoffToHover();
+  ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  for (int k = 0; k < 40; ++k) l.tick();  // moving toward the target now
+  ASSERT_GT(l.dyn.state().velocity_W.norm(), 0.3);
+  const Eigen::Vector3d asked_at = l.dyn.state().position_W;
+  ASSERT_TRUE(l.core.request(ModeRequest::Hover, l.t).accepted);
+  for (int k = 0; k < 10.0 / kDt; ++k) l.tick();
+  Eigen::Vector3d hold;
+  ASSERT_TRUE(l.core.holdPoint(&hold, nullptr));
+  EXPECT_LT((hold - asked_at).norm(), 0.05);  // the last mocap sample before the request
+  EXPECT_LT((l.dyn.state().position_W - asked_at).norm(), 0.6);  // braked and came back
+  EXPECT_LT(l.dyn.state().velocity_W.norm(), 0.1);
+}
+
+TEST(ControllerCore, TargetOutsideTheGeofenceIsNotFollowedOut) {
+  ControllerConfig c = baseConfig();
+  Loop l(c, Eigen::Vector3d(0.0, 0.0, 1.0));
+  l.target.position_W = Eigen::Vector3d(2.0, 0.0, 1.0);
+  l.target.velocity_W = Eigen::Vector3d(1.0, 0.0, 0.0);  // walks out through the +x wall at 6 m
+  l.takeoffToHover();
+  ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  double max_x = -1e9;
+  bool limited = false;
+  for (int k = 0; k < 20.0 / kDt; ++k) {
+    const ControlStep s = l.tick();
+    limited = limited || s.geofence_limited;
+    max_x = std::max(max_x, l.dyn.state().position_W.x());
+  }
+  EXPECT_TRUE(limited);
+  EXPECT_LT(max_x, c.geofence.max_W.x());
+  EXPECT_GT(max_x, c.geofence.max_W.x() - 1.0);  // it did follow up to the fence
+}
+
+TEST(ControllerCore, ObstacleOnTheLineIsPassedWithClearance) {
+  Loop l(baseConfig(), Eigen::Vector3d(-5.2, 0.0, 1.0));
+  l.has_obstacle = true;
+  l.obstacle_W = Eigen::Vector3d(-2.6, 0.0, 1.0);  // exactly on the line drone -> target
+  l.takeoffToHover();
+  ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  double min_center = 1e9;
+  for (int k = 0; k < 25.0 / kDt; ++k) {
+    l.tick();
+    min_center = std::min(min_center, horizontalDistance(l.dyn.state().position_W, l.obstacle_W));
+  }
+  EXPECT_GT(min_center, l.obstacle_radius_m + 0.3);  // never touched
+  EXPECT_NEAR(horizontalDistance(l.dyn.state().position_W, l.target.position_W), 1.0, 0.15);
+}
+
+TEST(ControllerCore, LowBatteryLandsAndSendsLand) {
+  Loop l(baseConfig(), Eigen::Vector3d(0.0, 0.0, 1.0));
+  l.takeoffToHover();
+  l.core.setNavdata(15.0, FlightState::Hovering, l.t);
+  const ControlStep s = l.core.step(l.t);
+  EXPECT_EQ(s.mode, MissionMode::Landing);
+  EXPECT_EQ(s.transition.action, DriverAction::Land);
+  EXPECT_TRUE(s.mapping.command.isHover());
+}
+
+TEST(ControllerCore, ReconfigureRejectsBadGainsAndKeepsOld) {
+  Loop l(baseConfig(), Eigen::Vector3d(0.0, 0.0, 1.0));
+  FieldConfig f = l.core.config().field;
+  const double before = f.lambda1_per_s;
+  f.lambda1_per_s = -1.0;
+  EXPECT_THROW(l.core.reconfigure(f, l.core.config().mapping), std::invalid_argument);
+  EXPECT_EQ(l.core.config().field.lambda1_per_s, before);
+  f.lambda1_per_s = 1.0;
+  MappingConfig m = l.core.config().mapping;
+  m.kind = MappingKind::Paper;
+  l.core.reconfigure(f, m);
+  EXPECT_EQ(l.core.config().mapping.kind, MappingKind::Paper);
+}
+
+TEST(ControllerCore, MissingObstaclesHoldWhenRequired) {
+  ControllerConfig c = baseConfig();
+  ControllerCore core(c);
+  DroneState d;
+  d.position_W = Eigen::Vector3d(0, 0, 1);
+  core.setOwnState(d, 1.0);
+  core.setNavdata(90.0, FlightState::Landed, 1.0);
+  ASSERT_TRUE(core.request(ModeRequest::Takeoff, 1.0).accepted);
+  core.setNavdata(90.0, FlightState::Hovering, 1.0);
+  const ControlStep s = core.step(1.0);
+  EXPECT_EQ(s.mode, MissionMode::Hover);
+  EXPECT_EQ(s.hold_reason, "obstacles never received");
+}
+
+TEST(ControllerCore, KeepOutBarrierLimitsClosingSpeed) {
+  const Eigen::Vector3d target(0, 0, 1), tv(0, 0, 0);
+  bool limited = true;
+  // far away: untouched
+  Eigen::Vector3d v = limitTargetApproach(Eigen::Vector3d(-3, 0, 1), Eigen::Vector3d(2, 0, 0), target, tv, 0.6, 2.0,
+                                          &limited);
+  EXPECT_FALSE(limited);
+  EXPECT_DOUBLE_EQ(v.x(), 2.0);
+  // 1 m away, closing at 2 m/s: limited to 2 * 0.4 = 0.8 m/s, the tangential part kept
+  v = limitTargetApproach(Eigen::Vector3d(-1, 0, 1), Eigen::Vector3d(2, 0.5, 0), target, tv, 0.6, 2.0, &limited);
+  EXPECT_TRUE(limited);
+  EXPECT_NEAR(v.x(), 0.8, 1e-12);
+  EXPECT_DOUBLE_EQ(v.y(), 0.5);
+  // the target walks at the hovering drone at 1 m/s: the drone is sent backwards
+  v = limitTargetApproach(Eigen::Vector3d(-0.8, 0, 1), Eigen::Vector3d::Zero(), target, Eigen::Vector3d(-1, 0, 0), 0.6,
+                          2.0, &limited);
+  EXPECT_TRUE(limited);
+  EXPECT_LT(v.x(), -0.5);
+}
+
+// Property: a point moving with the barrier-limited velocity never enters the keep-out, whatever is asked.
+TEST(ControllerCore, KeepOutBarrierIsNeverEntered) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::Vector3d p(-2.0, 0.5, 1.0), t(0, 0, 1);
+  double closest = 1e9;
+  for (int k = 0; k < 20000; ++k) {
+    const Eigen::Vector3d tv(u(rng), u(rng), 0.0);
+    const Eigen::Vector3d want = 3.0 * Eigen::Vector3d(u(rng), u(rng), 0.0);
+    p += 0.005 * limitTargetApproach(p, want, t, tv, 0.6, 2.0);
+    t += 0.005 * tv;
+    closest = std::min(closest, std::hypot(p.x() - t.x(), p.y() - t.y()));
+  }
+  EXPECT_GT(closest, 0.55);
+}
