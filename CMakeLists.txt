@@ -136,6 +136,13 @@ if(CATKIN_ENABLE_TESTING)
       target_link_libraries(${name} pf_tracker_core pf_tracker_warnings gtest_main)
       target_compile_definitions(${name} PRIVATE PF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     endforeach()
+    # plain Python tests (no ROS master) next to the gtests: test/unit/<component>/test_*.py
+    file(GLOB PF_PY_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/${c}/test_*.py)
+    foreach(t ${PF_PY_TESTS})
+      get_filename_component(name ${t} NAME_WE)
+      catkin_run_tests_target("python" ${name} "python-${name}.xml"
+        COMMAND "${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/junit_unittest.py ${t} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/python-${name}.xml")
+    endforeach()
   endforeach()
 endif()
 

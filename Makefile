@@ -29,13 +29,14 @@ build: deps workspace
 	  (echo "re-configuring: the cached test environment lacks the python path"; \
 	   cd $(WS) && catkin_make --force-cmake $(CATKIN_ARGS) -j$(JOBS))
 
-# Builds and runs every gtest and rostest, then counts the result files (never zero tests).
+# Builds and runs every gtest, Python test and rostest, then counts the result files against the floor
+# in test/expected_tests.txt (a dropped test binary or rostest fails the run).
 test: build
 	rm -rf $(WS)/build/test_results
 	cd $(WS) && catkin_make $(CATKIN_ARGS) -j$(JOBS) tests
 	cd $(WS) && $(SETUP) && catkin_make $(CATKIN_ARGS) -j1 run_tests > $(WS)/run_tests.log 2>&1 || true
 	@tail -n 40 $(WS)/run_tests.log
-	@/usr/bin/python3 scripts/summarize_tests.py $(WS)/build/test_results
+	@/usr/bin/python3 scripts/summarize_tests.py $(WS)/build/test_results --floor test/expected_tests.txt
 
 demo: build
 	@$(SETUP) && bash scripts/demo.sh

@@ -344,8 +344,8 @@ class ExperimentTest(unittest.TestCase):
 def main():
     rospy.init_node("metrics")
     if rospy.get_param("~test", False):
-        import rostest
-        rostest.rosrun("pf_tracker", rospy.get_param("~experiment/name", "experiment"), ExperimentTest, sys.argv)
+        import junit_unittest  # scripts/: records skips and fixture errors truthfully
+        junit_unittest.rosrun("pf_tracker", rospy.get_param("~experiment/name", "experiment"), ExperimentTest, sys.argv)
     else:
         result = Experiment().run()
         if "error" in result:

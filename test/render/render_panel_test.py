@@ -20,7 +20,6 @@ import time
 import unittest
 
 import rospy
-import rostest
 from nav_msgs.msg import Odometry
 from pf_tracker.msg import BodyArray, BodyState, ControllerState
 from std_msgs.msg import String
@@ -28,6 +27,8 @@ from visualization_msgs.msg import MarkerArray
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import render_util as ru  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
+import junit_unittest  # noqa: E402  records skips and fixture errors truthfully
 
 PKG_DIR = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 # The scene's colours (src/core/viz/viz_geometry.cpp); the test's oracle, kept here on purpose.
@@ -293,4 +294,4 @@ class RenderPanelTest(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    rostest.rosrun("pf_tracker", "render_panel", RenderPanelTest, sys.argv)
+    junit_unittest.rosrun("pf_tracker", "render_panel", RenderPanelTest, sys.argv)
