@@ -11,7 +11,7 @@ export PF_REPORT_DIR ?= $(WS)/test_report
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench clean
+.PHONY: all deps workspace build test demo bench faults clean
 all: build
 
 deps:
@@ -43,6 +43,10 @@ demo: build
 
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker
+
+# The fault campaign on the full stack (doc/readme/faults.md): report/faults.json and faults.md.
+faults: build
+	@$(SETUP) && /usr/bin/python3 scripts/fault_campaign.py --report $(CURDIR)/report
 
 clean:
 	rm -rf $(WS)

@@ -9,7 +9,7 @@ install(TARGETS pf_tracker_controller_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(PROGRAMS scripts/fleet_manager.py scripts/fleet_launch.py scripts/demo.sh
-  scripts/metrics_node.py scripts/run_experiments.py
+  scripts/metrics_node.py scripts/run_experiments.py scripts/fault_check.py scripts/junit_unittest.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # Latency benchmark (make bench): mocap stamp -> AT*PCMD datagram leaving the driver, in the full stack.

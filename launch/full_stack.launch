@@ -18,6 +18,8 @@
   <arg name="command_latency" default="0.1"/>      <!-- sim: emulated command latency [s] -->
   <arg name="mocap_latency" default="0.005"/>      <!-- sim: simulated mocap latency [s] -->
   <arg name="targets_autostart" default="true"/>   <!-- sim: false = targets wait for /target_sim/control START -->
+  <arg name="mocap_faults" default=""/>             <!-- sim: YAML of mocap faults to inject; "" = none -->
+  <arg name="mocap_faults_wait_for_start" default="false"/> <!-- sim: faults start on /mocap_fault_injector/start -->
   <arg name="output" default="log"/>
 
   <!-- one manager for mocap, map and every drone's controller and driver: the path from a mocap sample
@@ -31,6 +33,8 @@
     <arg name="command_latency" value="$(arg command_latency)"/>
     <arg name="targets_autostart" value="$(arg targets_autostart)"/>
     <arg name="mocap_latency" value="$(arg mocap_latency)"/>
+    <arg name="mocap_faults" value="$(arg mocap_faults)"/>
+    <arg name="mocap_faults_wait_for_start" value="$(arg mocap_faults_wait_for_start)"/>
     <arg name="output" value="$(arg output)"/>
   </include>
 

@@ -9,8 +9,10 @@
   <arg name="orientation_noise_deg" default="0.1"/>
   <arg name="occlusion_rate" default="0.0"/>
   <arg name="seed" default="1"/>
+  <arg name="tf_topic" default="/tf"/>  <!-- /mocap_raw/tf when a mocap_fault_injector sits behind it -->
 
   <node pkg="pf_tracker" type="mocap_sim" name="mocap_sim" output="screen">
+    <remap from="/tf" to="$(arg tf_topic)"/>
     <param name="bodies_file" value="$(arg bodies_file)"/>
     <param name="world_frame" value="$(arg world_frame)"/>
     <param name="rate" value="$(arg rate)"/>

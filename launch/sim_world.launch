@@ -12,7 +12,10 @@
   <arg name="mocap_latency" default="0.005"/>   <!-- simulated mocap latency [s] -->
   <arg name="mocap_noise" default="0.001"/>     <!-- position noise std [m] -->
   <arg name="targets_autostart" default="true"/> <!-- false: targets wait for /target_sim/control START -->
+  <arg name="mocap_faults" default=""/>         <!-- YAML of mocap faults (mocap_fault_injector); "" = none -->
+  <arg name="mocap_faults_wait_for_start" default="false"/> <!-- true: faults start on ~start (a test's trigger) -->
   <arg name="output" default="log"/>
+  <arg name="faulty_mocap" value="$(eval mocap_faults != '')"/>
 
   <node pkg="pf_tracker" type="ardrone_emulator" name="ardrone_emulator" output="$(arg output)" required="true">
     <!-- the file's `drones` list becomes ~drones (extra keys such as target/mapping are ignored) -->
@@ -31,5 +34,15 @@
     <arg name="rate" value="$(arg mocap_rate)"/>
     <arg name="latency" value="$(arg mocap_latency)"/>
     <arg name="position_noise" value="$(arg mocap_noise)"/>
+    <arg name="tf_topic" value="$(eval '/mocap_raw/tf' if faulty_mocap else '/tf')"/>
   </include>
+
+  <!-- faults on purpose between the simulated mocap and the MocapNodelet (doc/readme/faults.md) -->
+  <node if="$(arg faulty_mocap)" pkg="pf_tracker" type="mocap_fault_injector" name="mocap_fault_injector"
+        output="$(arg output)" required="true">
+    <param name="faults_file" value="$(arg mocap_faults)"/>
+    <param name="wait_for_start" value="$(arg mocap_faults_wait_for_start)"/>
+    <param name="input" value="/mocap_raw/tf"/>
+    <param name="output" value="/tf"/>
+  </node>
 </launch>

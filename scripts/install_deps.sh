@@ -20,7 +20,7 @@ PACKAGES=(
   # tests and rendering
   libgtest-dev googletest xvfb xauth imagemagick xdotool x11-utils mesa-utils libgl1-mesa-dri
   # offscreen GUI tests (test/render): python message modules and image reading
-  python3-nav-msgs python3-visualization-msgs python3-pil qtbase5-dev
+  python3-nav-msgs python3-visualization-msgs python3-std-srvs python3-pil qtbase5-dev
 )
 
 missing=()

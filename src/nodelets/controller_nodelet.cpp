@@ -10,6 +10,7 @@
 #include "pf_tracker/ObstacleArray.h"
 #include "pf_tracker/SetMode.h"
 
+#include <algorithm>
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
@@ -45,6 +46,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     double watchdog_hz = 20.0;
     pnh.param("watchdog_rate_hz", watchdog_hz, watchdog_hz);
     if (!(watchdog_hz > 0.0)) throw std::invalid_argument("~watchdog_rate_hz must be > 0");
+    // With a known mocap rate the watchdog must see a 3-frame gap within a frame or so.
+    watchdog_hz = std::max(watchdog_hz, 2.0 * controller_params::mocapRateHz(pnh));
     const ControllerConfig config = controller_params::load(pnh);  // throws on a bad parameter
     core_ = std::make_unique<ControllerCore>(config);
 

@@ -38,6 +38,19 @@ inline void getVector(const ros::NodeHandle& nh, const std::string& name, Eigen:
 }
 
 /// Reads the whole configuration from the private handle (names as in doc/readme/controller.md).
+/// Missed frames of a known-rate mocap after which the own state counts as lost.
+constexpr double kMissedMocapFrames = 3.0;
+
+/// ~mocap_rate_hz: the mocap's frame rate [Hz], 0 = unknown (the default). Throws when negative.
+inline double mocapRateHz(const ros::NodeHandle& pnh) {
+  double rate_hz = 0.0;
+  get(pnh, "mocap_rate_hz", rate_hz);
+  if (!(rate_hz >= 0.0 && rate_hz <= 2000.0)) {
+    throw std::invalid_argument("~mocap_rate_hz must be in [0, 2000] Hz (0 = unknown), got " + std::to_string(rate_hz));
+  }
+  return rate_hz;
+}
+
 inline ControllerConfig load(const ros::NodeHandle& pnh) {
   ControllerConfig c;
   std::string kind = toString(c.mapping.kind);
@@ -88,8 +101,20 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "landing_timeout_s", mi.landing_timeout_s);
   get(pnh, "require_navdata", mi.require_navdata);
   get(pnh, "reset_clear_timeout_s", mi.reset_clear_timeout_s);
+  get(pnh, "own_lost_land_after_s", mi.own_lost_land_after_s);
 
   get(pnh, "own_stale_after_s", c.own_stale_after_s);
+  // A known mocap rate: the own state is lost after kMissedMocapFrames missed frames plus the mocap's
+  // own latency (stamp -> arrival), instead of the rate-agnostic own_stale_after_s (README, failsafe).
+  const double rate_hz = mocapRateHz(pnh);
+  if (rate_hz > 0.0) {
+    double mocap_latency_s = 0.01;
+    get(pnh, "mocap_latency_s", mocap_latency_s);
+    if (!(mocap_latency_s >= 0.0 && mocap_latency_s < 1.0)) {
+      throw std::invalid_argument("~mocap_latency_s must be in [0, 1) s, got " + std::to_string(mocap_latency_s));
+    }
+    c.own_stale_after_s = kMissedMocapFrames / rate_hz + mocap_latency_s;
+  }
   get(pnh, "target_stale_after_s", c.target_stale_after_s);
   get(pnh, "navdata_stale_after_s", c.navdata_stale_after_s);
   get(pnh, "obstacles_stale_after_s", c.obstacles_stale_after_s);

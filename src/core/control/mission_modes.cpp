@@ -130,6 +130,7 @@ void MissionConfig::validate() const {
   requirePositive("takeoff_timeout_s", takeoff_timeout_s);
   requirePositive("landing_timeout_s", landing_timeout_s);
   requirePositive("reset_clear_timeout_s", reset_clear_timeout_s);
+  requirePositive("own_lost_land_after_s", own_lost_land_after_s);
 }
 
 MissionMachine::MissionMachine(const MissionConfig& config) : config_(config) { config_.validate(); }
@@ -142,7 +143,10 @@ Transition MissionMachine::go(MissionMode to, DriverAction action, const std::st
   t.changed = (to != mode_);
   t.action = action;
   t.reason = reason;
-  if (t.changed) mode_since_s_ = now_s;
+  if (t.changed) {
+    mode_since_s_ = now_s;
+    own_bad_since_s_ = -1.0;  // each mode's failsafe clock starts afresh
+  }
   mode_ = to;
   return t;
 }
@@ -242,6 +246,17 @@ Transition MissionMachine::update(const MissionInputs& in) {
       }
       if (in.flight == FlightState::Landed) {
         return go(MissionMode::Landed, DriverAction::None, "drone reports landed", in.now_s);
+      }
+      if (in.own.ok) {
+        own_bad_since_s_ = -1.0;
+      } else {
+        if (own_bad_since_s_ < 0.0) own_bad_since_s_ = in.now_s;
+        if (in.now_s - own_bad_since_s_ >= config_.own_lost_land_after_s) {
+          return go(MissionMode::Landing, DriverAction::Land,
+                    "failsafe: " + in.own.reason + " for " + formatSeconds(config_.own_lost_land_after_s) +
+                        ": landing",
+                    in.now_s);
+        }
       }
       return none;
     case MissionMode::Landing:

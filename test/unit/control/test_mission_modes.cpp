@@ -301,3 +301,56 @@ TEST(MissionModes, ResetThatDoesNotClearFallsBackToEmergency) {
   EXPECT_EQ(t.to, MissionMode::Emergency);
   EXPECT_NE(t.reason.find("RESET did not clear"), std::string::npos) << t.reason;
 }
+
+TEST(MissionModes, OwnStateLostHoversThenLandsAfterTheConfiguredTime) {
+  for (MissionMode start : {MissionMode::Hover, MissionMode::Track}) {
+    MissionConfig cfg;
+    cfg.own_lost_land_after_s = 3.0;
+    MissionMachine m(cfg);
+    toHover(m, 0.0);
+    MissionInputs in = healthy(3.0);
+    in.flight = FlightState::Hovering;
+    if (start == MissionMode::Track) {
+      ASSERT_TRUE(m.request(ModeRequest::Track, in).accepted);
+    }
+    // mocap stops at t = 10 s: the own hover at once (hold), no landing before 3 s have passed
+    in.now_s = 10.0;
+    in.own.ok = false;
+    in.own.reason = "own odom stale (0.21 s > 0.20 s)";
+    EXPECT_FALSE(m.update(in).changed);
+    EXPECT_NE(m.holdReason(in), "") << "stale own state must hold the drone in its own hover";
+    in.now_s = 12.99;
+    EXPECT_FALSE(m.update(in).changed) << toString(start);
+    in.now_s = 13.0;
+    const Transition t = m.update(in);
+    EXPECT_EQ(m.mode(), MissionMode::Landing) << toString(start);
+    EXPECT_EQ(t.action, DriverAction::Land);
+    EXPECT_NE(t.reason.find("failsafe"), std::string::npos) << t.reason;
+    EXPECT_NE(t.reason.find("own odom stale"), std::string::npos) << t.reason;
+  }
+}
+
+TEST(MissionModes, OwnStateThatComesBackInTimeRestartsTheFailsafeClock) {
+  MissionMachine m;  // default 3 s
+  toHover(m, 0.0);
+  MissionInputs in = healthy(5.0);
+  in.flight = FlightState::Hovering;
+  in.own.ok = false;
+  in.own.reason = "own odom stale";
+  m.update(in);  // lost at 5 s
+  in.now_s = 7.5;
+  in.own.ok = true;
+  m.update(in);  // back at 7.5 s
+  in.now_s = 8.0;
+  in.own.ok = false;
+  m.update(in);  // lost again at 8 s
+  in.now_s = 10.9;
+  EXPECT_FALSE(m.update(in).changed) << "the clock restarts when the state comes back";
+  EXPECT_EQ(m.mode(), MissionMode::Hover);
+  in.now_s = 11.0;
+  m.update(in);
+  EXPECT_EQ(m.mode(), MissionMode::Landing);
+  MissionConfig bad;
+  bad.own_lost_land_after_s = 0.0;
+  EXPECT_THROW(MissionMachine{bad}, std::invalid_argument);
+}

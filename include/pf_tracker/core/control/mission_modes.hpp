@@ -86,6 +86,9 @@ struct MissionConfig {
   /// After RESET the drone's emergency flag takes a moment to clear: navdata emergency is ignored for
   /// up to this long (until the flag has cleared once), then it counts again [s].
   double reset_clear_timeout_s = 3.0;
+  /// Failsafe ladder, first rung: while the own state is stale or invalid the drone is in its own
+  /// (firmware) hover; if it has not come back after this long, the drone lands [s], > 0.
+  double own_lost_land_after_s = 3.0;
 
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
@@ -120,7 +123,8 @@ class MissionMachine {
   /// TAKING_OFF -> HOVER once the drone reports flying/hovering (LANDING on timeout);
   /// LANDING -> LANDED once it reports landed (or on timeout); airborne and battery at or below
   /// battery_land_percent -> LANDING; navdata emergency -> EMERGENCY; drone reports landed while
-  /// HOVER/TRACK -> LANDED.
+  /// HOVER/TRACK -> LANDED; own state stale or invalid for own_lost_land_after_s in HOVER/TRACK ->
+  /// LANDING (the hover in between is holdReason's).
   Transition update(const MissionInputs& in);
 
   /// Why the drone must be in its own hover (all-zero cmd_vel) right now, "" when a computed
@@ -137,6 +141,7 @@ class MissionMachine {
   double mode_since_s_ = 0.0;
   std::string last_refusal_;
   bool reset_pending_ = false;   // RESET sent, the drone's emergency flag not seen clear yet
+  double own_bad_since_s_ = -1.0;  // since when the own state is stale/invalid while airborne; < 0: fine
   double reset_sent_s_ = 0.0;
 };
 

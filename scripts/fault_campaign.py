@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""`make faults`: the fault campaign on the full stack. Each row flies test/integration/fault_row.launch
+with one fault (mocap faults through mocap_fault_injector, link faults through ardrone_link_proxy),
+measures the reaction from ground truth (scripts/fault_check.py) and checks it against the row's
+expectation, whose numbers come from physics (README, "Faults and failsafes"):
+
+  stop path <= v (detection + command latency + tilt lag) + v / k_hover   at v = 1 m/s
+
+Prints progress (rows done of total, time left), writes report/faults.json and report/faults.md (a
+table: fault, expected reaction, deadline, measured, pass), exits 1 when a row failed.
+
+    scripts/fault_campaign.py [--report report] [--only name,name] [--repeat N]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+PKG = os.path.dirname(HERE)
+ROW_LAUNCH = os.path.join(PKG, "test", "integration", "fault_row.launch")
+CFG = os.path.join(PKG, "config", "faults")
+
+# Physics of the deadlines (emulator defaults): detection after 3 missed 120 Hz frames + 10 ms mocap
+# latency allowance + one 240 Hz watchdog tick = 0.039 s; command latency 0.1 s; tilt lag ~0.1 s;
+# the firmware hover brakes as dv/dt = -2 v: 0.5 m from 1 m/s. At 1 m/s: 0.74 m, rounded up to 0.85 m
+# for the stand threshold (0.05 m/s) and the speed at the trigger (0.9-1.0 m/s).
+STOP_PATH_KNOWN_RATE_M = 0.85
+# Rate unknown: detection 0.2 s + a 20 Hz watchdog tick (0.05 s): + 0.21 m.
+STOP_PATH_UNKNOWN_RATE_M = 1.06
+
+ROWS = [
+    dict(name="mocap_loss", fleet="fleet_fault_one.yaml", mocap="mocap_off_drone.yaml",
+         reaction="own hover after 3 missed frames; LANDING after 3 s; down",
+         deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
+         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+    dict(name="mocap_loss_rate_unknown", fleet="fleet_fault_rate_unknown.yaml", mocap="mocap_off_drone.yaml",
+         reaction="own hover after 0.2 s (rate unknown); LANDING after 3 s",
+         deadline="stop path <= %.2f m; LANDING at 3.2-3.7 s" % STOP_PATH_UNKNOWN_RATE_M,
+         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, land_time_min_s=3.2, land_time_max_s=3.7, landed=True)),
+    dict(name="mocap_garbage", fleet="fleet_fault_one.yaml", mocap="mocap_garbage_drone.yaml",
+         reaction="NaN rejected at the mocap boundary = loss: own hover, LANDING after 3 s",
+         deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
+         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+    dict(name="mocap_delayed_0.1s", fleet="fleet_fault_one.yaml", mocap="mocap_delayed_drone.yaml",
+         reaction="older samples than the 3-frame budget: own hover, LANDING after 3 s",
+         deadline="LANDING at 3.0-3.5 s",
+         expect=dict(land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+    dict(name="mocap_target_off", fleet="fleet_fault_one.yaml", mocap="mocap_target_off.yaml",
+         reaction="target stale: hold (no chase of a stale target), no landing",
+         deadline="stands; stop path <= %.2f m; not landed in 9 s" % STOP_PATH_UNKNOWN_RATE_M,
+         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, landed=False)),
+    dict(name="link_lossy_20pct", fleet="fleet_fault_proxied.yaml", link="link_lossy.yaml",
+         reaction="flies on: resent CONFIGs, PCMD every 20 ms outlasts the loss",
+         deadline="standoff error <= 0.15 m at the end",
+         expect=dict(final_standoff_error_max_m=0.15, landed=False)),
+    dict(name="link_blackout_1.5s", fleet="fleet_fault_proxied.yaml", link="link_blackout.yaml",
+         reaction="firmware hover while cut (no AT), link lost then reconnected, tracking resumes",
+         deadline="standoff error <= 0.15 m at the end; not landed",
+         expect=dict(final_standoff_error_max_m=0.15, landed=False), observe_s=12.0),
+    # Reported, not asserted: no detector for a frozen pose or a pose jump exists yet (issue 15).
+    dict(name="mocap_stuck_1.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
+         reaction="(none yet: a frozen pose with fresh stamps is not detected)", deadline="reported",
+         expect={}, reported_only=True),
+    dict(name="mocap_jump_0.5m", fleet="fleet_fault_one.yaml", mocap="mocap_jump_drone.yaml",
+         reaction="jump gate rejects, then the filter re-initialises on the offset pose", deadline="reported",
+         expect={}, reported_only=True),
+]
+
+
+def yaml_flow(d):
+    return "{" + ", ".join("%s: %s" % (k, json.dumps(v) if not isinstance(v, bool) else str(v).lower())
+                           for k, v in d.items()) + "}"
+
+
+def run_row(row, report_dir, log_dir):
+    args = ["fault:=%s" % row["name"], "fleet:=%s" % os.path.join(CFG, row["fleet"]),
+            "expect:=%s" % yaml_flow(row["expect"]), "report_dir:=%s" % report_dir,
+            "observe_s:=%s" % row.get("observe_s", 9.0)]
+    if row.get("mocap"):
+        args.append("mocap_faults:=%s" % os.path.join(CFG, row["mocap"]))
+    if row.get("link"):
+        args.append("link_faults:=%s" % os.path.join(CFG, row["link"]))
+    # fault_row.launch is a launch file with a <test>: rostest runs it like a .test file
+    cmd = [sys.executable, os.path.join(HERE, "rostest_isolated.py"), ROW_LAUNCH] + args
+    log = os.path.join(log_dir, "fault_%s.log" % row["name"])
+    with open(log, "w") as f:
+        code = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
+    path = os.path.join(report_dir, "fault_%s.json" % row["name"])
+    measured = {}
+    if os.path.exists(path):
+        with open(path) as f:
+            measured = json.load(f)
+    passed = code == 0 and bool(measured) and not measured.get("error")
+    return dict(row=row["name"], reaction=row["reaction"], deadline=row["deadline"],
+                reported_only=row.get("reported_only", False), measured=measured,
+                passed=passed, log=log)
+
+
+def measured_text(m):
+    if not m:
+        return "no result (see log)"
+    if m.get("error"):
+        return "error: " + m["error"]
+    parts = []
+    if m.get("stand_time_s", -1) >= 0:
+        parts.append("stop path %.2f m (at %.2f m/s), stood at %.2f s" % (
+            m["stop_path_m"], m.get("speed_at_fault_mps", 0), m["stand_time_s"]))
+    else:
+        parts.append("path %.2f m, never stood" % m.get("stop_path_m", 0))
+    parts.append("LANDING at %.2f s" % m["land_time_s"] if m.get("land_time_s", -1) >= 0 else "no LANDING")
+    if m.get("landed_time_s", -1) >= 0:
+        parts.append("down at %.2f s" % m["landed_time_s"])
+    parts.append("standoff error %.2f m" % m.get("final_standoff_error_m", -1))
+    return "; ".join(parts)
+
+
+def main(argv):
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--report", default=os.path.join(PKG, "report"))
+    parser.add_argument("--only", default="")
+    parser.add_argument("--repeat", type=int, default=1)
+    args = parser.parse_args(argv)
+    rows = [r for r in ROWS if not args.only or r["name"] in args.only.split(",")] * args.repeat
+    os.makedirs(args.report, exist_ok=True)
+    log_dir = os.path.join(args.report, "fault_logs")
+    os.makedirs(log_dir, exist_ok=True)
+    results, started = [], time.time()
+    for i, row in enumerate(rows):
+        results.append(run_row(row, args.report, log_dir))
+        elapsed = time.time() - started
+        left = elapsed / (i + 1) * (len(rows) - i - 1)
+        r = results[-1]
+        verdict = "reported" if r["reported_only"] else ("pass" if r["passed"] else "FAIL")
+        print("[%d/%d] %-24s %-8s %s   (%.0f s elapsed, ~%.0f s left)" % (
+            i + 1, len(rows), row["name"], verdict, measured_text(r["measured"]), elapsed, left), flush=True)
+    with open(os.path.join(args.report, "faults.json"), "w") as f:
+        json.dump(results, f, indent=1)
+    lines = ["| fault | expected reaction | deadline | measured (ground truth) | pass |", "|---|---|---|---|---|"]
+    for r in results:
+        verdict = "reported" if r["reported_only"] else ("yes" if r["passed"] else "**no**")
+        lines.append("| %s | %s | %s | %s | %s |" % (r["row"], r["reaction"], r["deadline"],
+                                                     measured_text(r["measured"]), verdict))
+    table = "\n".join(lines)
+    with open(os.path.join(args.report, "faults.md"), "w") as f:
+        f.write(table + "\n")
+    print("\n" + table)
+    failed = [r["row"] for r in results if not r["reported_only"] and not r["passed"]]
+    print("\n%d rows, %d failed%s" % (len(results), len(failed), (": " + ", ".join(failed)) if failed else ""))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

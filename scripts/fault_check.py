@@ -1,0 +1,172 @@
+#!/usr/bin/env python3
+"""Flies one drone of the full stack into a fault on purpose and measures the reaction from ground
+truth (/sim/<drone>/truth): the rows of `make faults` (scripts/fault_campaign.py), also run as rostests.
+
+The drone takes off, TRACKs its target, and when its true horizontal speed reaches ~trigger_speed_mps
+the fault starts (/mocap_fault_injector/start, or the link proxy's schedule, which runs on its own
+clock). Measured from that moment:
+  stop_path_m      true path flown until the drone stands (speed < 0.05 m/s for 0.3 s)
+  stand_time_s     when it stood
+  land_time_s      when its controller entered LANDING (the failsafe ladder), -1 if never
+  landed_time_s    when it was down (true z < 0.1 m), -1 if never
+  final_standoff_error_m  | horizontal distance to target_xyz - standoff_m | at the end of the watch
+Parameters (private): drone, fault (name for the report), trigger_speed_mps (0.9), trigger (mocap |
+none: the fault runs on its own schedule), observe_s (how long to watch after the trigger, 8),
+target_xyz ([0, 0, 1]), standoff_m (1.0),
+expect: {stop_path_max_m, land_time_min_s, land_time_max_s, landed: true|false, final_standoff_error_max_m},
+output_dir, test (run as rostest).
+"""
+import json
+import math
+import os
+import sys
+import threading
+import time
+import unittest
+
+import rospy
+from nav_msgs.msg import Odometry
+from pf_tracker.msg import ControllerState
+from pf_tracker.srv import SetMode
+from std_srvs.srv import Trigger
+
+
+class Watch:
+    """Ground truth and controller state of one drone, with the times of interest."""
+
+    def __init__(self, drone):
+        self.lock = threading.Lock()
+        self.truth = []  # (t, x, y, z, speed_xy)
+        self.mode = None
+        self.mode_times = {}  # mode name -> first time entered (wall clock)
+        rospy.Subscriber("/sim/%s/truth" % drone, Odometry, self.on_truth, queue_size=100)
+        rospy.Subscriber("/%s/controller/state" % drone, ControllerState, self.on_state, queue_size=100)
+
+    def on_truth(self, msg):
+        p, v = msg.pose.pose.position, msg.twist.twist.linear
+        with self.lock:
+            self.truth.append((time.time(), p.x, p.y, p.z, math.hypot(v.x, v.y)))
+
+    def on_state(self, msg):
+        with self.lock:
+            self.mode = msg.mode_name
+            self.mode_times.setdefault(msg.mode_name, time.time())
+
+    def speed(self):
+        with self.lock:
+            return self.truth[-1][4] if self.truth else 0.0
+
+
+def wait(predicate, timeout_s, period_s=0.01):
+    end = time.time() + timeout_s
+    while time.time() < end and not rospy.is_shutdown():
+        if predicate():
+            return True
+        time.sleep(period_s)
+    return predicate()
+
+
+def measure(samples, t0):
+    """stop_path_m, stand_time_s from truth samples after t0."""
+    after = [s for s in samples if s[0] >= t0]
+    path, stand_since, stand_time = 0.0, None, -1.0
+    for a, b in zip(after, after[1:]):
+        if stand_time < 0:
+            path += math.dist(a[1:4], b[1:4])
+        if b[4] < 0.05:
+            stand_since = b[0] if stand_since is None else stand_since
+            if stand_time < 0 and b[0] - stand_since >= 0.3:
+                stand_time = stand_since - t0
+        else:
+            stand_since = None
+    return path, stand_time
+
+
+def run_fault():
+    drone = rospy.get_param("~drone")
+    fault = rospy.get_param("~fault", "fault")
+    trigger_speed = rospy.get_param("~trigger_speed_mps", 0.9)
+    trigger = rospy.get_param("~trigger", "mocap")
+    observe_s = rospy.get_param("~observe_s", 8.0)
+    watch = Watch(drone)
+    set_mode_name = "/%s/controller/set_mode" % drone
+    rospy.wait_for_service(set_mode_name, timeout=30.0)
+    set_mode = rospy.ServiceProxy(set_mode_name, SetMode)
+    result = {"fault": fault, "drone": drone, "trigger": trigger, "error": ""}
+    if not wait(lambda: watch.truth and watch.mode == "LANDED", 20.0):
+        result["error"] = "drone %s never reported LANDED with ground truth flowing" % drone
+        return result
+    for mode, wanted in (("TAKEOFF", "HOVER"), ("TRACK", "TRACK")):
+        if not wait(lambda: set_mode(mode).success or watch.mode == wanted, 10.0, 0.2) or \
+                not wait(lambda: watch.mode == wanted, 20.0):
+            result["error"] = "%s did not reach %s (mode %s)" % (mode, wanted, watch.mode)
+            return result
+    if not wait(lambda: watch.speed() >= trigger_speed, 15.0):
+        result["error"] = "drone never reached %.2f m/s (max speed %.2f)" % (
+            trigger_speed, max((s[4] for s in watch.truth), default=0.0))
+        return result
+    t0 = time.time()
+    result["speed_at_fault_mps"] = round(watch.speed(), 3)
+    if trigger == "mocap":
+        answer = rospy.ServiceProxy("/mocap_fault_injector/start", Trigger)()
+        if not answer.success:
+            result["error"] = "could not start the mocap faults: " + answer.message
+            return result
+    time.sleep(observe_s)
+    with watch.lock:
+        samples = list(watch.truth)
+        modes = dict(watch.mode_times)
+    path, stand = measure(samples, t0)
+    landing = modes.get("LANDING", -1.0)
+    landed = next((s[0] for s in samples if s[0] >= t0 and s[3] < 0.1), -1.0)
+    target = rospy.get_param("~target_xyz", [0.0, 0.0, 1.0])
+    last = samples[-1]
+    final_error = abs(math.hypot(last[1] - target[0], last[2] - target[1]) - rospy.get_param("~standoff_m", 1.0))
+    result.update({
+        "final_standoff_error_m": round(final_error, 3),
+        "stop_path_m": round(path, 3), "stand_time_s": round(stand, 3),
+        "land_time_s": round(landing - t0, 3) if landing >= t0 else -1.0,
+        "landed_time_s": round(landed - t0, 3) if landed >= 0 else -1.0,
+    })
+    return result
+
+
+def check(tc, result, expect):
+    tc.assertEqual(result["error"], "", result["error"])
+    if "stop_path_max_m" in expect:
+        tc.assertGreaterEqual(result["stand_time_s"], 0.0, "the drone never stood after the fault: %s" % result)
+        tc.assertLessEqual(result["stop_path_m"], expect["stop_path_max_m"], result)
+    if "land_time_min_s" in expect or "land_time_max_s" in expect:
+        tc.assertGreaterEqual(result["land_time_s"], expect.get("land_time_min_s", 0.0), result)
+        tc.assertLessEqual(result["land_time_s"], expect.get("land_time_max_s", 1e9), result)
+    if "final_standoff_error_max_m" in expect:
+        tc.assertLessEqual(result["final_standoff_error_m"], expect["final_standoff_error_max_m"], result)
+    if expect.get("landed") is True:
+        tc.assertGreaterEqual(result["landed_time_s"], 0.0, "never landed: %s" % result)
+    if expect.get("landed") is False:
+        tc.assertLess(result["landed_time_s"], 0.0, "landed although it should not: %s" % result)
+
+
+class FaultTest(unittest.TestCase):
+    def test_fault_reaction(self):
+        result = run_fault()
+        out = rospy.get_param("~output_dir", "")
+        if out:
+            os.makedirs(out, exist_ok=True)
+            with open(os.path.join(out, "fault_%s.json" % result["fault"]), "w") as f:
+                json.dump(result, f, indent=1)
+        rospy.loginfo("fault %s: %s", result["fault"], json.dumps(result))
+        check(self, result, rospy.get_param("~expect", {}))
+
+
+def main():
+    rospy.init_node("fault_check")
+    if rospy.get_param("~test", False):
+        import junit_unittest  # scripts/: records skips and fixture errors truthfully
+        junit_unittest.rosrun("pf_tracker", rospy.get_param("~fault", "fault"), FaultTest, sys.argv)
+    else:
+        print(json.dumps(run_fault(), indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,38 @@
+<!-- One row of the fault campaign (scripts/fault_campaign.py, `make faults`; fault_*.test include it):
+     the full stack with one drone flying toward a static target, a fault injected when it flies at
+     ~1 m/s, the reaction measured from ground truth by scripts/fault_check.py and asserted against
+     `expect`. Faults: mocap_faults (mocap_fault_injector, started by the trigger) and/or link_faults
+     (ardrone_link_proxy between the driver and the emulator; its schedule runs from the proxy's start,
+     so give link phases a start_s late enough for the takeoff, or use a baseline fault). -->
+<launch>
+  <arg name="fault"/>                              <!-- row name (report file fault_<name>.json) -->
+  <arg name="fleet" default="$(find pf_tracker)/config/faults/fleet_fault_one.yaml"/>
+  <arg name="mocap_faults" default=""/>
+  <arg name="link_faults" default=""/>             <!-- needs a fleet with driver_ip 127.0.0.61 -->
+  <arg name="trigger" default="$(eval 'mocap' if mocap_faults else 'none')"/>
+  <arg name="expect" default="{}"/>
+  <arg name="observe_s" default="9.0"/>
+  <arg name="report_dir" default="$(optenv PF_REPORT_DIR /tmp/pf_tracker_report)"/>
+
+  <include file="$(find pf_tracker)/launch/full_stack.launch">
+    <arg name="fleet" value="$(arg fleet)"/>
+    <arg name="map" value="$(find pf_tracker)/config/scenarios/map_open.yaml"/>
+    <arg name="rviz" value="false"/>
+    <arg name="headless" value="true"/>
+    <arg name="mocap_faults" value="$(arg mocap_faults)"/>
+    <arg name="mocap_faults_wait_for_start" value="true"/>
+  </include>
+  <node if="$(eval link_faults != '')" pkg="pf_tracker" type="ardrone_link_proxy" name="ardrone_link_proxy"
+        args="--listen 127.0.0.61 --drone 127.0.0.60 --faults $(arg link_faults)" output="log" required="true"/>
+
+  <test test-name="fault_$(arg fault)" pkg="pf_tracker" type="fault_check.py" name="fault_check" time-limit="150">
+    <param name="drone" value="drone_f"/>
+    <param name="fault" value="$(arg fault)"/>
+    <param name="trigger" value="$(arg trigger)"/>
+    <param name="trigger_speed_mps" value="0.9"/>
+    <param name="observe_s" value="$(arg observe_s)"/>
+    <param name="test" value="true"/>
+    <param name="output_dir" value="$(arg report_dir)"/>
+    <rosparam param="expect" subst_value="true">$(arg expect)</rosparam>
+  </test>
+</launch>
