@@ -11,7 +11,7 @@ export PF_REPORT_DIR ?= $(WS)/test_report
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench faults clean
+.PHONY: all deps workspace build test demo bench faults fuzz clean
 all: build
 
 deps:
@@ -47,6 +47,11 @@ bench: build
 # The fault campaign on the full stack (doc/readme/faults.md): report/faults.json and faults.md.
 faults: build
 	@$(SETUP) && /usr/bin/python3 scripts/fault_campaign.py --report $(CURDIR)/report
+
+# libFuzzer harnesses (test/fuzz/) with ASan/UBSan, FUZZ_BUDGET seconds each (findings in .ws/fuzz/findings/).
+FUZZ_BUDGET ?= 60
+fuzz: deps
+	@bash scripts/fuzz.sh --budget $(FUZZ_BUDGET) --work $(WS)/fuzz
 
 clean:
 	rm -rf $(WS)

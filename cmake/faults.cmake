@@ -15,3 +15,9 @@ if(CATKIN_ENABLE_TESTING)
   pf_add_rostest(test/integration/fault_mocap_loss.test
     DEPENDENCIES mocap_fault_injector pf_tracker_controller_nodelets)
 endif()
+
+# ---- fuzz smoke: every libFuzzer harness (test/fuzz/, clang + ASan/UBSan) for 10 s; `make fuzz` runs 60 s each ----
+if(CATKIN_ENABLE_TESTING)
+  catkin_run_tests_target("fuzz" smoke "fuzz-smoke.xml"
+    COMMAND "bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --budget 10 --work ${CMAKE_BINARY_DIR}/fuzz --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-smoke.xml")
+endif()

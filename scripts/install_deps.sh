@@ -19,6 +19,8 @@ PACKAGES=(
   libeigen3-dev liboctomap-dev libfcl-dev libdynamicedt3d-dev libyaml-cpp-dev
   # tests and rendering
   libgtest-dev googletest xvfb xauth imagemagick xdotool x11-utils mesa-utils libgl1-mesa-dri
+  # libFuzzer harnesses (scripts/fuzz.sh, make fuzz)
+  clang-14 libclang-rt-14-dev
   # offscreen GUI tests (test/render): python message modules and image reading
   python3-nav-msgs python3-visualization-msgs python3-std-srvs python3-pil qtbase5-dev
 )

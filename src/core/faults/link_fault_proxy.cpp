@@ -48,6 +48,7 @@ void readLinkFaultsYaml(const std::string& yaml_text, const std::string& where, 
   if (!root || root.IsNull()) return;
   if (!root.IsMap()) throw std::invalid_argument(where + ": must be a mapping with keys all, at, navdata, uplink");
   for (const auto& kv : root) {
+    if (!kv.first.IsScalar()) throw std::invalid_argument(where + ": keys must be plain names");
     const std::string key = kv.first.as<std::string>();
     if (key != "all" && key != "at" && key != "navdata" && key != "uplink") {
       throw std::invalid_argument(where + ": unknown key '" + key + "' (expected all, at, navdata, uplink)");

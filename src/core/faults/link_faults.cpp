@@ -58,6 +58,7 @@ double numberAt(const YAML::Node& node, const std::string& field) {
 void readImpairment(const YAML::Node& node, const std::string& where, const std::set<std::string>& extra,
                     LinkImpairment& out) {
   for (const auto& kv : node) {
+    if (!kv.first.IsScalar()) throw std::invalid_argument(where + ": keys must be plain names");
     const std::string key = kv.first.as<std::string>();
     if (!kImpairmentKeys.count(key) && !extra.count(key)) {
       throw std::invalid_argument(where + ": unknown key '" + key + "'");

@@ -93,6 +93,7 @@ std::vector<MocapFault> parseMocapFaults(const std::string& yaml_text, const std
     const std::string name = where + "[" + std::to_string(i) + "]";
     if (!n.IsMap()) throw std::invalid_argument(name + " must be a mapping");
     for (const auto& kv : n) {
+      if (!kv.first.IsScalar()) throw std::invalid_argument(name + ": keys must be plain names");
       if (!keys.count(kv.first.as<std::string>())) {
         throw std::invalid_argument(name + ": unknown key '" + kv.first.as<std::string>() + "'");
       }

@@ -172,9 +172,11 @@ void MapConfig::validate() const {
   for (const auto& p : primitives) p.validate();
 }
 
-MapConfig parseMapConfig(const std::string& yaml_text, const std::string& base_dir) {
-  const YAML::Node root = map_yaml::parse(yaml_text, "map config");
+namespace {
+
+MapConfig parseMapConfigNode(const YAML::Node& root, const std::string& base_dir) {
   MapConfig cfg;
+  if (root && !root.IsNull() && !root.IsMap()) throw std::invalid_argument("map config must be a mapping (keys octomaps, primitives, ...)");
   if (root["octomaps"]) {
     const YAML::Node maps = root["octomaps"];
     if (!maps.IsSequence()) throw std::invalid_argument("octomaps must be a list");
@@ -221,6 +223,18 @@ MapConfig parseMapConfig(const std::string& yaml_text, const std::string& base_d
   }
   cfg.validate();
   return cfg;
+}
+
+}  // namespace
+
+MapConfig parseMapConfig(const std::string& yaml_text, const std::string& base_dir) {
+  const YAML::Node root = map_yaml::parse(yaml_text, "map config");
+  try {
+    return parseMapConfigNode(root, base_dir);
+  } catch (const YAML::Exception& e) {
+    // a node of the wrong kind where a mapping or list was expected (found by test/fuzz)
+    throw std::invalid_argument(std::string("map config: ") + e.what());
+  }
 }
 
 MapConfig loadMapConfig(const std::string& yaml_file) {

@@ -82,6 +82,8 @@ std::vector<BodyConfig> parseBodies(const YAML::Node& root) {
     const std::string where = "bodies[" + std::to_string(i) + "]";
     if (!n.IsMap()) throw std::invalid_argument(where + " must be a map");
     for (const auto& kv : n) {
+      // a list or map used as a key (found by test/fuzz): yaml-cpp's as<string> would throw its own error
+      if (!kv.first.IsScalar()) throw std::invalid_argument(where + ": keys must be plain names");
       const std::string key = kv.first.as<std::string>();
       if (!knownKeys().count(key)) throw std::invalid_argument(where + ": unknown key '" + key + "'");
     }

@@ -12,6 +12,7 @@ class Reader {
   Reader(const YAML::Node& n, std::string type, std::set<std::string> allowed) : n_(n), type_(std::move(type)) {
     allowed.insert("type");
     for (const auto& kv : n_) {
+      if (!kv.first.IsScalar()) fail("?", "keys must be plain names");
       const std::string key = kv.first.as<std::string>();
       if (!allowed.count(key)) fail(key, "unknown key");
     }

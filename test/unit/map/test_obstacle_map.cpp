@@ -494,3 +494,22 @@ TEST(ObstacleMap, PointCloudIntoALoadedMapAddsANewObstacle) {
   EXPECT_LT(after.front().clearance_m, before.front().clearance_m);
   EXPECT_EQ(after.size(), before.size() + 1) << "the pole is a new, separate obstacle";
 }
+
+// Found by test/fuzz (fuzz_yaml_loaders): a map config whose root or entries are scalars made yaml-cpp
+// throw its own exception ("operator[] call on a scalar") instead of a clear std::invalid_argument.
+TEST(MapConfig, ScalarsWhereMappingsBelongAreClearErrors) {
+  for (const char* text : {"just some text", "[1, 2, 3]", "octomaps: [a, b]", "primitives: [3]",
+                           "octomaps: [{file: a.bt, pose: 5}]"}) {
+    try {
+      parseMapConfig(text, "/tmp");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::invalid_argument& e) {
+      const std::string why = e.what();
+      EXPECT_TRUE(why.find("map config") != std::string::npos || why.find("octomaps[0]") != std::string::npos ||
+                  why.find("primitives[0]") != std::string::npos)
+          << "the message names what was wrong: " << text << ": " << why;
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "not an invalid_argument for '" << text << "': " << e.what();
+    }
+  }
+}

@@ -1,0 +1,100 @@
+#!/usr/bin/env bash
+# libFuzzer harnesses (test/fuzz/) for the AT decoder, the navdata parser and the YAML loaders, built
+# with clang, AddressSanitizer and UndefinedBehaviorSanitizer, seeded from the repository's own files.
+#
+#   scripts/fuzz.sh [--budget S] [--junit FILE] [--work DIR]
+#
+# Runs each harness for S seconds (default 60: `make fuzz`; `make test` runs a 10 s smoke) and prints a
+# table; a crash, a sanitizer report or an unexpected exception is a finding: its input is kept in
+# <work>/findings/<harness>/ and the script exits 1. --junit writes one test case per harness.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUDGET=60
+JUNIT=""
+WORK=".ws/fuzz"
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --budget) BUDGET="$2"; shift 2 ;;
+    --junit) JUNIT="$2"; shift 2 ;;
+    --work) WORK="$2"; shift 2 ;;
+    *) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+CXX=$(command -v clang++-14 || command -v clang++ || true)
+if [[ -z "$CXX" ]]; then
+  echo "fuzz.sh: clang++ not found (scripts/install_deps.sh installs clang-14 and libclang-rt-14-dev)" >&2
+  exit 2
+fi
+mkdir -p "$WORK/bin" "$WORK/corpus" "$WORK/findings"
+FLAGS=(-std=c++17 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+       -Iinclude -Isrc/core/map -I/usr/include/eigen3)
+
+# harness name | sources | libraries | seed files
+declare -A SOURCES=(
+  [at_decoder]="test/fuzz/fuzz_at_decoder.cpp src/core/ardrone/at_command.cpp src/core/util/validation.cpp"
+  [navdata]="test/fuzz/fuzz_navdata.cpp src/core/ardrone/navdata.cpp src/core/util/validation.cpp"
+  [yaml_loaders]="test/fuzz/fuzz_yaml_loaders.cpp src/core/map/map_config.cpp src/core/mocap/body_config.cpp
+                  src/core/faults/link_faults.cpp src/core/faults/mocap_faults.cpp src/core/util/validation.cpp"
+)
+declare -A LIBS=([at_decoder]="" [navdata]="" [yaml_loaders]="-lyaml-cpp")
+
+seed() {
+  local name=$1 dir="$WORK/corpus/$1"
+  mkdir -p "$dir"
+  case "$name" in
+    at_decoder)
+      printf 'AT*REF=1,290718208\rAT*PCMD=2,1,0,-1102263091,0,0\r' > "$dir/seed_ref_pcmd"
+      printf 'AT*CONFIG=3,"control:altitude_max","3000"\rAT*CTRL=4,5,0\r' > "$dir/seed_config"
+      printf 'AT*CONFIG_IDS=5,"ad1efdac","992f7f4f","510acf97"\rAT*COMWDG=6\rAT*FTRIM=7,\r' > "$dir/seed_ids" ;;
+    navdata)
+      [[ -f ../shared/data/navdata.bin ]] && cp ../shared/data/navdata.bin "$dir/seed_capture"
+      printf '\x88\x77\x66\x55\x00\x00\x00\x00\x01\x00\x00\x00\x00\x00\x00\x00' > "$dir/seed_header" ;;
+    yaml_loaders)
+      for f in config/*.yaml config/scenarios/*.yaml config/faults/*.yaml; do cp "$f" "$dir/seed_$(basename "$f")"; done ;;
+  esac
+}
+
+results=()
+status=0
+for name in at_decoder navdata yaml_loaders; do
+  bin="$WORK/bin/fuzz_$name"
+  # shellcheck disable=SC2086
+  "$CXX" "${FLAGS[@]}" ${SOURCES[$name]} ${LIBS[$name]} -o "$bin"
+  seed "$name"
+  mkdir -p "$WORK/findings/$name"
+  log="$WORK/fuzz_$name.log"
+  set +e
+  "$bin" -max_total_time="$BUDGET" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+    -artifact_prefix="$WORK/findings/$name/" "$WORK/corpus/$name" > "$log" 2>&1
+  code=$?
+  set -e
+  runs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$' || echo 0)
+  findings=$(find "$WORK/findings/$name" -type f | wc -l)
+  verdict=pass
+  if [[ $code -ne 0 || $findings -ne 0 ]]; then verdict=FINDING; status=1; fi
+  results+=("$name|$BUDGET|$runs|$findings|$verdict|$log")
+  printf 'fuzz %-14s %4s s  %10s runs  %d findings  %s\n' "$name" "$BUDGET" "$runs" "$findings" "$verdict"
+done
+
+echo
+echo "| harness | budget [s] | executions | findings | verdict |"
+echo "|---|---|---|---|---|"
+for r in "${results[@]}"; do IFS='|' read -r n b e f v _ <<< "$r"; echo "| $n | $b | $e | $f | $v |"; done
+
+if [[ -n "$JUNIT" ]]; then
+  mkdir -p "$(dirname "$JUNIT")"
+  {
+    echo '<?xml version="1.0" encoding="utf-8"?>'
+    failures=0
+    for r in "${results[@]}"; do [[ "$r" == *"|FINDING|"* ]] && failures=$((failures + 1)); done
+    echo "<testsuite name=\"fuzz\" tests=\"${#results[@]}\" failures=\"$failures\" errors=\"0\">"
+    for r in "${results[@]}"; do
+      IFS='|' read -r n b e f v l <<< "$r"
+      echo "  <testcase classname=\"fuzz\" name=\"$n\" time=\"$b\">"
+      [[ "$v" == pass ]] || echo "    <failure message=\"$f finding(s), see $l\"/>"
+      echo "  </testcase>"
+    done
+    echo "</testsuite>"
+  } > "$JUNIT"
+fi
+exit $status
