@@ -26,7 +26,7 @@ CFG = os.path.join(PKG, "config", "faults")
 # Physics of the deadlines (emulator defaults): detection after 3 missed 120 Hz frames + 10 ms mocap
 # latency allowance + one 240 Hz watchdog tick = 0.039 s; command latency 0.1 s; tilt lag ~0.1 s;
 # the firmware hover brakes as dv/dt = -2 v: 0.5 m from 1 m/s. At 1 m/s: 0.74 m, rounded up to 0.85 m
-# for the stand threshold (0.05 m/s) and the speed at the trigger (0.9-1.0 m/s).
+# for the stand threshold (0.05 m/s) and the cruise speed at the trigger (1.0 +- 0.1 m/s).
 STOP_PATH_KNOWN_RATE_M = 0.85
 # Rate unknown: detection 0.2 s + a 20 Hz watchdog tick (0.05 s): + 0.21 m.
 STOP_PATH_UNKNOWN_RATE_M = 1.06

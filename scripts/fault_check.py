@@ -2,15 +2,17 @@
 """Flies one drone of the full stack into a fault on purpose and measures the reaction from ground
 truth (/sim/<drone>/truth): the rows of `make faults` (scripts/fault_campaign.py), also run as rostests.
 
-The drone takes off, TRACKs its target, and when its true horizontal speed reaches ~trigger_speed_mps
-the fault starts (/mocap_fault_injector/start, or the link proxy's schedule, which runs on its own
+The drone takes off and TRACKs its target; the target then starts walking (/target_sim/control START),
+and when the drone's true horizontal speed has stayed within 10 % of trigger_speed_mps for 0.5 s (a
+steady cruise, not a transient) the fault starts (/mocap_fault_injector/start, or the link proxy's schedule, which runs on its own
 clock). Measured from that moment:
   stop_path_m      true path flown until the drone stands (speed < 0.05 m/s for 0.3 s)
+  peak_speed_mps   the highest true speed after the fault struck
   stand_time_s     when it stood
   land_time_s      when its controller entered LANDING (the failsafe ladder), -1 if never
   landed_time_s    when it was down (true z < 0.1 m), -1 if never
   final_standoff_error_m  | horizontal distance to target_xyz - standoff_m | at the end of the watch
-Parameters (private): drone, fault (name for the report), trigger_speed_mps (0.9), trigger (mocap |
+Parameters (private): drone, fault (name for the report), trigger_speed_mps (1.0), trigger (mocap |
 none: the fault runs on its own schedule), observe_s (how long to watch after the trigger, 8),
 target_xyz ([0, 0, 1]), standoff_m (1.0),
 expect: {stop_path_max_m, land_time_min_s, land_time_max_s, landed: true|false, final_standoff_error_max_m},
@@ -66,6 +68,15 @@ def wait(predicate, timeout_s, period_s=0.01):
     return predicate()
 
 
+def start_targets():
+    """Simulation: the targets start from the beginning of their trajectories now."""
+    from pf_tracker.srv import TargetControl
+    rospy.wait_for_service("/target_sim/control", timeout=10.0)
+    control = rospy.ServiceProxy("/target_sim/control", TargetControl)
+    control(command=TargetControl._request_class.RESET, name="")
+    control(command=TargetControl._request_class.START, name="")
+
+
 def measure(samples, t0):
     """stop_path_m, stand_time_s from truth samples after t0."""
     after = [s for s in samples if s[0] >= t0]
@@ -85,7 +96,7 @@ def measure(samples, t0):
 def run_fault():
     drone = rospy.get_param("~drone")
     fault = rospy.get_param("~fault", "fault")
-    trigger_speed = rospy.get_param("~trigger_speed_mps", 0.9)
+    trigger_speed = rospy.get_param("~trigger_speed_mps", 1.0)
     trigger = rospy.get_param("~trigger", "mocap")
     observe_s = rospy.get_param("~observe_s", 8.0)
     watch = Watch(drone)
@@ -101,8 +112,20 @@ def run_fault():
                 not wait(lambda: watch.mode == wanted, 20.0):
             result["error"] = "%s did not reach %s (mode %s)" % (mode, wanted, watch.mode)
             return result
-    if not wait(lambda: watch.speed() >= trigger_speed, 15.0):
-        result["error"] = "drone never reached %.2f m/s (max speed %.2f)" % (
+    time.sleep(2.0)  # settle behind the waiting target
+    start_targets()
+    cruise_since = [None]
+
+    def cruising():
+        now, v = time.time(), watch.speed()
+        if abs(v - trigger_speed) > 0.1 * trigger_speed:
+            cruise_since[0] = None
+            return False
+        cruise_since[0] = cruise_since[0] or now
+        return now - cruise_since[0] >= 0.5
+
+    if not wait(cruising, 15.0):
+        result["error"] = "drone never cruised at %.2f m/s (max speed %.2f)" % (
             trigger_speed, max((s[4] for s in watch.truth), default=0.0))
         return result
     t0 = time.time()
@@ -117,6 +140,7 @@ def run_fault():
         samples = list(watch.truth)
         modes = dict(watch.mode_times)
     path, stand = measure(samples, t0)
+    result["peak_speed_mps"] = round(max((x[4] for x in samples if x[0] >= t0), default=0.0), 3)
     landing = modes.get("LANDING", -1.0)
     landed = next((s[0] for s in samples if s[0] >= t0 and s[3] < 0.1), -1.0)
     target = rospy.get_param("~target_xyz", [0.0, 0.0, 1.0])

@@ -1,6 +1,6 @@
 <!-- One row of the fault campaign (scripts/fault_campaign.py, `make faults`; fault_*.test include it):
-     the full stack with one drone flying toward a static target, a fault injected when it flies at
-     ~1 m/s, the reaction measured from ground truth by scripts/fault_check.py and asserted against
+     the full stack with one drone following a target that walks a line at 1 m/s, a fault injected
+     while it cruises at 1 m/s, the reaction measured from ground truth by scripts/fault_check.py and asserted against
      `expect`. Faults: mocap_faults (mocap_fault_injector, started by the trigger) and/or link_faults
      (ardrone_link_proxy between the driver and the emulator; its schedule runs from the proxy's start,
      so give link phases a start_s late enough for the takeoff, or use a baseline fault). -->
@@ -21,6 +21,7 @@
     <arg name="headless" value="true"/>
     <arg name="mocap_faults" value="$(arg mocap_faults)"/>
     <arg name="mocap_faults_wait_for_start" value="true"/>
+    <arg name="targets_autostart" value="false"/>
   </include>
   <node if="$(eval link_faults != '')" pkg="pf_tracker" type="ardrone_link_proxy" name="ardrone_link_proxy"
         args="--listen 127.0.0.61 --drone 127.0.0.60 --faults $(arg link_faults)" output="log" required="true"/>
@@ -29,7 +30,7 @@
     <param name="drone" value="drone_f"/>
     <param name="fault" value="$(arg fault)"/>
     <param name="trigger" value="$(arg trigger)"/>
-    <param name="trigger_speed_mps" value="0.9"/>
+    <param name="trigger_speed_mps" value="1.0"/>
     <param name="observe_s" value="$(arg observe_s)"/>
     <param name="test" value="true"/>
     <param name="output_dir" value="$(arg report_dir)"/>
