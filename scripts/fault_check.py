@@ -11,10 +11,10 @@ clock). Measured from that moment:
   stand_time_s     when it stood
   land_time_s      when its controller entered LANDING (the failsafe ladder), -1 if never
   landed_time_s    when it was down (true z < 0.1 m), -1 if never
-  final_standoff_error_m  | horizontal distance to target_xyz - standoff_m | at the end of the watch
+  final_standoff_error_m  | true horizontal distance to the target - standoff_m | at the end of the watch
 Parameters (private): drone, fault (name for the report), trigger_speed_mps (1.0), trigger (mocap |
 none: the fault runs on its own schedule), observe_s (how long to watch after the trigger, 8),
-target_xyz ([0, 0, 1]), standoff_m (1.0),
+target (its /sim/<target>/truth, "target_f"), standoff_m (1.0),
 expect: {stop_path_max_m, land_time_min_s, land_time_max_s, landed: true|false, final_standoff_error_max_m},
 output_dir, test (run as rostest).
 """
@@ -36,8 +36,10 @@ from std_srvs.srv import Trigger
 class Watch:
     """Ground truth and controller state of one drone, with the times of interest."""
 
-    def __init__(self, drone):
+    def __init__(self, drone, target):
         self.lock = threading.Lock()
+        self.target_xyz = None  # the target's latest true position
+        rospy.Subscriber("/sim/%s/truth" % target, Odometry, self.on_target, queue_size=10)
         self.truth = []  # (t, x, y, z, speed_xy)
         self.mode = None
         self.mode_times = {}  # mode name -> first time entered (wall clock)
@@ -48,6 +50,11 @@ class Watch:
         p, v = msg.pose.pose.position, msg.twist.twist.linear
         with self.lock:
             self.truth.append((time.time(), p.x, p.y, p.z, math.hypot(v.x, v.y)))
+
+    def on_target(self, msg):
+        p = msg.pose.pose.position
+        with self.lock:
+            self.target_xyz = (p.x, p.y, p.z)
 
     def on_state(self, msg):
         with self.lock:
@@ -99,7 +106,7 @@ def run_fault():
     trigger_speed = rospy.get_param("~trigger_speed_mps", 1.0)
     trigger = rospy.get_param("~trigger", "mocap")
     observe_s = rospy.get_param("~observe_s", 8.0)
-    watch = Watch(drone)
+    watch = Watch(drone, rospy.get_param("~target", "target_f"))
     set_mode_name = "/%s/controller/set_mode" % drone
     rospy.wait_for_service(set_mode_name, timeout=30.0)
     set_mode = rospy.ServiceProxy(set_mode_name, SetMode)
@@ -143,9 +150,12 @@ def run_fault():
     result["peak_speed_mps"] = round(max((x[4] for x in samples if x[0] >= t0), default=0.0), 3)
     landing = modes.get("LANDING", -1.0)
     landed = next((s[0] for s in samples if s[0] >= t0 and s[3] < 0.1), -1.0)
-    target = rospy.get_param("~target_xyz", [0.0, 0.0, 1.0])
     last = samples[-1]
-    final_error = abs(math.hypot(last[1] - target[0], last[2] - target[1]) - rospy.get_param("~standoff_m", 1.0))
+    with watch.lock:
+        target = watch.target_xyz
+    final_error = -1.0
+    if target is not None:
+        final_error = abs(math.hypot(last[1] - target[0], last[2] - target[1]) - rospy.get_param("~standoff_m", 1.0))
     result.update({
         "final_standoff_error_m": round(final_error, 3),
         "stop_path_m": round(path, 3), "stand_time_s": round(stand, 3),
