@@ -21,7 +21,11 @@ experiment:
   kind: tracking
   duration_s: 20.0
   skip_s: 8.0
-  checks:
+  checks:                         # judged by ground truth (/sim/<name>/truth)
     min_target_distance_m: 0.5
-    geofence: {min: [-3.6, -2.6, 0.0], max: [3.6, 2.6, 2.8]}
+    geofence: true                  # the fleet's common controller/geofence box
     max_tracking_rms_m: 0.5
+    max_estimate_position_rms_m: 0.05
+  drone_checks:                     # both targets must really move for 20 s (person <= 0.8 m/s, rectangle 0.4 m/s)
+    drone1: {min_target_path_m: 4.0}
+    drone2: {min_target_path_m: 6.0, max_target_path_m: 8.5}

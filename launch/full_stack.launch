@@ -18,6 +18,7 @@
   <arg name="command_latency" default="0.1"/>      <!-- sim: emulated command latency [s] -->
   <arg name="mocap_latency" default="0.005"/>      <!-- sim: simulated mocap latency [s] -->
   <arg name="targets_autostart" default="true"/>   <!-- sim: false = targets wait for /target_sim/control START -->
+  <arg name="plant" default=""/>                   <!-- sim: emulated airframe/link dict, e.g. "{drag_per_s: 0.41}" (sim_world.launch) -->
   <arg name="output" default="log"/>
 
   <!-- one manager for mocap, map and every drone's controller and driver: the path from a mocap sample
@@ -31,6 +32,7 @@
     <arg name="command_latency" value="$(arg command_latency)"/>
     <arg name="targets_autostart" value="$(arg targets_autostart)"/>
     <arg name="mocap_latency" value="$(arg mocap_latency)"/>
+    <arg name="plant" value="$(arg plant)"/>
     <arg name="output" value="$(arg output)"/>
   </include>
 

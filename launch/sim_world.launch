@@ -12,6 +12,10 @@
   <arg name="mocap_latency" default="0.005"/>   <!-- simulated mocap latency [s] -->
   <arg name="mocap_noise" default="0.001"/>     <!-- position noise std [m] -->
   <arg name="targets_autostart" default="true"/> <!-- false: targets wait for /target_sim/control START -->
+  <!-- the emulated airframe and link, a YAML dict applied to every drone after the fleet YAML's `plant`
+       and drones[i].plant, e.g. plant:="{drag_per_s: 0.41, latency_jitter_s: 0.05, trim_roll_deg: 1}"
+       (keys and units: doc/readme/ardrone.md, "The emulated plant"); "" = as the YAML says -->
+  <arg name="plant" default=""/>
   <arg name="output" default="log"/>
 
   <node pkg="pf_tracker" type="ardrone_emulator" name="ardrone_emulator" output="$(arg output)" required="true">
@@ -19,6 +23,7 @@
     <rosparam command="load" file="$(arg fleet)"/>
     <param name="command_latency" value="$(arg command_latency)" type="double"/>
     <param name="battery_start" value="$(arg battery_start)" type="double"/>
+    <rosparam if="$(eval arg('plant') != '')" param="plant_override" subst_value="true">$(arg plant)</rosparam>
   </node>
 
   <include file="$(find pf_tracker)/launch/target_sim.launch">

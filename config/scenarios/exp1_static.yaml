@@ -28,7 +28,12 @@ experiment:
   duration_s: 14.0
   standoff_m: 1.0
   settle_band_m: 0.05
+  # Judged by ground truth (/sim/<name>/truth). checks: every drone; mapping_checks: per mapping (win).
   checks:
     min_target_distance_m: 0.5      # never hits the target (hull radius ~0.3 m)
     reached: true                   # ends within 10 cm of the standoff circle
-    geofence: {min: [-6.0, -8.0, 0.0], max: [3.0, 8.0, 2.8]}
+    geofence: true                  # each drone stays in its own controller/geofence box
+    max_estimate_position_rms_m: 0.05   # mocap + filter against truth (1 mm noise, 5 ms latency)
+  mapping_checks:
+    model: {max_settling_time_s: 3.0, max_overshoot_m: 0.05}   # the goals (5 cm band)
+    paper: {max_settling_time_s: 6.5, max_overshoot_m: 0.10}   # today's ~5.2 s / 0.03 m with margin

@@ -32,8 +32,13 @@ experiment:
   standoff_m: 1.0
   obstacles: {drone_p: pole_p, drone_m: pole_m}
   obstacle_radius_m: 0.2
+  # Judged by ground truth (/sim/<name>/truth). checks: every drone; mapping_checks: per mapping (win).
   checks:
     min_target_distance_m: 0.5
     min_obstacle_distance_m: 0.35   # drone centre to pole surface: no contact (hull ~0.3 m)
     reached: true
-    geofence: {min: [-7.0, -8.0, 0.0], max: [3.0, 8.0, 2.8]}
+    geofence: true                  # each drone stays in its own controller/geofence box
+    max_estimate_position_rms_m: 0.05
+  mapping_checks:
+    model: {min_obstacle_distance_m: 1.0}   # the paper's "1 meter minimum", centre to surface
+    paper: {min_obstacle_distance_m: 1.0}   # today ~1.25 m

@@ -38,5 +38,10 @@ experiment:
     # the field velocity, ~1.7 s velocity lag) swings to ~0.5 m when the person walks at it; the model
     # mapping keeps > 0.85 m. The controller's target keep-out barrier (0.7 m) is what holds it off.
     min_target_distance_m: 0.45
-    max_tracking_rms_m: 0.6         # keeps following (the goal); the 0.15 m figure is reported, not asserted
-    geofence: {min: [-5.0, -8.5, 0.0], max: [5.0, 8.5, 2.8]}
+    geofence: true                  # each drone stays in its own controller/geofence box
+    min_target_path_m: 10.0         # the person really walked (seed 3 walks ~xx m in 30 s): else a failure
+    max_estimate_position_rms_m: 0.05
+  # Judged by ground truth (/sim/<name>/truth); per mapping (wins over checks):
+  mapping_checks:
+    model: {max_tracking_rms_m: 0.15, max_yaw_rms_deg: 10.0}   # the goals
+    paper: {max_tracking_rms_m: 0.6, max_yaw_rms_deg: 16.0}    # today ~0.42 m / ~10 deg with margin

@@ -26,7 +26,13 @@ experiment:
   duration_s: 30.0
   standoff_m: 1.0
   skip_s: 6.0
+  # Judged by ground truth (/sim/<name>/truth). checks: every drone; mapping_checks: per mapping (win).
   checks:
     min_target_distance_m: 0.5
-    max_tracking_rms_m: 0.5
-    geofence: {min: [-5.0, -8.5, 0.0], max: [5.0, 8.5, 2.8]}
+    geofence: true                  # each drone stays in its own controller/geofence box
+    min_target_path_m: 12.0         # 0.5 m/s for 30 s = 15 m along the rectangle
+    max_target_path_m: 16.0
+    max_estimate_position_rms_m: 0.05
+  mapping_checks:
+    model: {max_tracking_rms_m: 0.15, max_yaw_rms_deg: 10.0}   # the goal (RMS <= 0.15 m)
+    paper: {max_tracking_rms_m: 0.3, max_yaw_rms_deg: 10.0}    # today ~0.18 m / ~6 deg with margin
