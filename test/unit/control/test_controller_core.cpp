@@ -3,6 +3,7 @@
 #include "pf_tracker/core/control/controller_core.hpp"
 #include "pf_tracker/core/sim/closed_loop_sim.hpp"
 #include "pf_tracker/core/sim/drone_dynamics.hpp"
+#include "pf_tracker/core/control/frames.hpp"
 
 #include <gtest/gtest.h>
 
@@ -28,10 +29,11 @@ ControllerConfig baseConfig(MappingKind kind = MappingKind::Model) {
 
 /// A drone, its controller and a static or moving target, stepped together.
 struct Loop {
-  explicit Loop(const ControllerConfig& c, const Eigen::Vector3d& start_W)
+  explicit Loop(const ControllerConfig& c, const Eigen::Vector3d& start_W, double start_yaw_rad = 0.0)
       : core(c), dyn(DynamicsParams(), c.mapping.limits) {
     DynamicsState s;
     s.position_W = start_W;
+    s.yaw_rad = start_yaw_rad;
     dyn.reset(s);
     core.setNavdata(90.0, FlightState::Landed, t);
     feed();
@@ -119,6 +121,31 @@ TEST(ControllerCore, TracksStaticTargetToStandoffForBothMappings) {
     const double final_distance = horizontalDistance(l.dyn.state().position_W, l.target.position_W);
     EXPECT_NEAR(final_distance, 1.0, 0.1) << toString(kind);
     EXPECT_GT(closest, 0.5) << toString(kind);
+  }
+}
+
+// "Always facing the target" (the paper's experiment 3), judged on the true heading of the emulated
+// dynamics, from starts that do not face it: turned away, and sideways on either side.
+TEST(ControllerCore, TurnsToFaceTheTargetFromAStartThatDoesNotFaceIt) {
+  for (MappingKind kind : {MappingKind::Model, MappingKind::Paper}) {
+    for (double start_yaw : {M_PI, M_PI / 2, -M_PI / 2}) {
+      Loop l(baseConfig(kind), Eigen::Vector3d(-4.2, 0.0, 1.0), start_yaw);
+      l.takeoffToHover();
+      ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+      auto trueYawError = [&l] {
+        const Eigen::Vector3d to_target = l.target.position_W - l.dyn.state().position_W;
+        return std::abs(wrapAngle(std::atan2(to_target.y(), to_target.x()) - l.dyn.state().yaw_rad));
+      };
+      const double start_error = trueYawError();
+      ASSERT_GT(start_error, M_PI / 2 - 0.01) << "the start must not face the target";
+      double worst_late_error = 0.0;
+      for (int k = 0; k < 10.0 / kDt; ++k) {
+        ASSERT_TRUE(l.tick().computed);
+        if (k * kDt >= 6.0) worst_late_error = std::max(worst_late_error, trueYawError());
+      }
+      EXPECT_LT(worst_late_error, 3.0 * M_PI / 180.0) << toString(kind) << " from yaw " << start_yaw;
+      EXPECT_NEAR(horizontalDistance(l.dyn.state().position_W, l.target.position_W), 1.0, 0.1) << toString(kind);
+    }
   }
 }
 
