@@ -28,7 +28,7 @@ import xml.sax.saxutils as su
 import yaml
 
 DRONE_KEYS = {"name", "ip", "real_ip", "driver_ip", "x", "y", "z", "yaw", "target", "mapping", "controller",
-              "machine"}
+              "machine", "plant"}  # plant: the emulator's airframe/link parameters of this drone (sim only)
 
 
 def in_loopback_net(ip):

@@ -9,6 +9,9 @@
 //   battery_flight_minutes 12, world_frame "world", publish_rate [Hz] 100,
 //   euler_angle_max [rad] 0.21, control_vz_max [m/s] 0.7, control_yaw [rad/s] 1.75 (initial limits),
 //   wind_gust [m/s^2] 0 (off), wind_gust_time_constant [s] 2, wind_seed 1 (drone i uses seed + i)
+//   plant: dict of airframe/link parameters for every drone (emulator_plant_params.hpp; the fleet YAML's
+//   top-level `plant`), drones[i].plant: the same for one drone, plant_override: applied last (launch
+//   argument `plant` of full_stack.launch / sim_world.launch). Defaults: the identified model, perfect link.
 // Environment: PF_LOOPBACK_NET=a.b.c moves every 127.0.0.N address to a.b.c.N (scripts/rostest_isolated.py
 // sets it so that concurrent test runs use disjoint addresses; fleet_launch.py moves the drivers too).
 #include <nav_msgs/Odometry.h>
@@ -23,6 +26,7 @@
 
 #include "pf_tracker/ArdroneEmulatorStatus.h"
 #include "pf_tracker/core/sim/ardrone_emulator_core.hpp"
+#include "emulator_plant_params.hpp"
 
 namespace {
 
@@ -48,6 +52,8 @@ std::vector<EmulatedDroneConfig> readDrones(ros::NodeHandle& pnh, const Emulated
   if (!pnh.getParam("drones", list)) {
     EmulatedDroneConfig only = base;
     only.ip = inLoopbackNet(only.ip);
+    XmlRpc::XmlRpcValue override_plant;
+    if (pnh.getParam("plant_override", override_plant)) pf_tracker::applyPlant(override_plant, only, "plant_override");
     return {only};
   }
   if (list.getType() != XmlRpc::XmlRpcValue::TypeArray || list.size() == 0) {
@@ -66,6 +72,10 @@ std::vector<EmulatedDroneConfig> readDrones(ros::NodeHandle& pnh, const Emulated
       if (d.hasMember(k)) c.start_position_W[k[0] - 'x'] = number(d[k], k);
     }
     if (d.hasMember("yaw")) c.start_yaw_rad = number(d["yaw"], "yaw");
+    c.link.seed += static_cast<std::uint32_t>(i);  // one link stream per drone
+    if (d.hasMember("plant")) pf_tracker::applyPlant(d["plant"], c, "drones[" + std::to_string(i) + "].plant");
+    XmlRpc::XmlRpcValue override_plant;
+    if (pnh.getParam("plant_override", override_plant)) pf_tracker::applyPlant(override_plant, c, "plant_override");
     c.validate();
     out.push_back(c);
   }
@@ -103,6 +113,8 @@ int main(int argc, char** argv) {
     if (!(publish_rate_hz > 0.0 && publish_rate_hz <= 1000.0)) {
       throw std::invalid_argument("publish_rate must be in (0, 1000] Hz, got " + std::to_string(publish_rate_hz));
     }
+    XmlRpc::XmlRpcValue plant;
+    if (pnh.getParam("plant", plant)) pf_tracker::applyPlant(plant, base, "plant");
     auto drones = readDrones(pnh, base);
     for (std::size_t i = 0; i < drones.size(); ++i) {
       drones[i].wind_seed = static_cast<unsigned>(wind_seed) + static_cast<unsigned>(i);  // one stream per drone

@@ -69,6 +69,7 @@ void EmulatedDroneConfig::validate() const {
   requirePositive("wind_gust_time_constant", wind_gust_time_constant_s);
   dynamics.validate();
   limits.validate();
+  link.validate();
 }
 
 EmulatedDrone::EmulatedDrone(const EmulatedDroneConfig& config)
@@ -79,7 +80,8 @@ EmulatedDrone::EmulatedDrone(const EmulatedDroneConfig& config)
         p.ground_height_m = config.start_position_W.z();
         return p;
       }(), config.limits),
-      limits_(config.limits) {
+      limits_(config.limits),
+      link_(config.link) {
   navdata_socket_.bind(Endpoint::parse(config_.ip, config_.navdata_port));
   at_socket_.bind(Endpoint::parse(config_.ip, config_.at_port));
   tcp_ = std::make_unique<TcpListener>(Endpoint::parse(config_.ip, config_.control_port));
@@ -229,6 +231,7 @@ void EmulatedDrone::receiveCommands(Clock::time_point now) {
       return;
     }
     if (n < 0) return;
+    if (link_.dropAt()) continue;  // lost on the way (Wi-Fi), never seen by the drone
     cmds.clear();
     // A datagram longer than the buffer was truncated by the kernel: MSG_TRUNC reports its real
     // size, which the decoder rejects as too long (> 1024).
@@ -249,7 +252,8 @@ void EmulatedDrone::receiveCommands(Clock::time_point now) {
         rx_pcmd_time_ = now;
         rx_pcmd_seen_ = true;
       }
-      queue_.push_back({now + fromSeconds(config_.command_latency_s), std::move(c)});
+      last_due_ = std::max(last_due_, now + fromSeconds(link_.commandDelay(config_.command_latency_s)));
+      queue_.push_back({last_due_, std::move(c)});
     }
   }
 }
@@ -494,9 +498,14 @@ void EmulatedDrone::sendNavdata(Clock::time_point now) {
     n.state = state;
     n.sequence = navdata_sequence_;
     n.vision_defined = 0;
-    const DynamicsState& s = dynamics_.state();
+    // What the drone reports: its state with the configured sensor noise (zero by default).
+    DynamicsState s = dynamics_.state();
+    s.velocity_W += Eigen::Vector3d(link_.velocityNoise(), link_.velocityNoise(), link_.velocityNoise());
+    s.roll_rad += link_.attitudeNoise();
+    s.pitch_rad += link_.attitudeNoise();
+    s.yaw_rad += link_.attitudeNoise();
     const Eigen::Vector3d v_B = worldToBody(s.velocity_W, s.yaw_rad);
-    const double height_m = s.position_W.z() - ground_z_m_;
+    const double height_m = s.position_W.z() - ground_z_m_ + link_.altitudeNoise();
     auto want = [&](int tag) { return (options_mask_ & (1u << tag)) != 0; };
     if (want(kTagDemo)) {
       NavdataDemo d;
@@ -565,6 +574,7 @@ void EmulatedDrone::sendNavdata(Clock::time_point now) {
     }
     encodeNavdata(n, tx_buffer_);
   }
+  if (link_.dropNavdata()) return;  // lost on the way (Wi-Fi)
   try {
     if (navdata_socket_.sendTo(subscriber_, tx_buffer_.data(), tx_buffer_.size())) ++navdata_sent_;
   } catch (const std::exception&) {

@@ -28,6 +28,10 @@ void DynamicsParams::validate() const {
   requirePositive("DynamicsParams.yaw_time_constant_s", yaw_time_constant_s);
   requirePositive("DynamicsParams.hover_brake_per_s", hover_brake_per_s);
   requireFinite("DynamicsParams.ground_height_m", ground_height_m);
+  requireInRange("DynamicsParams.trim_roll_rad", trim_roll_rad, -0.2, 0.2);
+  requireInRange("DynamicsParams.trim_pitch_rad", trim_pitch_rad, -0.2, 0.2);
+  requireInRange("DynamicsParams.hover_drift_mps", hover_drift_mps, 0.0, 1.0);
+  requireFinite("DynamicsParams.hover_drift_heading_rad", hover_drift_heading_rad);
 }
 
 DroneDynamics::DroneDynamics(const DynamicsParams& params, const DroneLimits& limits)
@@ -98,10 +102,14 @@ void DroneDynamics::subStep(double dt) {
   double vz_target = 0.0;
   double yaw_rate_target = 0.0;
   if (hover_) {
-    // Firmware hover: a velocity loop that brakes, dv/dt = -k v, within the tilt limit.
-    // From dv/dt = c1 (c2 f - v): f = (c1 - k) v / (c1 c2).
+    // Firmware hover: a velocity loop that brakes within the tilt limit, toward zero or, with the
+    // optical flow's own error, toward a drift velocity.
+    const Eigen::Vector3d drift_W(params_.hover_drift_mps * std::cos(params_.hover_drift_heading_rad),
+                                  params_.hover_drift_mps * std::sin(params_.hover_drift_heading_rad), 0.0);
+    // dv/dt = -k (v - v_drift) from dv/dt = c1 (c2 f - v): f = ((c1 - k) v + k v_drift) / (c1 c2).
+    const double k = params_.hover_brake_per_s;
     const Eigen::Vector3d v_h(state_.velocity_W.x(), state_.velocity_W.y(), 0.0);
-    const Eigen::Vector3d f_B = worldToBody((c1 - params_.hover_brake_per_s) * v_h / (c1 * c2), state_.yaw_rad);
+    const Eigen::Vector3d f_B = worldToBody(((c1 - k) * v_h + k * drift_W) / (c1 * c2), state_.yaw_rad);
     const double limit = std::sin(e_max);
     const double fy = std::max(-limit, std::min(limit, f_B.y()));
     roll_target = -std::asin(fy);
@@ -112,6 +120,9 @@ void DroneDynamics::subStep(double dt) {
     vz_target = command_.linear_z * limits_.control_vz_max_mps;
     yaw_rate_target = command_.angular_z * limits_.control_yaw_radps;  // CCW positive
   }
+  // A bad flat trim: the attitude loop holds every angle off by the trim, in hover as in flight.
+  roll_target += params_.trim_roll_rad;
+  pitch_target += params_.trim_pitch_rad;
   state_.roll_rad = lag(state_.roll_rad, roll_target, params_.tilt_time_constant_s, dt);
   state_.pitch_rad = lag(state_.pitch_rad, pitch_target, params_.tilt_time_constant_s, dt);
   state_.yaw_rate_radps = lag(state_.yaw_rate_radps, yaw_rate_target, params_.yaw_time_constant_s, dt);

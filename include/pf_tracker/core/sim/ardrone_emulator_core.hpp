@@ -26,6 +26,7 @@
 #include "pf_tracker/core/ardrone/ardrone_udp.hpp"
 #include "pf_tracker/core/ardrone/at_command.hpp"
 #include "pf_tracker/core/sim/drone_dynamics.hpp"
+#include "pf_tracker/core/sim/link_impairments.hpp"
 #include "pf_tracker/core/ardrone/navdata.hpp"
 
 namespace pf_tracker {
@@ -59,6 +60,9 @@ struct EmulatedDroneConfig {
   unsigned wind_seed = 1;
   DynamicsParams dynamics;
   DroneLimits limits;                    ///< initial firmware limits; CONFIG changes them
+  /// Wi-Fi link: latency jitter (on top of command_latency_s; commands stay in order), AT and
+  /// navdata loss, navdata noise. Defaults: a perfect link.
+  LinkImpairmentConfig link;
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
@@ -154,6 +158,8 @@ class EmulatedDrone {
   std::vector<std::uint8_t> tx_buffer_;
   std::mt19937 wind_rng_;
   Eigen::Vector3d wind_W_ = Eigen::Vector3d::Zero();
+  LinkImpairments link_;
+  Clock::time_point last_due_{};  // commands keep their order under jitter
 };
 
 }  // namespace ardrone

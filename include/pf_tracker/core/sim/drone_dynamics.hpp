@@ -26,6 +26,15 @@ struct DynamicsParams {
   /// brakes to zero, dv/dt = -k v as far as the tilt limit allows [1/s].
   double hover_brake_per_s = 2.0;
   double ground_height_m = 0.0;           ///< the drone cannot go below this z [m]
+  // Imperfections of a real airframe (all zero = the identified model exactly):
+  /// Constant attitude offset of a bad flat trim, added to every roll/pitch the drone flies,
+  /// REP-103 signs (roll > 0 right side down, pitch > 0 nose down) [rad]. |trim| <= 0.2 rad.
+  double trim_roll_rad = 0.0;
+  double trim_pitch_rad = 0.0;
+  /// The own hover (optical flow) brakes toward this world-frame drift velocity instead of zero:
+  /// speed [m/s] (<= 1) and its heading CCW from world +x [rad].
+  double hover_drift_mps = 0.0;
+  double hover_drift_heading_rad = 0.0;
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
