@@ -39,9 +39,10 @@ experiment:
     # mapping keeps > 0.85 m. The controller's target keep-out barrier (0.7 m) is what holds it off.
     min_target_distance_m: 0.45
     geofence: true                  # each drone stays in its own controller/geofence box
-    min_target_path_m: 10.0         # the person really walked (seed 3 walks ~xx m in 30 s): else a failure
+    min_target_path_m: 18.0         # the person really walked (seed 3: 23.2 m in 30 s); a still person fails
+    max_target_path_m: 28.0
     max_estimate_position_rms_m: 0.05
   # Judged by ground truth (/sim/<name>/truth); per mapping (wins over checks):
   mapping_checks:
     model: {max_tracking_rms_m: 0.15, max_yaw_rms_deg: 10.0}   # the goals
-    paper: {max_tracking_rms_m: 0.6, max_yaw_rms_deg: 16.0}    # today ~0.42 m / ~10 deg with margin
+    paper: {max_tracking_rms_m: 0.6, max_yaw_rms_deg: 16.0}    # measured 0.42 m / 10.3 deg, with margin

@@ -30,9 +30,9 @@ experiment:
   checks:
     min_target_distance_m: 0.5
     geofence: true                  # each drone stays in its own controller/geofence box
-    min_target_path_m: 12.0         # 0.5 m/s for 30 s = 15 m along the rectangle
+    min_target_path_m: 12.0         # 0.5 m/s for 30 s = 15 m along the rectangle (measured 15.0 m)
     max_target_path_m: 16.0
     max_estimate_position_rms_m: 0.05
   mapping_checks:
     model: {max_tracking_rms_m: 0.15, max_yaw_rms_deg: 10.0}   # the goal (RMS <= 0.15 m)
-    paper: {max_tracking_rms_m: 0.3, max_yaw_rms_deg: 10.0}    # today ~0.18 m / ~6 deg with margin
+    paper: {max_tracking_rms_m: 0.3, max_yaw_rms_deg: 10.0}    # measured 0.17 m / 5.5 deg, with margin

@@ -1,12 +1,16 @@
 #include "pf_tracker/core/sim/closed_loop_sim.hpp"
 
+#include "pf_tracker/core/control/frames.hpp"
 #include "pf_tracker/core/util/validation.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <random>
 #include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
 
 namespace pf_tracker {
 
@@ -40,6 +44,10 @@ void ClosedLoopConfig::validate() const {
   requirePositive("ClosedLoopConfig.settle_band_m", settle_band_m);
   requireFinite("ClosedLoopConfig.target.position_W", target.position_W);
   requireFinite("ClosedLoopConfig.target.velocity_W", target.velocity_W);
+  link.validate();
+  requireInRange("ClosedLoopConfig.wind_gust_mps2", wind_gust_mps2, 0.0, 10.0);
+  requirePositive("ClosedLoopConfig.wind_gust_time_constant_s", wind_gust_time_constant_s);
+  if (tracking_from_s >= duration_s) throw std::invalid_argument("ClosedLoopConfig.tracking_from_s must be below duration_s");
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     const std::string name = "ClosedLoopConfig.obstacles[" + std::to_string(i) + "]";
     requireFinite(name + ".center_W", obstacles[i].center_W);
@@ -62,6 +70,15 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   };
   std::deque<Pending> in_flight;  // the command latency
   std::deque<std::pair<double, DynamicsState>> history;  // true states, for the measurement latency
+  std::deque<std::pair<double, TargetState>> target_history;  // true target, for the measurement latency
+  LinkImpairments link(config.link);
+  std::mt19937 wind_rng(config.wind_seed);
+  Eigen::Vector3d wind_W = Eigen::Vector3d::Zero();
+  double last_apply_s = -1.0;  // commands keep their order under jitter
+  const double tracking_from_s = config.tracking_from_s >= 0.0 ? config.tracking_from_s : 0.5 * config.duration_s;
+  double yaw_sq_sum = 0.0;
+  bool have_last_target = false;
+  Eigen::Vector3d last_target_W = Eigen::Vector3d::Zero();
 
   ClosedLoopResult result;
   const double inf = std::numeric_limits<double>::infinity();
@@ -80,8 +97,21 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   for (long k = 0; k <= steps; ++k) {
     const double t = k * config.physics_dt_s;
     const DynamicsState& s = drone.state();
-    const Eigen::Vector3d target_now_W = config.target.position_W + config.target.velocity_W * t;
+    TargetState target_now = config.target;
+    if (config.target_trajectory) {
+      const TrajectorySample ts = config.target_trajectory->sample(t);
+      target_now.position_W = ts.position_W;
+      target_now.velocity_W = ts.velocity_W;
+    } else {
+      target_now.position_W = config.target.position_W + config.target.velocity_W * t;
+    }
+    const Eigen::Vector3d& target_now_W = target_now.position_W;
+    if (have_last_target) result.target_path_m += (target_now_W - last_target_W).norm();
+    last_target_W = target_now_W;
+    have_last_target = true;
     const double target_distance = (s.position_W - target_now_W).head<2>().norm();
+    const Eigen::Vector3d to_target_W = target_now_W - s.position_W;
+    const double yaw_error = wrapAngle(std::atan2(to_target_W.y(), to_target_W.x()) - s.yaw_rad);
 
     std::vector<ObstacleSample> obstacles;
     double clearance = inf;
@@ -95,8 +125,9 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
     result.closest_approach_m = std::min(result.closest_approach_m, target_distance);
     const double band_error = std::abs(target_distance - r_s);
     final_band_error = band_error;
-    if (t >= 0.5 * config.duration_s) {
+    if (t >= tracking_from_s) {
       tracking_sq_sum += band_error * band_error;
+      yaw_sq_sum += yaw_error * yaw_error;
       ++tracking_count;
       result.tracking_max_m = std::max(result.tracking_max_m, band_error);
     }
@@ -107,6 +138,10 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
 
     history.emplace_back(t, s);
     while (history.size() > 1 && history[1].first <= t - config.measurement_latency_s + 1e-12) history.pop_front();
+    target_history.emplace_back(t, target_now);
+    while (target_history.size() > 1 && target_history[1].first <= t - config.measurement_latency_s + 1e-12) {
+      target_history.pop_front();
+    }
 
     if (t + 1e-12 >= next_control_s) {
       next_control_s += control_period;
@@ -121,8 +156,7 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
         moved.center_W += o.velocity_W * (t - config.measurement_latency_s);
         seen_obstacles.push_back(sampleCylinder(moved, seen.position_W, config.hull_radius_m));
       }
-      TargetState target = config.target;  // as mocap reports it now
-      target.position_W += config.target.velocity_W * (t - config.measurement_latency_s);
+      const TargetState& target = target_history.front().second;  // as mocap reports it now
       const FieldOutput out = field.track(measured, target, seen_obstacles);
       MappingInput in;
       in.velocity_command_W = out.v_command_W;
@@ -131,7 +165,10 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       in.yaw_rad = measured.yaw_rad;
       in.stamp_s = t;
       const MappingOutput mapped = mapper.map(in);
-      in_flight.push_back({t + config.command_latency_s, mapped.command});
+      if (!link.dropAt()) {
+        last_apply_s = std::max(last_apply_s, t + link.commandDelay(config.command_latency_s));
+        in_flight.push_back({last_apply_s, mapped.command});
+      }
 
       ClosedLoopSample sample;
       sample.t_s = t;
@@ -147,11 +184,20 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       drone.setCommand(in_flight.front().command);
       in_flight.pop_front();
     }
+    if (config.wind_gust_mps2 > 0.0) {
+      // The emulator's gusts: stationary standard deviation wind_gust_mps2 per horizontal axis.
+      std::normal_distribution<double> normal(0.0, 1.0);
+      const double tau = config.wind_gust_time_constant_s, dt = config.physics_dt_s;
+      const double kick = config.wind_gust_mps2 * std::sqrt(2.0 * dt / tau);
+      for (int axis = 0; axis < 2; ++axis) wind_W[axis] += -wind_W[axis] / tau * dt + kick * normal(wind_rng);
+      drone.setDisturbance(wind_W);
+    }
     if (k < steps) drone.step(config.physics_dt_s);
   }
 
   result.final_error_m = final_band_error;
   result.tracking_rms_m = tracking_count > 0 ? std::sqrt(tracking_sq_sum / tracking_count) : 0.0;
+  result.yaw_rms_rad = tracking_count > 0 ? std::sqrt(yaw_sq_sum / tracking_count) : 0.0;
   result.reached = result.final_error_m <= config.settle_band_m;
   result.settling_time_s = result.reached ? (ever_outside ? last_outside_band_s : 0.0) : -1.0;
   result.overshoot_m = std::max(0.0, r_s - result.closest_approach_m);
@@ -184,6 +230,65 @@ ClosedLoopConfig experiment2(MappingKind mapping) {
   pole.center_W = Eigen::Vector3d(-2.6, 0.0, 0.0);  // exactly on the line, halfway
   pole.radius_m = 0.2;
   c.obstacles.push_back(pole);
+  return c;
+}
+
+namespace {
+
+YAML::Node findNamed(const YAML::Node& list, const std::string& name, const std::string& what) {
+  if (!list.IsSequence()) throw std::invalid_argument(what + " must be a list");
+  for (const YAML::Node& n : list) {
+    if (n["name"] && n["name"].as<std::string>() == name) return n;
+  }
+  throw std::invalid_argument(what + " has no entry named '" + name + "'");
+}
+
+double numberOr(const YAML::Node& n, const char* key, double fallback) {
+  return n[key] ? n[key].as<double>() : fallback;
+}
+
+}  // namespace
+
+ClosedLoopConfig experimentFromScenario(const std::string& scenario_file, const std::string& drone, MappingKind mapping) {
+  YAML::Node doc;
+  try {
+    doc = YAML::LoadFile(scenario_file);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument("scenario " + scenario_file + ": " + e.what());
+  }
+  const std::string where = "scenario " + scenario_file;
+  const YAML::Node d = findNamed(doc["drones"], drone, where + ": drones");
+  if (!d["target"]) throw std::invalid_argument(where + ": drones." + drone + ".target missing");
+  const std::string target = d["target"].as<std::string>();
+  const YAML::Node bodies = doc["bodies"];
+  const YAML::Node t = findNamed(bodies, target, where + ": bodies");
+  if (!t["trajectory"]) throw std::invalid_argument(where + ": bodies." + target + ".trajectory missing");
+
+  ClosedLoopConfig c;
+  c.field = recommendedFieldConfig(mapping);
+  c.mapping.kind = mapping;
+  c.initial.position_W = Eigen::Vector3d(numberOr(d, "x", 0.0), numberOr(d, "y", 0.0), c.field.tracking_altitude_m);
+  c.initial.yaw_rad = numberOr(d, "yaw", 0.0);
+  c.target_trajectory = std::shared_ptr<Trajectory>(makeTrajectory(t["trajectory"]).release());
+  const TrajectorySample t0 = c.target_trajectory->sample(0.0);
+  c.target.position_W = t0.position_W;
+  const YAML::Node e = doc["experiment"];
+  if (e) {
+    c.duration_s = numberOr(e, "duration_s", c.duration_s);
+    if (e["skip_s"]) c.tracking_from_s = e["skip_s"].as<double>();
+    if (e["obstacles"] && e["obstacles"][drone]) {
+      const std::string obstacle = e["obstacles"][drone].as<std::string>();
+      const YAML::Node o = findNamed(bodies, obstacle, where + ": bodies");
+      if (!o["trajectory"] || !o["dimensions"]) {
+        throw std::invalid_argument(where + ": obstacle " + obstacle + " needs a trajectory and dimensions");
+      }
+      CylinderObstacle pole;
+      pole.id = obstacle;
+      pole.center_W = makeTrajectory(o["trajectory"])->sample(0.0).position_W;
+      pole.radius_m = o["dimensions"][0].as<double>();
+      c.obstacles.push_back(pole);
+    }
+  }
   return c;
 }
 

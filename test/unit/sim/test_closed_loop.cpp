@@ -28,6 +28,24 @@ TEST(ClosedLoop, Experiment1ModelSettlesOneMetreFromTheTargetFastAndWithoutOvers
   EXPECT_NEAR(last.yaw_rad, 0.0, 0.05);  // still facing the target
 }
 
+TEST(ClosedLoop, FacesTheTargetFromAStartThatDoesNotFaceIt) {
+  for (MappingKind kind : {MappingKind::Model, MappingKind::Paper}) {
+    for (double start_yaw : {M_PI, M_PI / 2, -M_PI / 2}) {
+      ClosedLoopConfig c = experiment1(kind);
+      c.initial.yaw_rad = start_yaw;
+      c.tracking_from_s = 6.0;  // yaw_rms_rad over [6 s, 12 s]
+      const ClosedLoopResult r = runClosedLoop(c);
+      EXPECT_LT(r.yaw_rms_rad, 2.0 * M_PI / 180.0) << toString(kind) << " from yaw " << start_yaw;
+      // The turn moves the drone off the x axis (the standoff point follows it): judge the heading
+      // toward the target at the end, not yaw 0.
+      const ClosedLoopSample& last = r.samples.back();
+      const double bearing = std::atan2(-last.position_W.y(), -last.position_W.x());
+      EXPECT_LT(std::abs(std::remainder(bearing - last.yaw_rad, 2.0 * M_PI)), 2.0 * M_PI / 180.0) << toString(kind);
+      EXPECT_TRUE(r.reached) << toString(kind) << " from yaw " << start_yaw;
+    }
+  }
+}
+
 TEST(ClosedLoop, Experiment1PaperMappingAlsoSettles) {
   const ClosedLoopResult r = runClosedLoop(experiment1(MappingKind::Paper));
   ASSERT_TRUE(r.reached) << "final error " << r.final_error_m;

@@ -7,9 +7,12 @@
 #include "pf_tracker/core/sim/drone_dynamics.hpp"
 #include "pf_tracker/core/control/field_config.hpp"
 #include "pf_tracker/core/control/potential_field.hpp"
+#include "pf_tracker/core/sim/link_impairments.hpp"
+#include "pf_tracker/core/sim/trajectory.hpp"
 
 #include <Eigen/Core>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -43,7 +46,20 @@ struct ClosedLoopConfig {
   DynamicsState initial;            ///< drone start (hovering at the tracking altitude)
   /// Target at t = 0; it moves with its constant velocity_W (zero: static, as in experiments 1-2).
   TargetState target;
+  /// When set, the target follows this trajectory instead (position and velocity at time t; e.g. the
+  /// scenario's walking person). Trajectories are stateful: give every run its own.
+  std::shared_ptr<Trajectory> target_trajectory;
   std::vector<CylinderObstacle> obstacles;
+  /// Jitter on command_latency_s (commands keep their order) and AT loss (a lost command leaves the
+  /// previous one in effect, as on the drone); the navdata fields are not used here.
+  LinkImpairmentConfig link;
+  /// Wind gusts as the emulator's: an Ornstein-Uhlenbeck acceleration per horizontal axis with this
+  /// standard deviation [m/s^2] (0 = calm) and correlation time [s], seeded.
+  double wind_gust_mps2 = 0.0;
+  double wind_gust_time_constant_s = 2.0;
+  unsigned wind_seed = 1;
+  /// Tracking metrics (tracking_rms_m, tracking_max_m, yaw_rms_rad) start here; negative: at half the run [s].
+  double tracking_from_s = -1.0;
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
@@ -78,6 +94,10 @@ struct ClosedLoopResult {
   /// (the steady tracking error for a moving target).
   double tracking_rms_m = 0.0;
   double tracking_max_m = 0.0;
+  /// RMS of the heading error toward the target over the same window [rad].
+  double yaw_rms_rad = 0.0;
+  /// Length of the target's path over the run (proof that a moving target moved) [m].
+  double target_path_m = 0.0;
 };
 
 /// Runs the loop. Throws std::invalid_argument (config) or propagates a core exception.
@@ -87,5 +107,10 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config);
 ClosedLoopConfig experiment1(MappingKind mapping);
 /// Experiment 2: drone 5.2 m away, a 0.2 m-radius cylinder exactly on the line, its axis 2.6 m from the target.
 ClosedLoopConfig experiment2(MappingKind mapping);
+/// Experiments 3 and 4 need a trajectory: the scene of a scenario YAML (config/scenarios/exp*.yaml),
+/// taking the drone `drone` (its x, y, yaw; altitude = tracking altitude), its target body's trajectory
+/// and, if the experiment lists one for this drone, its obstacle (a cylinder body). duration_s and
+/// skip_s come from the file's `experiment`. Throws std::invalid_argument naming what is missing.
+ClosedLoopConfig experimentFromScenario(const std::string& scenario_file, const std::string& drone, MappingKind mapping);
 
 }  // namespace pf_tracker

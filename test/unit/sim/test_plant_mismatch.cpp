@@ -1,0 +1,206 @@
+// A plant that is not the controller's model: the imperfections of DynamicsParams (flat-trim bias,
+// optical-flow hover drift), the Wi-Fi link (LinkImpairments: latency jitter, loss, noise) and the
+// core closed loop flown on such plants (scenario scenes, the sweep's corners). Simulated time only.
+#include "pf_tracker/core/sim/closed_loop_sim.hpp"
+#include "pf_tracker/core/sim/drone_dynamics.hpp"
+#include "pf_tracker/core/sim/link_impairments.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+using namespace pf_tracker;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+const std::string kScenarios = std::string(PF_SOURCE_DIR) + "/config/scenarios/";
+
+DynamicsState hoverAt(double yaw_rad) {
+  DynamicsState s;
+  s.position_W = Eigen::Vector3d(0.0, 0.0, 1.0);
+  s.yaw_rad = yaw_rad;
+  return s;
+}
+
+void expectThrowNaming(const std::function<void()>& f, const std::string& field) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception, expected one naming " << field;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+TEST(PlantDynamics, FlatTrimBiasMakesTheOwnHoverDriftAtThePredictedSpeed) {
+  // Own hover with a pitch trim b: steady state of dv/dt = c1 (c2 sin(asin(f) + b) - v) with the
+  // hover loop's f = (c1 - k) v / (c1 c2) gives v ~= c1 c2 b / k (forward, along the body x axis).
+  DynamicsParams p;
+  p.trim_pitch_rad = 1.0 * kDeg;
+  DroneDynamics d(p, DroneLimits());
+  const double yaw = 0.7;
+  d.reset(hoverAt(yaw));
+  d.setHover();
+  for (int i = 0; i < 1000; ++i) d.step(0.01);  // 10 s
+  const double expected = p.drag_per_s * p.thrust_speed_mps * std::sin(p.trim_pitch_rad) / p.hover_brake_per_s;
+  const Eigen::Vector3d v = d.state().velocity_W;
+  EXPECT_NEAR(v.head<2>().norm(), expected, 0.05 * expected);
+  EXPECT_NEAR(std::atan2(v.y(), v.x()), yaw, 0.02) << "drifts nose first";
+  // Without the trim the same hover holds still.
+  DroneDynamics still{DynamicsParams(), DroneLimits()};
+  still.reset(hoverAt(yaw));
+  still.setHover();
+  for (int i = 0; i < 1000; ++i) still.step(0.01);
+  EXPECT_LT(still.state().velocity_W.norm(), 1e-9);
+}
+
+TEST(PlantDynamics, FlatTrimBiasOffsetsACommandedTilt) {
+  DynamicsParams p;
+  p.trim_roll_rad = 2.0 * kDeg;
+  DroneDynamics d(p, DroneLimits());
+  d.reset(hoverAt(0.0));
+  CommandFractions c;
+  c.linear_x = 0.5;
+  d.setCommand(c);
+  for (int i = 0; i < 200; ++i) d.step(0.01);
+  EXPECT_NEAR(d.state().roll_rad, 2.0 * kDeg, 1e-4);
+  EXPECT_NEAR(d.state().pitch_rad, 0.5 * DroneLimits().euler_angle_max_rad, 1e-4);
+}
+
+TEST(PlantDynamics, OwnHoverDriftsAtTheConfiguredVelocity) {
+  DynamicsParams p;
+  p.hover_drift_mps = 0.1;
+  p.hover_drift_heading_rad = 2.0;
+  DroneDynamics d(p, DroneLimits());
+  d.reset(hoverAt(-1.0));
+  d.setHover();
+  for (int i = 0; i < 1000; ++i) d.step(0.01);
+  const Eigen::Vector3d v = d.state().velocity_W;
+  EXPECT_NEAR(v.x(), 0.1 * std::cos(2.0), 2e-3);
+  EXPECT_NEAR(v.y(), 0.1 * std::sin(2.0), 2e-3);
+}
+
+TEST(PlantDynamics, BadImperfectionsAreRejectedNamingTheField) {
+  DynamicsParams p;
+  p.trim_roll_rad = 0.5;
+  expectThrowNaming([&] { p.validate(); }, "trim_roll_rad");
+  p = DynamicsParams();
+  p.hover_drift_mps = -0.1;
+  expectThrowNaming([&] { p.validate(); }, "hover_drift_mps");
+  p = DynamicsParams();
+  p.trim_pitch_rad = std::nan("");
+  expectThrowNaming([&] { p.validate(); }, "trim_pitch_rad");
+}
+
+TEST(LinkImpairments, JitterDistributionsHaveTheirShape) {
+  const double latency = 0.15, j = 0.04;
+  for (JitterDistribution dist : {JitterDistribution::kUniform, JitterDistribution::kNormal, JitterDistribution::kExponential}) {
+    LinkImpairmentConfig c;
+    c.latency_jitter_s = j;
+    c.jitter_distribution = dist;
+    LinkImpairments link(c);
+    double sum = 0.0, sq = 0.0, lo = 1e9, hi = -1e9;
+    const int n = 20000;
+    for (int i = 0; i < n; ++i) {
+      const double d = link.commandDelay(latency);
+      sum += d;
+      sq += d * d;
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+    const double mean = sum / n, sd = std::sqrt(sq / n - mean * mean);
+    EXPECT_GE(lo, 0.0) << toString(dist);
+    if (dist == JitterDistribution::kUniform) {
+      EXPECT_NEAR(mean, latency, 0.002);
+      EXPECT_NEAR(sd, j / std::sqrt(3.0), 0.002);
+      EXPECT_GE(lo, latency - j);
+      EXPECT_LE(hi, latency + j);
+    } else if (dist == JitterDistribution::kNormal) {
+      EXPECT_NEAR(mean, latency, 0.002);
+      EXPECT_NEAR(sd, j, 0.002);
+    } else {
+      EXPECT_NEAR(mean, latency + j, 0.002);
+      EXPECT_GE(lo, latency);  // one-sided: retries only add delay
+    }
+  }
+  EXPECT_EQ(parseJitterDistribution("normal", "f"), JitterDistribution::kNormal);
+  expectThrowNaming([] { parseJitterDistribution("gamma", "plant.jitter_distribution"); }, "plant.jitter_distribution");
+}
+
+TEST(LinkImpairments, LossRatesAndNoiseAreAsConfiguredAndSeeded) {
+  LinkImpairmentConfig c;
+  c.at_loss_rate = 0.3;
+  c.navdata_loss_rate = 0.1;
+  c.navdata_velocity_noise_mps = 0.05;
+  c.seed = 42;
+  LinkImpairments a(c), b(c);
+  int at_lost = 0, nav_lost = 0;
+  double sq = 0.0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const bool lost = a.dropAt();
+    EXPECT_EQ(lost, b.dropAt()) << "same seed, same draws";
+    at_lost += lost;
+    nav_lost += a.dropNavdata();
+    b.dropNavdata();
+    const double v = a.velocityNoise();
+    b.velocityNoise();
+    sq += v * v;
+  }
+  EXPECT_NEAR(at_lost / double(n), 0.3, 0.015);
+  EXPECT_NEAR(nav_lost / double(n), 0.1, 0.01);
+  EXPECT_NEAR(std::sqrt(sq / n), 0.05, 0.002);
+  LinkImpairments perfect{LinkImpairmentConfig()};
+  for (int i = 0; i < 1000; ++i) ASSERT_FALSE(perfect.dropAt());
+  EXPECT_EQ(perfect.commandDelay(0.1), 0.1);
+  EXPECT_EQ(perfect.velocityNoise(), 0.0);
+}
+
+TEST(LinkImpairments, BadConfigurationsAreRejectedNamingTheField) {
+  LinkImpairmentConfig c;
+  c.at_loss_rate = 1.0;
+  expectThrowNaming([&] { LinkImpairments l(c); }, "at_loss_rate");
+  c = LinkImpairmentConfig();
+  c.latency_jitter_s = -0.01;
+  expectThrowNaming([&] { c.validate(); }, "latency_jitter_s");
+  c = LinkImpairmentConfig();
+  c.navdata_attitude_noise_rad = std::nan("");
+  expectThrowNaming([&] { c.validate(); }, "navdata_attitude_noise_rad");
+}
+
+TEST(ClosedLoopScenario, ScenarioScenesMatchTheFullStackOnTheIdentifiedPlant) {
+  // The model copy of each scenario, as the rostests fly it (their ground-truth figures: exp3 RMS
+  // 0.052 m / yaw 3.3 deg, exp4 RMS 0.084 m): the core loop is the same controller on the same plant.
+  const ClosedLoopResult e3 = runClosedLoop(experimentFromScenario(kScenarios + "exp3_person.yaml", "drone_m", MappingKind::Model));
+  EXPECT_LT(e3.tracking_rms_m, 0.15);
+  EXPECT_LT(e3.yaw_rms_rad, 10.0 * kDeg);
+  EXPECT_NEAR(e3.target_path_m, 23.2, 0.3) << "the person walks its seeded path";
+  const ClosedLoopResult e4 = runClosedLoop(experimentFromScenario(kScenarios + "exp4_rectangle.yaml", "drone_m", MappingKind::Model));
+  EXPECT_LT(e4.tracking_rms_m, 0.15);
+  EXPECT_NEAR(e4.target_path_m, 15.0, 0.05);
+  const ClosedLoopConfig c2 = experimentFromScenario(kScenarios + "exp2_obstacle.yaml", "drone_m", MappingKind::Model);
+  ASSERT_EQ(c2.obstacles.size(), 1u);
+  EXPECT_NEAR(c2.obstacles[0].radius_m, 0.2, 1e-12);
+  const ClosedLoopResult e2 = runClosedLoop(c2);
+  EXPECT_TRUE(e2.reached);
+  EXPECT_GE(e2.min_center_distance_m, 1.0);
+  expectThrowNaming([] { experimentFromScenario(kScenarios + "exp3_person.yaml", "nobody", MappingKind::Model); }, "nobody");
+}
+
+TEST(ClosedLoopScenario, JitterAndLossChangeTheRunButKeepItDeterministic) {
+  ClosedLoopConfig c = experimentFromScenario(kScenarios + "exp1_static.yaml", "drone_m", MappingKind::Model);
+  c.link.latency_jitter_s = 0.05;
+  c.link.at_loss_rate = 0.2;
+  c.link.seed = 3;
+  const ClosedLoopResult a = runClosedLoop(c), b = runClosedLoop(c);
+  EXPECT_EQ(a.settling_time_s, b.settling_time_s);
+  EXPECT_EQ(a.overshoot_m, b.overshoot_m);
+  const ClosedLoopResult nominal = runClosedLoop(experimentFromScenario(kScenarios + "exp1_static.yaml", "drone_m", MappingKind::Model));
+  EXPECT_NE(a.settling_time_s, nominal.settling_time_s);
+  EXPECT_TRUE(a.reached);
+}
