@@ -11,7 +11,7 @@ export PF_REPORT_DIR ?= $(WS)/test_report
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench clean
+.PHONY: all deps workspace build test demo bench sweep clean
 all: build
 
 deps:
@@ -42,6 +42,10 @@ demo: build
 
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker
+
+# Experiments 1-4 on plants that are not the controller's model (scripts/sweep.py): report/sweep.{json,md,png}.
+sweep: build
+	@$(SETUP) && /usr/bin/python3 scripts/sweep.py --report $(CURDIR)/report
 
 clean:
 	rm -rf $(WS)

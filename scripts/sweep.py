@@ -1,0 +1,366 @@
+#!/usr/bin/env python3
+"""`make sweep`: the paper's experiments 1-4 on a plant that is not the controller's model.
+
+    sweep.py [--report DIR] [--jobs N] [--no-full-stack] [--core-only-grid small]
+
+Core closed loop (pf_sweep_core: identified-model dynamics with the mismatch, the potential field and
+the command mapping, no ROS) for the whole grid, both mappings:
+    drag and thrust gain x0.7 / x1.0 / x1.3, tilt lag 0.1 / 0.2 / 0.3 s, command latency 0.05 / 0.1 /
+    0.15 / 0.25 s with uniform jitter of +-25 %, flat-trim bias 0 / 1 / 2 deg (roll and pitch), wind
+    gusts 0 / 0.5 m/s^2; plus the matched plant (identified model, 0.1 s latency without jitter),
+then the full stack (emulator with the same plant through full_stack.launch's `plant`, mocap_sim,
+real UDP) for a handful of corners (FULL_STACK_CORNERS), through the experiments' rostests.
+Writes DIR/sweep.json (one record per run: layer, experiment, mapping, parameters, settle,
+overshoot, obstacle distance, tracking RMS, yaw RMS, reached), DIR/sweep.md (tables) and
+DIR/sweep.png (each metric against each parameter). Prints progress and ends with the table.
+"""
+import argparse
+import itertools
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+NOMINAL = {"drag_scale": 1.0, "gain_scale": 1.0, "tilt_lag_s": 0.1, "latency_s": 0.1, "trim_deg": 0.0, "gust_mps2": 0.0}
+GRID = {
+    "drag_scale": [0.7, 1.0, 1.3],
+    "gain_scale": [0.7, 1.0, 1.3],
+    "tilt_lag_s": [0.1, 0.2, 0.3],
+    "latency_s": [0.05, 0.1, 0.15, 0.25],
+    "trim_deg": [0.0, 1.0, 2.0],
+    "gust_mps2": [0.0, 0.5],
+}
+PARAMS = list(GRID)
+JITTER_FRACTION = 0.25  # uniform +-25 % of the latency
+MAPPINGS = ["model", "paper"]
+EXPERIMENTS = [1, 2, 3, 4]
+SEED = 7
+EXP_NAMES = {1: "exp1_static", 2: "exp2_obstacle", 3: "exp3_person", 4: "exp4_rectangle"}
+EXP_TESTS = {1: "experiment_1_static.test", 2: "experiment_2_obstacle.test", 3: "experiment_3_person.test",
+             4: "experiment_4_rectangle.test"}
+
+# The full-stack corners (both mappings fly at once in each run). The first is the issue's example
+# (drag -30 %); the second stacks every mismatch at its worst.
+FULL_STACK_CORNERS = [
+    ("drag-30", {"drag_scale": 0.7}, [1, 3]),
+    ("worst", {"drag_scale": 0.7, "gain_scale": 0.7, "tilt_lag_s": 0.3, "latency_s": 0.25, "trim_deg": 2.0,
+               "gust_mps2": 0.5}, [1, 3]),
+]
+
+# The goals (issue 11) of the model mapping, for the "meets" columns.
+GOALS = {
+    1: [("settling_time_s", "<=", 3.0), ("overshoot_m", "<=", 0.05)],
+    2: [("min_obstacle_distance_m", ">=", 1.0), ("reached", "==", True)],
+    3: [("tracking_rms_m", "<=", 0.15), ("yaw_rms_deg", "<=", 10.0)],
+    4: [("tracking_rms_m", "<=", 0.15)],
+}
+
+
+def meets(rec):
+    for key, op, bound in GOALS[rec["experiment"]]:
+        v = rec.get(key)
+        if v is None:
+            return False
+        if key == "settling_time_s" and v < 0:
+            return False
+        if op == "<=" and not v <= bound or op == ">=" and not v >= bound or op == "==" and v != bound:
+            return False
+    return True
+
+
+def core_runs(small=False):
+    grid = {k: ([NOMINAL[k]] + [v for v in vals if v != NOMINAL[k]][-1:] if small else vals) for k, vals in GRID.items()}
+    runs = []
+    for exp in EXPERIMENTS:
+        for mapping in MAPPINGS:
+            for values in itertools.product(*(grid[p] for p in PARAMS)):
+                runs.append(dict(zip(PARAMS, values), experiment=exp, mapping=mapping))
+    # The matched plant: exactly the model the `model` mapping inverts, over a link without jitter.
+    for exp in EXPERIMENTS:
+        for mapping in MAPPINGS:
+            runs.append(dict(NOMINAL, experiment=exp, mapping=mapping, jitter_fraction=0.0, matched=True))
+    for i, r in enumerate(runs):
+        r["id"] = i
+        r.setdefault("jitter_fraction", JITTER_FRACTION)
+        r.setdefault("matched", False)
+    return runs
+
+
+def run_line(r):
+    return "%d %d %s %g %g %g %g %g %g %g %d\n" % (
+        r["id"], r["experiment"], r["mapping"], r["drag_scale"], r["gain_scale"], r["tilt_lag_s"], r["latency_s"],
+        r["jitter_fraction"] * r["latency_s"], r["trim_deg"], r["gust_mps2"], SEED)
+
+
+class Progress:
+    def __init__(self, total, what):
+        self.total, self.what, self.done, self.t0 = total, what, 0, time.time()
+        self.lock = threading.Lock()
+        self.last = 0.0
+
+    def step(self, n=1, force=False):
+        with self.lock:
+            self.done += n
+            now = time.time()
+            if force or now - self.last > 2.0 or self.done == self.total:
+                self.last = now
+                el = now - self.t0
+                left = el / self.done * (self.total - self.done) if self.done else float("nan")
+                print("  %s: %d of %d runs done, %.0f s elapsed, ~%.0f s left" % (self.what, self.done, self.total, el, left),
+                      flush=True)
+
+
+def run_core(binary, runs, jobs):
+    """Splits the runs over `jobs` pf_sweep_core processes; returns the records."""
+    prog = Progress(len(runs), "core closed loop")
+    records, errors = [], []
+    lock = threading.Lock()
+    chunks = [runs[i::jobs] for i in range(jobs)]
+    by_id = {r["id"]: r for r in runs}
+
+    def worker(chunk):
+        p = subprocess.Popen([binary, os.path.join(ROOT, "config", "scenarios")], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        feeder = threading.Thread(target=lambda: (p.stdin.write("".join(run_line(r) for r in chunk)), p.stdin.close()))
+        feeder.start()
+        for line in p.stdout:
+            rec = json.loads(line)
+            rec["matched"] = by_id[rec["id"]]["matched"]
+            with lock:
+                records.append(rec)
+            prog.step()
+        feeder.join()
+        if p.wait() != 0:
+            errors.append(p.stderr.read())
+
+    threads = [threading.Thread(target=worker, args=(c,)) for c in chunks if c]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    if errors:
+        raise RuntimeError("pf_sweep_core failed:\n" + "\n".join(errors))
+    records.sort(key=lambda r: r["id"])
+    return records
+
+
+def plant_dict(params):
+    p = dict(NOMINAL, **params)
+    return {"drag_per_s": round(0.58 * p["drag_scale"], 4), "thrust_speed_mps": round(17.8 * p["gain_scale"], 4),
+            "tilt_time_constant_s": p["tilt_lag_s"], "command_latency_s": p["latency_s"],
+            "latency_jitter_s": round(JITTER_FRACTION * p["latency_s"], 4), "jitter_distribution": "uniform",
+            "trim_roll_deg": p["trim_deg"], "trim_pitch_deg": p["trim_deg"], "wind_gust_mps2": p["gust_mps2"]}
+
+
+def plant_arg(params):
+    return "{" + ", ".join("%s: %s" % (k, v) for k, v in plant_dict(params).items()) + "}"
+
+
+def run_full_stack(report, ws):
+    """Each corner's experiments through their rostests; returns records (one per drone = mapping)."""
+    total = sum(len(exps) for _, _, exps in FULL_STACK_CORNERS)
+    prog = Progress(total, "full stack")
+    records = []
+    for name, params, exps in FULL_STACK_CORNERS:
+        for exp in exps:
+            out = os.path.join(report, "sweep_full_stack", name)
+            os.makedirs(out, exist_ok=True)
+            cmd = ["/usr/bin/python3", os.path.join(HERE, "rostest_isolated.py"), "pf_tracker", EXP_TESTS[exp],
+                   "report_dir:=" + out, "plant:=" + plant_arg(params)]
+            log = os.path.join(out, EXP_NAMES[exp] + ".log")
+            with open(log, "w") as f:
+                rc = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
+            path = os.path.join(out, EXP_NAMES[exp] + ".json")
+            if not os.path.exists(path):
+                print("  full stack %s exp %d: no result (rc %d, log %s)" % (name, exp, rc, log), flush=True)
+                prog.step()
+                continue
+            with open(path) as f:
+                result = json.load(f)
+            for d in result.get("drones", []):
+                rec = dict(NOMINAL, **params)
+                rec.update({"layer": "full_stack", "corner": name, "experiment": exp, "mapping": d["mapping"],
+                            "jitter_s": JITTER_FRACTION * rec["latency_s"], "seed": None, "rostest_passed": rc == 0})
+                for key in ("settling_time_s", "overshoot_m", "closest_approach_m", "min_obstacle_distance_m", "reached",
+                            "final_error_m", "tracking_rms_m", "tracking_max_m", "yaw_rms_deg", "target_path_m",
+                            "estimate_position_rms_m", "estimate_velocity_rms_mps"):
+                    rec[key] = d.get(key)
+                records.append(rec)
+            prog.step()
+    return records
+
+
+def fmt(v, f="%.3f"):
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
+    return f % v
+
+
+def cell(rec, exp):
+    if rec is None:
+        return "-"
+    if exp == 1:
+        s = rec["settling_time_s"]
+        return "%s s / %s m" % ("never" if s is None or s < 0 else "%.2f" % s, fmt(rec["overshoot_m"]))
+    if exp == 2:
+        return "%s m%s" % (fmt(rec["min_obstacle_distance_m"], "%.2f"), "" if rec["reached"] else " NOT reached")
+    if exp == 3:
+        return "%s m / %s deg" % (fmt(rec["tracking_rms_m"]), fmt(rec["yaw_rms_deg"], "%.1f"))
+    return "%s m" % fmt(rec["tracking_rms_m"])
+
+
+EXP_HEAD = {1: "exp1 settle / overshoot", 2: "exp2 obstacle dist", 3: "exp3 RMS / yaw RMS", 4: "exp4 RMS"}
+
+
+def find(records, mapping, exp, params, layer="core", matched=False):
+    want = dict(NOMINAL, **params)
+    for r in records:
+        if r["layer"] == layer and r["mapping"] == mapping and r["experiment"] == exp and \
+                r.get("matched", False) == matched and \
+                all(abs(r[k] - want[k]) < 1e-9 for k in PARAMS):
+            return r
+    return None
+
+
+def markdown(records):
+    core = [r for r in records if r["layer"] == "core"]
+    lines = ["# Mismatch sweep (`make sweep`)", "",
+             "Goals of the `model` mapping: exp1 settle (5 cm band) <= 3.0 s and overshoot <= 0.05 m; exp2 drone",
+             "centre to obstacle surface >= 1.0 m and reached; exp3 tracking RMS <= 0.15 m and yaw RMS <= 10 deg;",
+             "exp4 RMS <= 0.15 m. Latency jitter: uniform +-%d %% of the latency. Core = closed loop without ROS"
+             % (JITTER_FRACTION * 100), "(field + mapping, no keep-out/geofence); full stack = emulator, mocap_sim, UDP.", "",
+             "## One parameter at a time (core closed loop, the others nominal)", ""]
+    for mapping in MAPPINGS:
+        lines += ["### %s mapping" % mapping, "",
+                  "| mismatch | " + " | ".join(EXP_HEAD[e] for e in EXPERIMENTS) + " | goals met |",
+                  "|---" * (len(EXPERIMENTS) + 2) + "|"]
+        rows = [("matched: identified model, 0.1 s latency, no jitter", None), ("latency jitter +-25 % only", {})]
+        for p in PARAMS:
+            for v in GRID[p]:
+                if v != NOMINAL[p]:
+                    rows.append(("%s = %g" % (p, v), {p: v}))
+        for label, params in rows:
+            recs = [find(core, mapping, e, params or {}, matched=params is None) for e in EXPERIMENTS]
+            met = sum(1 for r in recs if r is not None and meets(r))
+            lines.append("| %s | %s | %d/4 |" % (label, " | ".join(cell(r, e) for r, e in zip(recs, EXPERIMENTS)), met))
+        lines.append("")
+    lines += ["## Whole grid (core closed loop)", "",
+              "| mapping | experiment | runs | goal met | worst |", "|---|---|---|---|---|"]
+    for mapping in MAPPINGS:
+        for e in EXPERIMENTS:
+            rs = [r for r in core if r["mapping"] == mapping and r["experiment"] == e and not r["matched"]]
+            if not rs:
+                continue
+            key = GOALS[e][0][0]
+            if GOALS[e][0][1] == "<=":
+                worst = max(rs, key=lambda r: (r[key] if r[key] is not None and not (key == "settling_time_s" and r[key] < 0) else 1e9))
+            else:
+                worst = min(rs, key=lambda r: r[key] if r[key] is not None else -1e9)
+            lines.append("| %s | %d | %d | %d (%.0f %%) | %s at %s |" % (
+                mapping, e, len(rs), sum(meets(r) for r in rs), 100.0 * sum(meets(r) for r in rs) / len(rs),
+                cell(worst, e), ", ".join("%s=%g" % (p, worst[p]) for p in PARAMS if worst[p] != NOMINAL[p]) or "nominal"))
+    full = [r for r in records if r["layer"] == "full_stack"]
+    if full:
+        lines += ["", "## Full stack corners (emulator + mocap_sim + UDP, judged by ground truth)", "",
+                  "| corner | mapping | experiment | result | estimate pos. RMS | rostest |", "|---|---|---|---|---|---|"]
+        for r in full:
+            lines.append("| %s | %s | %d | %s | %s m | %s |" % (r["corner"], r["mapping"], r["experiment"], cell(r, r["experiment"]),
+                                                              fmt(r.get("estimate_position_rms_m"), "%.4f"),
+                                                              "passed" if r["rostest_passed"] else "FAILED"))
+        lines += ["", "Corners: " + "; ".join("%s = %s" % (n, plant_arg(p)) for n, p, _ in FULL_STACK_CORNERS)]
+    return "\n".join(lines) + "\n"
+
+
+METRICS = [(1, "settling_time_s", "exp1 settle [s]"), (1, "overshoot_m", "exp1 overshoot [m]"),
+           (2, "min_obstacle_distance_m", "exp2 obstacle dist [m]"), (3, "tracking_rms_m", "exp3 RMS [m]"),
+           (3, "yaw_rms_deg", "exp3 yaw RMS [deg]"), (4, "tracking_rms_m", "exp4 RMS [m]")]
+
+
+def plot(records, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    core = [r for r in records if r["layer"] == "core" and not r["matched"]]
+    fig, axes = plt.subplots(len(METRICS), len(PARAMS), figsize=(3.0 * len(PARAMS), 2.3 * len(METRICS)), squeeze=False)
+    colors = {"model": "tab:blue", "paper": "tab:orange"}
+    for i, (exp, key, label) in enumerate(METRICS):
+        goal = next((b for k, _, b in GOALS[exp] if k == key), None)
+        for j, p in enumerate(PARAMS):
+            ax = axes[i][j]
+            for mapping in MAPPINGS:
+                xs, med, worst, single = [], [], [], []
+                for v in GRID[p]:
+                    vals = [r[key] for r in core if r["mapping"] == mapping and r["experiment"] == exp and abs(r[p] - v) < 1e-9
+                            and r[key] is not None and not (key == "settling_time_s" and r[key] < 0)]
+                    if not vals:
+                        continue
+                    vals.sort()
+                    xs.append(v)
+                    med.append(vals[len(vals) // 2])
+                    worst.append(vals[0] if key == "min_obstacle_distance_m" else vals[-1])
+                    one = find(core, mapping, exp, {p: v})
+                    single.append(one[key] if one and one[key] is not None else float("nan"))
+                ax.plot(xs, single, "o-", color=colors[mapping], label="%s, others nominal" % mapping)
+                ax.plot(xs, med, "--", color=colors[mapping], alpha=0.6, label="%s, median of grid" % mapping)
+                ax.plot(xs, worst, ":", color=colors[mapping], alpha=0.6, label="%s, worst of grid" % mapping)
+            if goal is not None:
+                ax.axhline(goal, color="g", lw=0.8)
+            if i == len(METRICS) - 1:
+                ax.set_xlabel(p)
+            if j == 0:
+                ax.set_ylabel(label)
+            ax.grid(True, alpha=0.3)
+    axes[0][0].legend(fontsize=6)
+    fig.suptitle("Experiments 1-4 on a mismatched plant (core closed loop; green: the model mapping's goal)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=70)
+    plt.close(fig)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--report", default=os.path.join(ROOT, "report"))
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--binary", default="", help="pf_sweep_core (default: from the catkin workspace)")
+    ap.add_argument("--no-full-stack", action="store_true", help="core closed loop only")
+    ap.add_argument("--small", action="store_true", help="two values per parameter (a quick look)")
+    args = ap.parse_args()
+    report = os.path.abspath(args.report)
+    os.makedirs(report, exist_ok=True)
+    binary = args.binary or os.path.join(ROOT, ".ws", "devel", "lib", "pf_tracker", "pf_sweep_core")
+    if not os.path.exists(binary):
+        sys.exit("sweep: %s not found (make build first)" % binary)
+    t0 = time.time()
+    runs = core_runs(args.small)
+    n_full = 0 if args.no_full_stack else sum(len(e) for _, _, e in FULL_STACK_CORNERS)
+    print("sweep: %d core closed-loop runs on %d processes, then %d full-stack runs (both mappings each)"
+          % (len(runs), args.jobs, n_full), flush=True)
+    records = run_core(binary, runs, args.jobs)
+    if not args.no_full_stack:
+        records += run_full_stack(report, os.path.join(ROOT, ".ws"))
+    with open(os.path.join(report, "sweep.json"), "w") as f:
+        json.dump({"grid": GRID, "nominal": NOMINAL, "jitter_fraction": JITTER_FRACTION, "seed": SEED,
+                   "full_stack_corners": [{"name": n, "plant": plant_dict(p), "experiments": e} for n, p, e in FULL_STACK_CORNERS]
+                   if not args.no_full_stack else [], "records": records}, f, indent=1)
+    text = markdown(records)
+    with open(os.path.join(report, "sweep.md"), "w") as f:
+        f.write(text)
+    try:
+        plot(records, os.path.join(report, "sweep.png"))
+    except Exception as e:  # the numbers matter more than the picture
+        print("sweep: plot failed: %s" % e, file=sys.stderr)
+    print("\n" + text)
+    print("sweep: wrote %s/sweep.{json,md,png} in %.0f s" % (report, time.time() - t0))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

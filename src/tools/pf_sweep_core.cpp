@@ -1,0 +1,91 @@
+// pf_sweep_core: the core closed loop (DroneDynamics + PotentialField + CommandMapper, no ROS) flown
+// on a plant that is not the model, one run per input line. Driven by scripts/sweep.py (make sweep).
+//
+//   pf_sweep_core SCENARIO_DIR < runs.txt > records.jsonl
+//
+// Input line: id exp mapping drag_scale gain_scale tilt_s latency_s jitter_s trim_deg gust_mps2 seed
+//   exp 1..4 (config/scenarios/exp<exp>_*.yaml, the model copy of the scene: drone drone_m),
+//   mapping paper|model, drag_scale / gain_scale multiply the identified drag (0.58 /s) and thrust
+//   gain (17.8 m/s), tilt_s the roll/pitch lag, latency_s + uniform jitter +-jitter_s the command
+//   latency, trim_deg the flat-trim bias on roll and pitch, gust_mps2 the wind gust std dev.
+// Output line: one JSON record (parameters and metrics), flushed per run so progress can be shown.
+#include "pf_tracker/core/sim/closed_loop_sim.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+
+namespace {
+
+using namespace pf_tracker;
+
+const std::map<int, std::string> kScenario = {
+    {1, "exp1_static.yaml"}, {2, "exp2_obstacle.yaml"}, {3, "exp3_person.yaml"}, {4, "exp4_rectangle.yaml"}};
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.5g", v);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::cerr << "usage: pf_sweep_core SCENARIO_DIR < runs.txt\n";
+    return 2;
+  }
+  const std::string dir = argv[1];
+  const DynamicsParams identified;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(std::cin, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream in(line);
+    long id = 0;
+    int exp = 0;
+    std::string mapping;
+    double drag = 1, gain = 1, tilt = 0.1, latency = 0.1, jitter = 0, trim_deg = 0, gust = 0;
+    unsigned seed = 1;
+    if (!(in >> id >> exp >> mapping >> drag >> gain >> tilt >> latency >> jitter >> trim_deg >> gust >> seed) ||
+        !kScenario.count(exp) || (mapping != "paper" && mapping != "model")) {
+      std::cerr << "pf_sweep_core: line " << line_no << " malformed: '" << line << "'\n";
+      return 2;
+    }
+    try {
+      const MappingKind kind = mapping == "model" ? MappingKind::Model : MappingKind::Paper;
+      ClosedLoopConfig c = experimentFromScenario(dir + "/" + kScenario.at(exp), "drone_m", kind);
+      c.dynamics.drag_per_s = identified.drag_per_s * drag;
+      c.dynamics.thrust_speed_mps = identified.thrust_speed_mps * gain;
+      c.dynamics.tilt_time_constant_s = tilt;
+      c.dynamics.trim_roll_rad = c.dynamics.trim_pitch_rad = trim_deg * M_PI / 180.0;
+      c.command_latency_s = latency;
+      c.link.latency_jitter_s = jitter;
+      c.link.seed = seed;
+      c.wind_gust_mps2 = gust;
+      c.wind_seed = seed;
+      const ClosedLoopResult r = runClosedLoop(c);
+      const bool obstacle = !c.obstacles.empty();
+      std::cout << "{\"id\": " << id << ", \"layer\": \"core\", \"experiment\": " << exp << ", \"mapping\": \"" << mapping
+                << "\", \"drag_scale\": " << num(drag) << ", \"gain_scale\": " << num(gain) << ", \"tilt_lag_s\": "
+                << num(tilt) << ", \"latency_s\": " << num(latency) << ", \"jitter_s\": " << num(jitter)
+                << ", \"trim_deg\": " << num(trim_deg) << ", \"gust_mps2\": " << num(gust) << ", \"seed\": " << seed
+                << ", \"settling_time_s\": " << num(r.settling_time_s) << ", \"overshoot_m\": " << num(r.overshoot_m)
+                << ", \"closest_approach_m\": " << num(r.closest_approach_m)
+                << ", \"min_obstacle_distance_m\": " << (obstacle ? num(r.min_center_distance_m) : "null")
+                << ", \"reached\": " << (r.reached ? "true" : "false") << ", \"final_error_m\": " << num(r.final_error_m)
+                << ", \"tracking_rms_m\": " << num(r.tracking_rms_m) << ", \"tracking_max_m\": " << num(r.tracking_max_m)
+                << ", \"yaw_rms_deg\": " << num(r.yaw_rms_rad * 180.0 / M_PI)
+                << ", \"target_path_m\": " << num(r.target_path_m) << "}" << std::endl;
+    } catch (const std::exception& e) {
+      std::cerr << "pf_sweep_core: line " << line_no << ": " << e.what() << "\n";
+      return 1;
+    }
+  }
+  return 0;
+}
