@@ -204,3 +204,77 @@ TEST(ClosedLoopScenario, JitterAndLossChangeTheRunButKeepItDeterministic) {
   EXPECT_NE(a.settling_time_s, nominal.settling_time_s);
   EXPECT_TRUE(a.reached);
 }
+
+namespace {
+
+// One run of the sweep's grid (scripts/sweep.py, pf_sweep_core): the model copy of a scenario on a
+// plant scaled from the identified one, latency with uniform +-25 % jitter, seed 7.
+struct Corner {
+  double drag_scale = 1.0, gain_scale = 1.0, tilt_lag_s = 0.1, latency_s = 0.1, trim_deg = 0.0, gust_mps2 = 0.0;
+};
+
+ClosedLoopResult flyCorner(const std::string& scenario, MappingKind kind, const Corner& k) {
+  ClosedLoopConfig c = experimentFromScenario(kScenarios + scenario, "drone_m", kind);
+  const DynamicsParams identified;
+  c.dynamics.drag_per_s = identified.drag_per_s * k.drag_scale;
+  c.dynamics.thrust_speed_mps = identified.thrust_speed_mps * k.gain_scale;
+  c.dynamics.tilt_time_constant_s = k.tilt_lag_s;
+  c.dynamics.trim_roll_rad = c.dynamics.trim_pitch_rad = k.trim_deg * kDeg;
+  c.command_latency_s = k.latency_s;
+  c.link.latency_jitter_s = 0.25 * k.latency_s;
+  c.link.seed = 7;
+  c.wind_gust_mps2 = k.gust_mps2;
+  c.wind_seed = 7;
+  return runClosedLoop(c);
+}
+
+}  // namespace
+
+// Sweep corners with their measured values (report/sweep.json) asserted with a margin, so that a loss
+// of robustness fails here. The figures in the comments are the measured ones.
+TEST(SweepCorners, DragMinus30PercentModelMapping) {
+  Corner k;
+  k.drag_scale = 0.7;
+  const ClosedLoopResult e1 = flyCorner("exp1_static.yaml", MappingKind::Model, k);  // 3.84 s / 0.189 m
+  EXPECT_TRUE(e1.reached);
+  EXPECT_LE(e1.settling_time_s, 4.3);
+  EXPECT_LE(e1.overshoot_m, 0.22);
+  const ClosedLoopResult e3 = flyCorner("exp3_person.yaml", MappingKind::Model, k);  // 0.074 m / 4.6 deg
+  EXPECT_LE(e3.tracking_rms_m, 0.09);
+  EXPECT_LE(e3.yaw_rms_rad, 5.5 * kDeg);
+  const ClosedLoopResult e2 = flyCorner("exp2_obstacle.yaml", MappingKind::Model, k);  // 1.30 m
+  EXPECT_TRUE(e2.reached);
+  EXPECT_GE(e2.min_center_distance_m, 1.2);
+}
+
+TEST(SweepCorners, DragMinus30PercentPaperMapping) {
+  Corner k;
+  k.drag_scale = 0.7;
+  const ClosedLoopResult e1 = flyCorner("exp1_static.yaml", MappingKind::Paper, k);  // 8.00 s / 0.136 m
+  EXPECT_TRUE(e1.reached);
+  EXPECT_LE(e1.settling_time_s, 9.0);
+  EXPECT_LE(e1.overshoot_m, 0.16);
+  const ClosedLoopResult e4 = flyCorner("exp4_rectangle.yaml", MappingKind::Paper, k);  // 0.181 m
+  EXPECT_LE(e4.tracking_rms_m, 0.21);
+}
+
+TEST(SweepCorners, TwoDegreeTrimBiasModelMapping) {
+  Corner k;
+  k.trim_deg = 2.0;
+  const ClosedLoopResult e2 = flyCorner("exp2_obstacle.yaml", MappingKind::Model, k);  // 1.18 m, reached
+  EXPECT_TRUE(e2.reached);
+  EXPECT_GE(e2.min_center_distance_m, 1.1);
+  const ClosedLoopResult e3 = flyCorner("exp3_person.yaml", MappingKind::Model, k);  // 0.059 m / 4.8 deg
+  EXPECT_LE(e3.tracking_rms_m, 0.075);
+  EXPECT_LE(e3.yaw_rms_rad, 6.0 * kDeg);
+}
+
+TEST(SweepCorners, LatencyWithJitterModelMapping) {
+  Corner k;
+  k.latency_s = 0.15;  // +-37.5 ms uniform jitter
+  const ClosedLoopResult e1 = flyCorner("exp1_static.yaml", MappingKind::Model, k);  // 2.68 s / 0.009 m
+  EXPECT_LE(e1.settling_time_s, 3.0);
+  EXPECT_LE(e1.overshoot_m, 0.03);
+  const ClosedLoopResult e4 = flyCorner("exp4_rectangle.yaml", MappingKind::Model, k);  // 0.064 m
+  EXPECT_LE(e4.tracking_rms_m, 0.08);
+}
