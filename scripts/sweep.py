@@ -270,11 +270,12 @@ def markdown(records):
     full = [r for r in records if r["layer"] == "full_stack"]
     if full:
         lines += ["", "## Full stack corners (emulator + mocap_sim + UDP, judged by ground truth)", "",
-                  "| corner | mapping | experiment | result | estimate pos. RMS | rostest |", "|---|---|---|---|---|---|"]
+                  "| corner | mapping | experiment | result (truth) | model goals met | estimate pos. RMS | scenario rostest (both mappings) |",
+                  "|---|---|---|---|---|---|---|"]
         for r in full:
-            lines.append("| %s | %s | %d | %s | %s m | %s |" % (r["corner"], r["mapping"], r["experiment"], cell(r, r["experiment"]),
-                                                              fmt(r.get("estimate_position_rms_m"), "%.4f"),
-                                                              "passed" if r["rostest_passed"] else "FAILED"))
+            lines.append("| %s | %s | %d | %s | %s | %s m | %s |" % (
+                r["corner"], r["mapping"], r["experiment"], cell(r, r["experiment"]), "yes" if meets(r) else "no",
+                fmt(r.get("estimate_position_rms_m"), "%.4f"), "passed" if r["rostest_passed"] else "failed"))
         lines += ["", "Corners: " + "; ".join("%s = %s" % (n, plant_arg(p)) for n, p, _ in FULL_STACK_CORNERS)]
     return "\n".join(lines) + "\n"
 
@@ -307,7 +308,8 @@ def plot(records, path):
                     med.append(vals[len(vals) // 2])
                     worst.append(vals[0] if key == "min_obstacle_distance_m" else vals[-1])
                     one = find(core, mapping, exp, {p: v})
-                    single.append(one[key] if one and one[key] is not None else float("nan"))
+                    ok = one and one[key] is not None and not (key == "settling_time_s" and one[key] < 0)
+                    single.append(one[key] if ok else float("nan"))  # never settled: a gap
                 ax.plot(xs, single, "o-", color=colors[mapping], label="%s, others nominal" % mapping)
                 ax.plot(xs, med, "--", color=colors[mapping], alpha=0.6, label="%s, median of grid" % mapping)
                 ax.plot(xs, worst, ":", color=colors[mapping], alpha=0.6, label="%s, worst of grid" % mapping)
@@ -319,7 +321,8 @@ def plot(records, path):
                 ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
     axes[0][0].legend(fontsize=6)
-    fig.suptitle("Experiments 1-4 on a mismatched plant (core closed loop; green: the model mapping's goal)")
+    fig.suptitle("Experiments 1-4 on a mismatched plant (core closed loop; green: the model mapping's goal; "
+                 "a gap in exp1 settle = never settled)")
     fig.tight_layout()
     fig.savefig(path, dpi=70)
     plt.close(fig)
