@@ -30,18 +30,23 @@ PAPER = {
     "exp4_rectangle": {"tracking_rms_m": "n/a (Fig. 8)"},
 }
 
+# Every figure is ground truth (metrics_node.py); "est. err" is the estimate's position error RMS against it.
 COLUMNS = {
     "exp1_static": [("settling_time_s", "settle 5cm [s]"), ("overshoot_m", "overshoot [m]"),
-                    ("closest_approach_m", "closest [m]")],
+                    ("closest_approach_m", "closest [m]"), ("estimate_position_rms_m", "est. err [m]")],
     "exp2_obstacle": [("reached", "reached"), ("min_obstacle_distance_m", "obstacle dist [m]"),
                       ("min_clearance_m", "hull clearance [m]"), ("time_to_goal_s", "time to goal [s]"),
-                      ("closest_approach_m", "closest [m]")],
+                      ("closest_approach_m", "closest [m]"), ("estimate_position_rms_m", "est. err [m]")],
     "exp3_person": [("tracking_rms_m", "track RMS [m]"), ("tracking_max_m", "track max [m]"),
-                    ("yaw_rms_rad", "yaw RMS [rad]"), ("closest_approach_m", "closest [m]")],
+                    ("yaw_rms_deg", "yaw RMS [deg]"), ("closest_approach_m", "closest [m]"),
+                    ("target_path_m", "target path [m]"), ("estimate_position_rms_m", "est. err [m]")],
     "exp4_rectangle": [("tracking_rms_m", "track RMS [m]"), ("tracking_max_m", "track max [m]"),
-                       ("yaw_rms_rad", "yaw RMS [rad]"), ("closest_approach_m", "closest [m]")],
-    "two_drones": [("tracking_rms_m", "track RMS [m]"), ("closest_approach_m", "closest [m]")],
+                       ("yaw_rms_deg", "yaw RMS [deg]"), ("closest_approach_m", "closest [m]"),
+                       ("target_path_m", "target path [m]"), ("estimate_position_rms_m", "est. err [m]")],
+    "two_drones": [("tracking_rms_m", "track RMS [m]"), ("closest_approach_m", "closest [m]"),
+                   ("target_path_m", "target path [m]")],
 }
+
 
 
 def fmt(v):
