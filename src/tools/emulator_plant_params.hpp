@@ -47,6 +47,9 @@ inline void applyPlant(XmlRpc::XmlRpcValue& plant, ardrone::EmulatedDroneConfig&
       continue;
     }
     const double x = plantNumber(v, field);
+    if ((key == "trim_roll_deg" || key == "trim_pitch_deg") && !(std::abs(x) <= 0.2 / kDeg)) {
+      throw std::invalid_argument(field + " must be within +-11.4 deg, got " + std::to_string(x));
+    }
     if (key == "drag_per_s") d.drag_per_s = x;
     else if (key == "thrust_speed_mps") d.thrust_speed_mps = x;
     else if (key == "tilt_time_constant_s") d.tilt_time_constant_s = x;
