@@ -25,8 +25,6 @@ if(CATKIN_ENABLE_TESTING)
             experiment_1_drag_minus30 experiment_3_drag_minus30)  # the last two: sweep corners (make sweep)
     pf_add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
   endforeach()
-  # metrics_node.py's checks on synthetic ground truth (no flight): each check can fail
-  pf_add_rostest(test/integration/metrics_checks.test)
   # every launch file of this component parses and resolves its includes and arguments
   roslaunch_add_file_check(launch/full_stack.launch USE_TEST_DEPENDENCIES)
   roslaunch_add_file_check(launch/drone.launch USE_TEST_DEPENDENCIES)

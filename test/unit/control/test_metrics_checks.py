@@ -1,15 +1,12 @@
-#!/usr/bin/env python3
-"""metrics_node.py's judgement on synthetic ground truth, without flying: every check fails when it
-should (and names why), per-drone geofence boxes, check precedence, a still target fails a tracking
-experiment, the true yaw error. Runs as a rostest (metrics_checks.test) for the ROS python path."""
+"""metrics_node.py's judgement on synthetic ground truth, without flying or a master: every check fails
+when it should (and names why), per-drone geofence boxes, check precedence, a still target fails a
+tracking experiment, the true yaw error. Run by pf_add_python_test() (catkin run_tests)."""
 import math
 import os
 import sys
 import unittest
 
-import rospkg
-
-sys.path.insert(0, os.path.join(rospkg.RosPack().get_path("pf_tracker"), "scripts"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "scripts"))
 import metrics_node as mn  # noqa: E402
 
 CFG = {"name": "t", "kind": "tracking", "duration_s": 10.0, "standoff_m": 1.0, "settle_band_m": 0.05,
@@ -124,5 +121,4 @@ class MetricsChecks(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    import rostest
-    rostest.rosrun("pf_tracker", "metrics_checks", MetricsChecks)
+    unittest.main()
