@@ -11,7 +11,7 @@ export PF_REPORT_DIR ?= $(WS)/test_report
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench sweep clean
+.PHONY: all deps workspace build test demo bench sweep faults clean
 all: build
 
 deps:
@@ -47,6 +47,10 @@ bench: build
 # Experiments 1-4 on plants that are not the controller's model (scripts/sweep.py): report/sweep.{json,md,png}.
 sweep: build
 	@$(SETUP) && /usr/bin/python3 scripts/sweep.py --report $(CURDIR)/report
+
+# The fault campaign on the full stack (doc/readme/faults.md): report/faults.json and faults.md.
+faults: build
+	@$(SETUP) && /usr/bin/python3 scripts/fault_campaign.py --report $(CURDIR)/report
 
 clean:
 	rm -rf $(WS)
