@@ -57,9 +57,10 @@ ROWS = [
          deadline="standoff error <= 0.15 m at the end",
          expect=dict(final_standoff_error_max_m=0.15, landed=False)),
     dict(name="link_blackout_1.5s", fleet="fleet_fault_proxied.yaml", link="link_blackout.yaml",
-         reaction="firmware hover while cut (no AT), link lost then reconnected, tracking resumes",
-         deadline="standoff error <= 0.15 m at the end; not landed",
-         expect=dict(final_standoff_error_max_m=0.15, landed=False), observe_s=12.0),
+         reaction="firmware hover while cut (no AT reaches it): brakes from 1 m/s; tracking resumes after",
+         deadline="speed <= 0.3 m/s within the 1.5 s cut; standoff error <= 0.15 m at the end; not landed",
+         expect=dict(min_speed_in_window_max_mps=0.3, final_standoff_error_max_m=0.15, landed=False),
+         observe_s=12.0, window_s=1.5),
     # Reported, not asserted: no detector for a frozen pose or a pose jump exists yet (issue 15).
     dict(name="mocap_stuck_1.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
          reaction="(none yet: a frozen pose with fresh stamps is not detected)", deadline="reported",
@@ -78,7 +79,7 @@ def yaml_flow(d):
 def run_row(row, report_dir, log_dir):
     args = ["fault:=%s" % row["name"], "fleet:=%s" % os.path.join(CFG, row["fleet"]),
             "expect:=%s" % yaml_flow(row["expect"]), "report_dir:=%s" % report_dir,
-            "observe_s:=%s" % row.get("observe_s", 9.0)]
+            "observe_s:=%s" % row.get("observe_s", 9.0), "window_s:=%s" % row.get("window_s", 0.0)]
     if row.get("mocap"):
         args.append("mocap_faults:=%s" % os.path.join(CFG, row["mocap"]))
     if row.get("link"):
@@ -113,6 +114,8 @@ def measured_text(m):
     parts.append("LANDING at %.2f s" % m["land_time_s"] if m.get("land_time_s", -1) >= 0 else "no LANDING")
     if m.get("landed_time_s", -1) >= 0:
         parts.append("down at %.2f s" % m["landed_time_s"])
+    if "min_speed_in_window_mps" in m:
+        parts.append("min speed in the fault %.2f m/s" % m["min_speed_in_window_mps"])
     parts.append("standoff error %.2f m" % m.get("final_standoff_error_m", -1))
     return "; ".join(parts)
 

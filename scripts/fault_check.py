@@ -4,16 +4,16 @@ truth (/sim/<drone>/truth): the rows of `make faults` (scripts/fault_campaign.py
 
 The drone takes off and TRACKs its target; the target then starts walking (/target_sim/control START),
 and when the drone's true horizontal speed has stayed within 10 % of trigger_speed_mps for 0.5 s (a
-steady cruise, not a transient) the fault starts (/mocap_fault_injector/start, or the link proxy's schedule, which runs on its own
-clock). Measured from that moment:
+steady cruise, not a transient) the fault starts (/mocap_fault_injector/start, or the file ardrone_link_proxy --start-file waits for). Measured from that moment:
   stop_path_m      true path flown until the drone stands (speed < 0.05 m/s for 0.3 s)
   peak_speed_mps   the highest true speed after the fault struck
   stand_time_s     when it stood
   land_time_s      when its controller entered LANDING (the failsafe ladder), -1 if never
   landed_time_s    when it was down (true z < 0.1 m), -1 if never
   final_standoff_error_m  | true horizontal distance to the target - standoff_m | at the end of the watch
-Parameters (private): drone, fault (name for the report), trigger_speed_mps (1.0), trigger (mocap |
-none: the fault runs on its own schedule), observe_s (how long to watch after the trigger, 8),
+  min_speed_in_window_mps the lowest true speed within window_s of the trigger (a fault of known length)
+Parameters (private): drone, fault (name for the report), trigger_speed_mps (1.0), trigger (mocap | link |
+none: the fault runs on its own schedule), link_start_file, observe_s (how long to watch after the trigger, 8),
 target (its /sim/<target>/truth, "target_f"), standoff_m (1.0),
 expect: {stop_path_max_m, land_time_min_s, land_time_max_s, landed: true|false, final_standoff_error_max_m},
 output_dir, test (run as rostest).
@@ -142,12 +142,19 @@ def run_fault():
         if not answer.success:
             result["error"] = "could not start the mocap faults: " + answer.message
             return result
+    if trigger == "link":
+        with open(rospy.get_param("~link_start_file"), "w") as f:  # ardrone_link_proxy --start-file
+            f.write("start\n")
     time.sleep(observe_s)
     with watch.lock:
         samples = list(watch.truth)
         modes = dict(watch.mode_times)
     path, stand = measure(samples, t0)
     result["peak_speed_mps"] = round(max((x[4] for x in samples if x[0] >= t0), default=0.0), 3)
+    window_s = rospy.get_param("~window_s", 0.0)  # a fault of known duration: what the drone did during it
+    if window_s > 0:
+        inside = [x for x in samples if t0 <= x[0] <= t0 + window_s]
+        result["min_speed_in_window_mps"] = round(min((x[4] for x in inside), default=-1.0), 3)
     landing = modes.get("LANDING", -1.0)
     landed = next((s[0] for s in samples if s[0] >= t0 and s[3] < 0.1), -1.0)
     last = samples[-1]
@@ -175,6 +182,8 @@ def check(tc, result, expect):
         tc.assertLessEqual(result["land_time_s"], expect.get("land_time_max_s", 1e9), result)
     if "final_standoff_error_max_m" in expect:
         tc.assertLessEqual(result["final_standoff_error_m"], expect["final_standoff_error_max_m"], result)
+    if "min_speed_in_window_max_mps" in expect:
+        tc.assertLessEqual(result.get("min_speed_in_window_mps", 1e9), expect["min_speed_in_window_max_mps"], result)
     if expect.get("landed") is True:
         tc.assertGreaterEqual(result["landed_time_s"], 0.0, "never landed: %s" % result)
     if expect.get("landed") is False:

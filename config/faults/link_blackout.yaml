@@ -1,2 +1,2 @@
-# A 1.5 s blackout of every channel, 14 s after the proxy started (in flight, during TRACK).
-all: {seed: 12, phases: [{start_s: 14.0, end_s: 15.5, blackout: true}]}
+# A 1.5 s blackout of every channel from the trigger on (the drone cruising at 1 m/s).
+all: {seed: 12, phases: [{start_s: 0.0, end_s: 1.5, blackout: true}]}

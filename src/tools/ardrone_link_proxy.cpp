@@ -4,12 +4,15 @@
 //
 //   ardrone_link_proxy --listen 127.0.0.30 --drone 127.0.0.31 [--faults faults.yaml]
 //                      [--navdata-port 5554] [--at-port 5556] [--duration S] [--report-every S]
+//                      [--start-file PATH]
 //
 // The client uses --listen as its drone address. Faults YAML (see readLinkFaultsYaml):
 //   all: {loss_rate: 0.1, jitter_s: 0.02, seed: 7, phases: [{start_s: 10, end_s: 11.5, blackout: true}]}
 // Against a real drone: --listen 127.0.0.30 --drone 192.168.1.1, and the driver's drone_ip:=127.0.0.30.
 // PF_LOOPBACK_NET moves 127.0.0.N addresses like the emulator does (scripts/rostest_isolated.py).
 // Prints the per-channel counters every --report-every seconds (default 0: only at exit).
+// --start-file: datagrams pass untouched until PATH exists (a test creates it to strike at the moment it
+// chooses); the schedules' clock starts then. A PATH left from an earlier run is removed at start.
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -79,7 +82,7 @@ void print(const pf_tracker::faults::LinkFaultProxyCounters& c, double t) {
 int main(int argc, char** argv) {
   try {
     pf_tracker::faults::LinkFaultProxyConfig config;
-    std::string faults_file;
+    std::string faults_file, start_file;
     double duration_s = 0, report_every_s = 0;
     bool have_listen = false, have_drone = false;
     for (int i = 1; i < argc; ++i) {
@@ -90,6 +93,7 @@ int main(int argc, char** argv) {
       if (a == "--listen") config.listen_ip = inLoopbackNet(v), have_listen = true;
       else if (a == "--drone") config.drone_ip = inLoopbackNet(v), have_drone = true;
       else if (a == "--faults") faults_file = v;
+      else if (a == "--start-file") start_file = v, config.wait_for_start = true;
       else if (a == "--navdata-port") config.navdata_port = port(v, "--navdata-port");
       else if (a == "--at-port") config.at_port = port(v, "--at-port");
       else if (a == "--duration") duration_s = seconds(v, "--duration");
@@ -99,6 +103,7 @@ int main(int argc, char** argv) {
     if (!have_listen || !have_drone) throw std::invalid_argument("--listen and --drone are required");
     if (!faults_file.empty()) pf_tracker::faults::readLinkFaultsYaml(readFile(faults_file), faults_file, config);
 
+    if (!start_file.empty()) std::remove(start_file.c_str());
     pf_tracker::faults::LinkFaultProxy proxy(config);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
@@ -109,7 +114,12 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     double next_report = report_every_s;
     while (!g_stop && (duration_s <= 0 || proxy.elapsedS() < duration_s)) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      if (!start_file.empty() && !proxy.faultsStarted() && std::ifstream(start_file).good()) {
+        proxy.startFaults();
+        std::printf("ardrone_link_proxy: faults started (%s)\n", start_file.c_str());
+        std::fflush(stdout);
+      }
       if (report_every_s > 0 && proxy.elapsedS() >= next_report) {
         print(proxy.counters(), proxy.elapsedS());
         next_report += report_every_s;

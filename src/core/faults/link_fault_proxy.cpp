@@ -93,8 +93,15 @@ LinkFaultProxy::~LinkFaultProxy() { stop(); }
 
 void LinkFaultProxy::start() {
   if (running_.exchange(true)) return;
-  start_ = std::chrono::steady_clock::now();
+  if (!config_.wait_for_start) startFaults();
   thread_ = std::thread(&LinkFaultProxy::run, this);
+}
+
+void LinkFaultProxy::startFaults() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (faults_started_) return;
+  start_ = std::chrono::steady_clock::now();
+  faults_started_ = true;
 }
 
 void LinkFaultProxy::stop() {
@@ -107,7 +114,7 @@ double LinkFaultProxy::now() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
-double LinkFaultProxy::elapsedS() const { return running_ ? now() : 0.0; }
+double LinkFaultProxy::elapsedS() const { return faults_started_ ? now() : 0.0; }
 
 LinkFaultProxyCounters LinkFaultProxy::counters() const {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -135,19 +142,24 @@ void LinkFaultProxy::run() {
     if (readable[3]) wake_.drain();
 
     std::lock_guard<std::mutex> lock(mutex_);
+    const bool faulty = faults_started_;  // before the faults start, datagrams pass untouched
     ardrone::Endpoint from;
     long n;
     while ((n = at_listen_.receive(buffer.data(), buffer.size(), &from)) >= 0) {
-      at_model_.onDatagram(now(), buffer.data(), static_cast<std::size_t>(n));
+      if (!faulty) upstream_at_.sendTo(drone_at_, buffer.data(), static_cast<std::size_t>(n));
+      else at_model_.onDatagram(now(), buffer.data(), static_cast<std::size_t>(n));
     }
     while ((n = navdata_listen_.receive(buffer.data(), buffer.size(), &from)) >= 0) {
       client_navdata_ = from;  // the client may re-subscribe from a new port: follow it
-      uplink_model_.onDatagram(now(), buffer.data(), static_cast<std::size_t>(n));
+      if (!faulty) upstream_navdata_.sendTo(drone_navdata_, buffer.data(), static_cast<std::size_t>(n));
+      else uplink_model_.onDatagram(now(), buffer.data(), static_cast<std::size_t>(n));
     }
     while ((n = upstream_navdata_.receive(buffer.data(), buffer.size(), &from)) >= 0) {
       if (from != drone_navdata_) continue;  // only the drone's navdata goes back to the client
-      navdata_model_.onDatagram(now(), buffer.data(), static_cast<std::size_t>(n));
+      if (!faulty) navdata_listen_.sendTo(client_navdata_, buffer.data(), static_cast<std::size_t>(n));
+      else navdata_model_.onDatagram(now(), buffer.data(), static_cast<std::size_t>(n));
     }
+    if (!faulty) continue;
 
     const double t = now();
     due.clear();

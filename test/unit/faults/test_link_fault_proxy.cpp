@@ -164,3 +164,18 @@ TEST(LinkFaultProxy, FaultsYamlAllAppliesToEveryChannelAndOwnSectionWins) {
     EXPECT_NE(std::string(e.what()).find("faults.yaml.all.loss_rate"), std::string::npos) << e.what();
   }
 }
+
+TEST(LinkFaultProxy, WaitForStartPassesEverythingUntilTheFaultsStart) {
+  LinkFaultProxyConfig f;
+  for (LinkFaultSchedule* s : {&f.at, &f.navdata, &f.uplink}) s->baseline.blackout = true;  // everything cut
+  f.wait_for_start = true;
+  Rig rig("127.0.0.18", "127.0.0.19", f);
+  ASSERT_TRUE(waitFor([&] { return rig.link->stats().state == LinkState::kConnected; }, 5.0))
+      << "before startFaults() the proxy must be transparent";
+  EXPECT_EQ(rig.proxy->counters().navdata.received, 0u) << "the model sees nothing before the start";
+  EXPECT_DOUBLE_EQ(rig.proxy->elapsedS(), 0.0);
+  rig.proxy->startFaults();
+  EXPECT_TRUE(waitFor([&] { return rig.link->stats().state == LinkState::kLost; }, 2.0))
+      << "after startFaults() the blackout cuts the link";
+  EXPECT_GT(rig.proxy->counters().navdata.blacked_out, 0u);
+}

@@ -31,6 +31,9 @@ struct LinkFaultProxyConfig {
   std::uint16_t navdata_port = ardrone::kNavdataPort;
   std::uint16_t at_port = ardrone::kAtPort;
   LinkFaultSchedule at, navdata, uplink;
+  /// false: the schedules' clock starts with start(); true: datagrams pass untouched until
+  /// startFaults() (a test strikes at the moment it chooses).
+  bool wait_for_start = false;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };
@@ -53,11 +56,14 @@ class LinkFaultProxy {
   LinkFaultProxy(const LinkFaultProxy&) = delete;
   LinkFaultProxy& operator=(const LinkFaultProxy&) = delete;
 
-  /// Starts the I/O thread; the schedules' clock starts now.
+  /// Starts the I/O thread; the schedules' clock starts now unless config.wait_for_start.
   void start();
+  /// Starts the schedules' clock now (with wait_for_start); later calls do nothing.
+  void startFaults();
+  bool faultsStarted() const { return faults_started_; }
   void stop();
   LinkFaultProxyCounters counters() const;
-  /// Seconds on the schedules' clock (0 before start()).
+  /// Seconds on the schedules' clock (0 before it started).
   double elapsedS() const;
 
  private:
@@ -73,6 +79,7 @@ class LinkFaultProxy {
   mutable std::mutex mutex_;          // guards the models' counters for counters()
   std::chrono::steady_clock::time_point start_;
   std::atomic<bool> running_{false};
+  std::atomic<bool> faults_started_{false};
   std::thread thread_;
 };
 
