@@ -11,7 +11,7 @@ export PF_REPORT_DIR ?= $(WS)/test_report
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench sweep faults fuzz clean
+.PHONY: all deps workspace build test demo bench sweep faults fuzz soak clean
 all: build
 
 deps:
@@ -51,6 +51,11 @@ sweep: build
 # The fault campaign on the full stack (doc/readme/faults.md): report/faults.json and faults.md.
 faults: build
 	@$(SETUP) && /usr/bin/python3 scripts/fault_campaign.py --report $(CURDIR)/report
+
+# Long flight with random link and mocap faults (scripts/soak.py): RSS, CPU, latency drift; report/soak.*.
+SOAK_MINUTES ?= 30
+soak: build
+	@$(SETUP) && /usr/bin/python3 scripts/soak.py --minutes $(SOAK_MINUTES) --report $(CURDIR)/report
 
 # libFuzzer harnesses (test/fuzz/) with ASan/UBSan, FUZZ_BUDGET seconds each (findings in .ws/fuzz/findings/).
 FUZZ_BUDGET ?= 60

@@ -21,3 +21,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target("fuzz" smoke "fuzz-smoke.xml"
     COMMAND "bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --budget 10 --work ${CMAKE_BINARY_DIR}/fuzz --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-smoke.xml")
 endif()
+
+# ---- short soak (1 minute of flight through random link and mocap faults); `make soak` runs 30 ----
+if(CATKIN_ENABLE_TESTING)
+  catkin_run_tests_target("soak" short "soak-short.xml"
+    COMMAND "${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/soak.py --minutes 1 --period 3 --report ${CMAKE_BINARY_DIR}/soak_report --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/soak-short.xml"
+    DEPENDENCIES ardrone_link_proxy mocap_fault_injector pf_tracker_controller_nodelets)
+endif()
