@@ -100,13 +100,15 @@ def run_row(row, report_dir, log_dir):
                 passed=passed, log=log)
 
 
-def measured_text(m):
+def measured_text(m, expect):
     if not m:
         return "no result (see log)"
     if m.get("error"):
         return "error: " + m["error"]
     parts = []
-    if m.get("stand_time_s", -1) >= 0:
+    if "stop_path_max_m" not in expect and expect:
+        pass  # the row is about something else than stopping
+    elif m.get("stand_time_s", -1) >= 0:
         parts.append("stop path %.2f m (at %.2f m/s), stood at %.2f s" % (
             m["stop_path_m"], m.get("speed_at_fault_mps", 0), m["stand_time_s"]))
     else:
@@ -116,7 +118,8 @@ def measured_text(m):
         parts.append("down at %.2f s" % m["landed_time_s"])
     if "min_speed_in_window_mps" in m:
         parts.append("min speed in the fault %.2f m/s" % m["min_speed_in_window_mps"])
-    parts.append("standoff error %.2f m" % m.get("final_standoff_error_m", -1))
+    if "final_standoff_error_max_m" in expect:  # only where the drone is meant to be tracking at the end
+        parts.append("standoff error %.2f m at the end" % m.get("final_standoff_error_m", -1))
     return "; ".join(parts)
 
 
@@ -125,7 +128,11 @@ def main(argv):
     parser.add_argument("--report", default=os.path.join(PKG, "report"))
     parser.add_argument("--only", default="")
     parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--table-only", action="store_true", help="rewrite faults.md from faults.json")
     args = parser.parse_args(argv)
+    if args.table_only:
+        with open(os.path.join(args.report, "faults.json")) as f:
+            return write_table(json.load(f), args.report)
     rows = [r for r in ROWS if not args.only or r["name"] in args.only.split(",")] * args.repeat
     os.makedirs(args.report, exist_ok=True)
     log_dir = os.path.join(args.report, "fault_logs")
@@ -138,16 +145,23 @@ def main(argv):
         r = results[-1]
         verdict = "reported" if r["reported_only"] else ("pass" if r["passed"] else "FAIL")
         print("[%d/%d] %-24s %-8s %s   (%.0f s elapsed, ~%.0f s left)" % (
-            i + 1, len(rows), row["name"], verdict, measured_text(r["measured"]), elapsed, left), flush=True)
+            i + 1, len(rows), row["name"], verdict, measured_text(r["measured"], row["expect"]), elapsed, left),
+            flush=True)
     with open(os.path.join(args.report, "faults.json"), "w") as f:
         json.dump(results, f, indent=1)
+    return write_table(results, args.report)
+
+
+def write_table(results, report_dir):
+    expects = {r["name"]: r["expect"] for r in ROWS}
     lines = ["| fault | expected reaction | deadline | measured (ground truth) | pass |", "|---|---|---|---|---|"]
     for r in results:
         verdict = "reported" if r["reported_only"] else ("yes" if r["passed"] else "**no**")
         lines.append("| %s | %s | %s | %s | %s |" % (r["row"], r["reaction"], r["deadline"],
-                                                     measured_text(r["measured"]), verdict))
+                                                     measured_text(r["measured"], expects.get(r["row"], {})),
+                                                     verdict))
     table = "\n".join(lines)
-    with open(os.path.join(args.report, "faults.md"), "w") as f:
+    with open(os.path.join(report_dir, "faults.md"), "w") as f:
         f.write(table + "\n")
     print("\n" + table)
     failed = [r["row"] for r in results if not r["reported_only"] and not r["passed"]]
