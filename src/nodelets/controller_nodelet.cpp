@@ -62,6 +62,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     obstacles_sub_ = nh.subscribe("obstacles", 5, &ControllerNodelet::onObstacles, this, hints);
     navdata_sub_ = nh.subscribe("ardrone/navdata", 5, &ControllerNodelet::onNavdata, this, hints);
     mode_srv_ = pnh.advertiseService("set_mode", &ControllerNodelet::onSetMode, this);
+    check_srv_ = pnh.advertiseService("check_mode", &ControllerNodelet::onCheckMode, this);
 
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<ControllerGainsConfig>>(reconfigure_mutex_, pnh);
     ControllerGainsConfig initial = controller_params::toGains(config);
@@ -109,6 +110,20 @@ class ControllerNodelet : public nodelet::Nodelet {
     const bool emergency = ardrone::stateHas(msg->drone_state, ardrone::kStateEmergency);
     core_->setNavdata(msg->batteryPercent, flightStateFromNavdata(static_cast<int>(msg->state), emergency),
                       ros::Time::now().toSec());
+  }
+
+  /// ~check_mode: would ~set_mode accept this request now? Changes nothing (the fleet asks first).
+  bool onCheckMode(SetMode::Request& req, SetMode::Response& res) {
+    const std::optional<ModeRequest> r = parseModeRequest(req.mode);
+    if (!r) {
+      res.success = false;
+      res.message = "unknown mode '" + req.mode + "' (TAKEOFF, HOVER, TRACK, LAND, EMERGENCY, RESET)";
+      return true;
+    }
+    const Transition t = core_->check(*r, ros::Time::now().toSec());
+    res.success = t.accepted;
+    res.message = t.reason;
+    return true;
   }
 
   bool onSetMode(SetMode::Request& req, SetMode::Response& res) {
@@ -217,7 +232,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   std::string drone_, world_frame_, last_hold_cause_;
   ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_, state_pub_;
   ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_;
-  ros::ServiceServer mode_srv_;
+  ros::ServiceServer mode_srv_, check_srv_;
   ros::Timer watchdog_;
   ros::Time last_step_, last_state_;
   ros::Duration watchdog_period_;

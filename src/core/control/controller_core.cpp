@@ -119,6 +119,11 @@ Transition ControllerCore::request(ModeRequest request, double now_s) {
   return t;
 }
 
+Transition ControllerCore::check(ModeRequest request, double now_s) const {
+  MissionMachine trial = machine_;  // a copy: the real machine is untouched
+  return trial.request(request, inputs(now_s));
+}
+
 bool ControllerCore::holdPoint(Eigen::Vector3d* point_W, double* yaw_rad) const {
   if (!hold_valid_) return false;
   if (point_W) *point_W = hold_point_W_;

@@ -326,3 +326,21 @@ TEST(ControllerCore, KeepOutBarrierIsNeverEntered) {
   }
   EXPECT_GT(closest, 0.55);
 }
+
+// The fleet's two-phase mode change asks check() first: it answers exactly what request() would, and
+// changes nothing.
+TEST(ControllerCore, CheckAnswersLikeRequestWithoutChangingTheMode) {
+  Loop loop(baseConfig(), Eigen::Vector3d(-2.0, 0.0, 0.0));
+  const Transition track = loop.core.check(ModeRequest::Track, loop.t);
+  EXPECT_FALSE(track.accepted);
+  EXPECT_NE(track.reason.find("LANDED"), std::string::npos) << track.reason;
+  const Transition takeoff = loop.core.check(ModeRequest::Takeoff, loop.t);
+  EXPECT_TRUE(takeoff.accepted) << takeoff.reason;
+  EXPECT_EQ(takeoff.to, MissionMode::TakingOff);
+  EXPECT_EQ(loop.core.mode(), MissionMode::Landed) << "check() must not change the mode";
+  EXPECT_EQ(loop.core.lastRefusal(), "") << "check() must not record a refusal";
+  const Transition real = loop.core.request(ModeRequest::Takeoff, loop.t);
+  EXPECT_EQ(real.accepted, takeoff.accepted);
+  EXPECT_EQ(real.to, takeoff.to);
+  EXPECT_EQ(loop.core.mode(), MissionMode::TakingOff);
+}

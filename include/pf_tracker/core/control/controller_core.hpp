@@ -87,6 +87,9 @@ class ControllerCore {
 
   /// Operator request (service). Entering HOVER fixes the hold point at the current position.
   Transition request(ModeRequest request, double now_s);
+  /// What request() would answer now, without changing anything (the fleet's two-phase mode change
+  /// asks every drone first with the very rules request() applies).
+  Transition check(ModeRequest request, double now_s) const;
 
   /// Runs the automatic transitions and computes the command at now_s (see the safety contract).
   /// compute=false (watchdog): transitions and hold reason only; when nothing holds, no command is
