@@ -277,19 +277,33 @@ NavdataParseResult parseNavdata(const std::uint8_t* data, std::size_t size, Navd
       return NavdataParseResult{};
     }
     if (tag < kNavdataOptionCount) {
-      if (osize != kNavdataOptionSizes[tag]) {
-        return fail(NavdataError::kBadOptionSize, off, tag, kNavdataOptionSizes[tag], osize);
+      // Every option may grow at its end except demo, whose size "must be constant" (SDK).
+      if (tag == kTagDemo && osize != kNavdataOptionSizes[kTagDemo]) {
+        return fail(NavdataError::kBadOptionSize, off, tag, kNavdataOptionSizes[kTagDemo], osize);
       }
       if (seen & (1u << tag)) return fail(NavdataError::kDuplicateOption, off, tag);
       seen |= 1u << tag;
     }
     bool modelled = false;
     forEachModelled(out, [&](auto tag_c, auto& opt) {
-      if (decltype(tag_c)::value == tag) {
+      constexpr int kTag = decltype(tag_c)::value;
+      if (kTag == tag) {
         modelled = true;
         opt.emplace();
-        Reader r{data + off + kNavdataOptionHeaderSize};
+        // Decode min(option, struct) bytes; a shorter option leaves the missing fields zero.
+        constexpr std::size_t kStructBytes = kNavdataOptionSizes[kTag] - kNavdataOptionHeaderSize;
+        const std::size_t have = osize - kNavdataOptionHeaderSize;
+        std::array<std::uint8_t, kStructBytes> scratch{};
+        std::memcpy(scratch.data(), data + off + kNavdataOptionHeaderSize, std::min(have, kStructBytes));
+        Reader r{scratch.data()};
         layout(r, *opt, tag_c);
+        if (osize != kNavdataOptionSizes[kTag]) out.option_size[kTag] = osize;
+        if (have > kStructBytes) {
+          RawOption tail;
+          tail.tag = tag;
+          tail.data.assign(data + off + kNavdataOptionHeaderSize + kStructBytes, data + off + osize);
+          out.option_tails.push_back(std::move(tail));
+        }
       }
     });
     if (!modelled) {
@@ -308,8 +322,11 @@ NavdataParseResult parseNavdata(const std::uint8_t* data, std::size_t size, Navd
 void encodeNavdata(const Navdata& n, std::vector<std::uint8_t>& out) {
   // Compute the size first so the buffer is allocated once.
   std::size_t total = kNavdataHeaderSize + kNavdataChecksumSize;
+  auto wireSize = [&n](int tag) -> std::size_t {
+    return n.option_size[tag] != 0 ? n.option_size[tag] : kNavdataOptionSizes[tag];
+  };
   forEachModelled(n, [&](auto tag_c, const auto& opt) {
-    if (opt) total += kNavdataOptionSizes[decltype(tag_c)::value];
+    if (opt) total += wireSize(decltype(tag_c)::value);
   });
   for (const auto& o : n.other_options) total += kNavdataOptionHeaderSize + o.data.size();
   if (total > kNavdataMaxSize) {
@@ -343,8 +360,25 @@ void encodeNavdata(const Navdata& n, std::vector<std::uint8_t>& out) {
     constexpr int tag = decltype(tag_c)::value;
     flushRawBelow(tag);
     if (opt) {
-      writeHeader(tag, kNavdataOptionSizes[tag]);
-      layout(w, *opt, tag_c);
+      const std::size_t size = wireSize(tag);
+      if (size < kNavdataOptionHeaderSize || (tag == kTagDemo && size != kNavdataOptionSizes[kTagDemo])) {
+        throw std::invalid_argument("navdata option " + std::to_string(tag) + " cannot have size " +
+                                    std::to_string(size));
+      }
+      writeHeader(tag, size);
+      constexpr std::size_t kStructBytes = kNavdataOptionSizes[tag] - kNavdataOptionHeaderSize;
+      std::array<std::uint8_t, kStructBytes> scratch{};
+      Writer sw{scratch.data()};
+      layout(sw, *opt, tag_c);
+      const std::size_t body = size - kNavdataOptionHeaderSize;
+      std::memcpy(w.p, scratch.data(), std::min(body, kStructBytes));
+      if (body > kStructBytes) {
+        const std::size_t extra = body - kStructBytes;
+        for (const auto& t : n.option_tails) {
+          if (t.tag == tag && t.data.size() == extra) std::memcpy(w.p + kStructBytes, t.data.data(), extra);
+        }
+      }
+      w.p += body;
     }
   });
   flushRawBelow(0x10000);
@@ -368,13 +402,18 @@ std::vector<std::uint8_t> encodeBootstrapNavdata(std::uint32_t state, std::uint3
   return encodeNavdata(n);
 }
 
-RawOption zeroOption(std::uint16_t tag) {
+RawOption zeroOption(std::uint16_t tag, std::uint16_t size) {
   if (tag >= kNavdataOptionCount) {
     throw std::invalid_argument("zeroOption: tag " + std::to_string(tag) + " is not a firmware option 0..27");
   }
+  if (size == 0) size = kNavdataOptionSizes[tag];
+  if (size < kNavdataOptionHeaderSize) {
+    throw std::invalid_argument("zeroOption: size " + std::to_string(size) + " of tag " + std::to_string(tag) +
+                                " is below the 4-byte option header");
+  }
   RawOption o;
   o.tag = tag;
-  o.data.assign(kNavdataOptionSizes[tag] - kNavdataOptionHeaderSize, 0);
+  o.data.assign(size - kNavdataOptionHeaderSize, 0);
   return o;
 }
 

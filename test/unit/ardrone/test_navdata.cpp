@@ -212,6 +212,150 @@ TEST(Navdata, WrongOptionSizeIsRejected) {
   EXPECT_EQ(r.actual, 147u);
 }
 
+namespace {
+// Builds a packet by hand (not with our encoder): header, then options of the given sizes filled
+// with a recognisable byte pattern (byte i of option t is (t * 7 + i) & 0xFF), then the checksum.
+struct BuiltOption { std::uint16_t tag, size; };
+std::vector<std::uint8_t> buildPacket(const std::vector<BuiltOption>& options) {
+  std::vector<std::uint8_t> p(16, 0);
+  const std::uint32_t header = 0x55667788u, state = 0x0F800000u, seq = 7, vision = 0;
+  std::memcpy(&p[0], &header, 4);
+  std::memcpy(&p[4], &state, 4);
+  std::memcpy(&p[8], &seq, 4);
+  std::memcpy(&p[12], &vision, 4);
+  for (const auto& o : options) {
+    const std::size_t at = p.size();
+    p.resize(at + o.size, 0);
+    std::memcpy(&p[at], &o.tag, 2);
+    std::memcpy(&p[at + 2], &o.size, 2);
+    for (std::size_t i = 4; i < o.size; ++i) p[at + i] = static_cast<std::uint8_t>((o.tag * 7 + i) & 0xFF);
+  }
+  std::uint32_t cks = 0;
+  for (auto b : p) cks += b;
+  const std::uint16_t tag = 0xFFFF, size = 8;
+  const std::size_t at = p.size();
+  p.resize(at + 8);
+  std::memcpy(&p[at], &tag, 2);
+  std::memcpy(&p[at + 2], &size, 2);
+  std::memcpy(&p[at + 4], &cks, 4);
+  return p;
+}
+template <class T>
+T fieldAt(const std::vector<std::uint8_t>& pkt, std::size_t offset) {
+  T v;
+  std::memcpy(&v, &pkt[offset], sizeof v);
+  return v;
+}
+}  // namespace
+
+// Real 2.x firmwares send these sizes (ps-drone recordings, ARDRONE_PROTOCOL.md section 5); the SDK
+// copies min(size, struct) and advances by the option's own size. Every combination must parse, the
+// first struct bytes must decode to what the packet holds, and the packet must re-encode exactly.
+TEST(NavdataOptionSizes, EveryFirmwareSizeParsesDecodesAndReencodes) {
+  for (std::uint16_t pwm : {76, 92}) {
+    for (std::uint16_t mag : {75, 83}) {
+      for (std::uint16_t wind : {56, 64}) {
+        for (std::uint16_t zimmu : {12, 216}) {
+          const auto pkt = buildPacket({{kTagDemo, 148}, {kTagTime, 8}, {kTagPwm, pwm}, {kTagAltitude, 56},
+                                        {kTagPressureRaw, 18}, {kTagMagneto, mag}, {kTagWindSpeed, wind},
+                                        {kTagWifi, 8}, {kTagZimmu3000, zimmu}});
+          const std::string what = "pwm " + std::to_string(pwm) + " magneto " + std::to_string(mag) + " wind " +
+                                   std::to_string(wind) + " zimmu " + std::to_string(zimmu);
+          Navdata n;
+          const auto r = parseNavdata(pkt, n);
+          ASSERT_TRUE(r.ok()) << what << ": " << r.message();
+          ASSERT_TRUE(n.demo && n.time && n.pwm && n.altitude && n.pressure_raw && n.magneto && n.wind_speed && n.wifi)
+              << what;
+          // Offsets of the options in the packet, as built.
+          const std::size_t pwm_at = 16 + 148 + 8, alt_at = pwm_at + pwm, pr_at = alt_at + 56, mag_at = pr_at + 18;
+          const std::size_t wind_at = mag_at + mag, wifi_at = wind_at + wind, zimmu_at = wifi_at + 8;
+          EXPECT_EQ(n.pwm->motor[0], pkt[pwm_at + 4]) << what;
+          EXPECT_EQ(n.pwm->altitude_der, fieldAt<float>(pkt, pwm_at + 72)) << what;  // last field of the 76-byte struct
+          EXPECT_EQ(n.altitude->altitude_vision, fieldAt<std::int32_t>(pkt, alt_at + 4)) << what;
+          EXPECT_EQ(n.magneto->mx, fieldAt<std::int16_t>(pkt, mag_at + 4)) << what;
+          EXPECT_EQ(n.magneto->error_var, fieldAt<float>(pkt, mag_at + 71)) << what;
+          EXPECT_EQ(n.wind_speed->wind_speed, fieldAt<float>(pkt, wind_at + 4)) << what;
+          EXPECT_EQ(n.wind_speed->magneto_debug[2], fieldAt<float>(pkt, wind_at + 52)) << what;
+          // wifi comes after the grown options: decoding it right proves the walk used each option's own size.
+          EXPECT_EQ(n.wifi->link_quality, fieldAt<std::uint32_t>(pkt, wifi_at + 4)) << what;
+          ASSERT_EQ(n.other_options.size(), 1u) << what;
+          EXPECT_EQ(n.other_options[0].tag, kTagZimmu3000);
+          EXPECT_EQ(n.other_options[0].data.size() + 4, zimmu) << what;
+          EXPECT_EQ(n.other_options[0].data[0], pkt[zimmu_at + 4]) << what;
+          EXPECT_EQ(n.option_size[kTagPwm], pwm == 76 ? 0 : pwm) << what;
+          EXPECT_EQ(n.option_tails.size(), (pwm > 76) + (mag > 75) + (wind > 56)) << what;
+          EXPECT_EQ(encodeNavdata(n), pkt) << what << ": parse -> encode not byte-exact";
+          EXPECT_NO_THROW(toAutonomyNavdata(n));
+        }
+      }
+    }
+  }
+}
+
+TEST(NavdataOptionSizes, ShorterThanTheStructDecodesThePrefixAndZeroesTheRest) {
+  const auto pkt = buildPacket({{kTagDemo, 148}, {kTagPwm, 12}, {kTagMagneto, 8}, {kTagWifi, 4}});
+  Navdata n;
+  const auto r = parseNavdata(pkt, n);
+  ASSERT_TRUE(r.ok()) << r.message();
+  ASSERT_TRUE(n.pwm && n.magneto && n.wifi);
+  const std::size_t pwm_at = 16 + 148;
+  EXPECT_EQ(n.pwm->motor[3], pkt[pwm_at + 7]);
+  EXPECT_EQ(n.pwm->sat_motor[3], pkt[pwm_at + 11]);
+  EXPECT_EQ(n.pwm->gaz_feed_forward, 0.f);  // beyond the 12 bytes sent
+  EXPECT_EQ(n.magneto->mz, 0);              // magneto sent 4 bytes: mx, my only
+  EXPECT_EQ(n.magneto->my, fieldAt<std::int16_t>(pkt, pwm_at + 12 + 6));
+  EXPECT_EQ(n.wifi->link_quality, 0u);
+  EXPECT_EQ(encodeNavdata(n), pkt);
+}
+
+TEST(NavdataOptionSizes, OnlyDemoSizeChecksumAndHeaderReject) {
+  for (std::uint16_t demo : {144, 152}) {
+    Navdata n;
+    const auto r = parseNavdata(buildPacket({{kTagDemo, demo}}), n);
+    EXPECT_EQ(r.error, NavdataError::kBadOptionSize) << demo;
+    EXPECT_NE(r.message().find("expected 148"), std::string::npos) << r.message();
+  }
+  // Every other tag 1..27 at a size different from the capture's is accepted.
+  for (std::uint16_t tag = 1; tag < kNavdataOptionCount; ++tag) {
+    for (int delta : {-3, 8, 100}) {
+      const int size = std::max(4, kNavdataOptionSizes[tag] + delta);
+      Navdata n;
+      const auto pkt = buildPacket({{kTagDemo, 148}, {tag, static_cast<std::uint16_t>(size)}});
+      const auto r = parseNavdata(pkt, n);
+      EXPECT_TRUE(r.ok()) << "tag " << tag << " size " << size << ": " << r.message();
+      EXPECT_EQ(encodeNavdata(n), pkt) << "tag " << tag << " size " << size;
+    }
+  }
+  auto pkt = buildPacket({{kTagDemo, 148}, {kTagPwm, 92}});
+  pkt[30] ^= 0x40;
+  Navdata n;
+  EXPECT_EQ(parseNavdata(pkt, n).error, NavdataError::kBadChecksum);
+}
+
+TEST(NavdataOptionSizes, EncoderSendsAFirmwareProfilesSizes) {
+  Navdata n;
+  n.demo.emplace();
+  n.pwm.emplace();
+  n.pwm->motor = {1, 2, 3, 4};
+  n.magneto.emplace();
+  n.magneto->error_var = 2.5f;
+  n.option_size[kTagPwm] = 92;
+  n.option_size[kTagMagneto] = 83;
+  n.other_options.push_back(zeroOption(kTagZimmu3000, 12));
+  const auto pkt = encodeNavdata(n);
+  EXPECT_EQ(pkt.size(), 16u + 148 + 92 + 83 + 12 + 8);
+  EXPECT_EQ(fieldAt<std::uint16_t>(pkt, 16 + 148 + 2), 92);
+  EXPECT_EQ(fieldAt<std::uint16_t>(pkt, 16 + 148 + 92 + 2), 83);
+  EXPECT_EQ(fieldAt<std::uint16_t>(pkt, 16 + 148 + 92 + 83 + 2), 12);
+  Navdata back;
+  ASSERT_TRUE(parseNavdata(pkt, back).ok());
+  EXPECT_EQ(back.pwm->motor[2], 3);
+  EXPECT_EQ(back.magneto->error_var, 2.5f);
+  n.option_size[kTagDemo] = 150;
+  EXPECT_THROW(encodeNavdata(n), std::invalid_argument);
+  EXPECT_THROW(zeroOption(kTagWifi, 3), std::invalid_argument);
+}
+
 TEST(Navdata, RandomRoundTripIsExact) {
   std::mt19937 rng(42);
   std::uniform_real_distribution<float> f(-5000.f, 5000.f);

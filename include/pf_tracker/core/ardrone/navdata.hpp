@@ -2,9 +2,13 @@
 //
 // Little-endian packet: 16-byte header, then options `u16 tag, u16 size (incl. 4-byte header),
 // data`, the checksum option (tag 0xFFFF, size 8) last. The parser walks the options with bounds
-// checks, requires the exact struct size of every option tag 0..27 (as pyardrone does), keeps the
-// options it does not model as raw bytes (so parse -> encode reproduces a packet byte for byte) and
-// verifies the checksum. It never throws on input bytes; it returns the reason.
+// checks and, as the drone's own SDK does (navdata_unpack_option), decodes the first
+// min(option size, struct size) bytes of each option and moves on by the option's own size: real
+// firmwares send pwm 76 or 92, magneto 75 or 83, wind 56 or 64, zimmu_3000 12 or 216 bytes. Only the
+// header, the checksum and the demo size (148, "must be constant" in navdata_common.h) reject a
+// packet, besides bytes that cannot be walked (truncation, size < 4). Options it does not model are
+// kept raw and the sizes/tails of the modelled ones are remembered, so parse -> encode reproduces a
+// packet byte for byte. It never throws on input bytes; it returns the reason.
 #pragma once
 
 #include <array>
@@ -77,7 +81,7 @@ constexpr std::uint16_t ctrlMajor(std::uint32_t ctrl_state) {
 }
 const char* controlStateName(std::uint16_t major);
 
-// ---- option tags and their exact sizes (bytes, including the 4-byte option header) ----
+// ---- option tags and their sizes (bytes, including the 4-byte option header) ----
 enum NavdataTag : std::uint16_t {
   kTagDemo = 0, kTagTime = 1, kTagRawMeasures = 2, kTagPhysMeasures = 3, kTagGyrosOffsets = 4,
   kTagEulerAngles = 5, kTagReferences = 6, kTagTrims = 7, kTagRcReferences = 8, kTagPwm = 9,
@@ -88,6 +92,8 @@ enum NavdataTag : std::uint16_t {
   kTagZimmu3000 = 27, kTagChecksum = 0xFFFF
 };
 constexpr std::size_t kNavdataOptionCount = 28;  ///< tags 0..27
+/// The sizes of the 2.4.x firmware of the real capture (node-ar-drone's fixture). For the options we
+/// model this is also the size of our struct layout; other firmwares send other sizes (see above).
 constexpr std::array<std::uint16_t, kNavdataOptionCount> kNavdataOptionSizes = {
     148, 8, 52, 46, 16, 12, 88, 16, 24, 76, 56, 16, 44, 92,
     108, 364, 328, 8, 40, 65, 12, 18, 75, 56, 72, 32, 8, 216};
@@ -230,6 +236,12 @@ struct Navdata {
   std::optional<NavdataWindSpeed> wind_speed;
   std::optional<NavdataWifi> wifi;
   std::vector<RawOption> other_options;  ///< ascending tag order
+  /// Wire size of each modelled option when it differs from kNavdataOptionSizes (0: that size).
+  /// The parser records it; the encoder sends it (an emulated firmware profile sets it).
+  std::array<std::uint16_t, kNavdataOptionCount> option_size{};
+  /// Bytes a firmware appended after a modelled option's struct (option larger than our layout),
+  /// ascending tag order; the encoder sends zeros where a larger option_size has no tail here.
+  std::vector<RawOption> option_tails;
   std::uint32_t checksum = 0;            ///< as received (parse); the encoder computes its own
   std::size_t checksum_offset = 0;       ///< packet offset of the checksum option (parse)
 
@@ -244,7 +256,7 @@ enum class NavdataError : std::uint8_t {
   kTooLong,           ///< more than 4096 bytes
   kBadHeader,         ///< first word is not 0x55667788
   kTruncated,         ///< an option runs beyond the buffer, or the checksum option is missing
-  kBadOptionSize,     ///< size < 4, or differs from the struct size of a tag 0..27
+  kBadOptionSize,     ///< size < 4, checksum size != 8, or demo size != 148
   kDuplicateOption,
   kTrailingBytes,     ///< bytes after the checksum option
   kBadChecksum,
@@ -273,8 +285,9 @@ void encodeNavdata(const Navdata& n, std::vector<std::uint8_t>& out);
 std::vector<std::uint8_t> encodeNavdata(const Navdata& n);
 /// The 24-byte bootstrap packet: header with `state`, `sequence`, vision flag 0, then the checksum.
 std::vector<std::uint8_t> encodeBootstrapNavdata(std::uint32_t state, std::uint32_t sequence);
-/// A zero-filled option of the exact firmware size, for tags we do not model (emulator output).
-RawOption zeroOption(std::uint16_t tag);
+/// A zero-filled option of the capture firmware's size (or `size` bytes including the 4-byte header
+/// when > 0), for tags we do not model (emulator output).
+RawOption zeroOption(std::uint16_t tag, std::uint16_t size = 0);
 
 /// The values ardrone_autonomy publishes, in its units and REP-103 sign conventions
 /// (ARDRONE_PROTOCOL.md section 6). Fields missing from the packet stay zero.
