@@ -43,7 +43,11 @@ void MiniFtpServer::handle(Session& s, const std::string& line) {
   std::transform(verb.begin(), verb.end(), verb.begin(), [](unsigned char c) { return std::toupper(c); });
   const std::string arg = sp == std::string::npos ? "" : line.substr(sp + 1);
   if (verb == "USER") {
-    reply(s, "331 Any password");
+    // The drone's busybox ftpd logs anonymous in at once; ARDroneTool sends only USER anonymous and
+    // requires 230 (it never sends PASS for anonymous).
+    std::string user = arg;
+    std::transform(user.begin(), user.end(), user.begin(), [](unsigned char c) { return std::tolower(c); });
+    reply(s, user == "anonymous" ? "230 Operation successful" : "331 Specify the password");
   } else if (verb == "PASS") {
     reply(s, "230 Logged in");
   } else if (verb == "TYPE" || verb == "MODE" || verb == "STRU") {
@@ -62,7 +66,7 @@ void MiniFtpServer::handle(Session& s, const std::string& line) {
     s.passive = std::make_unique<TcpListener>(e);
     const std::uint16_t port = boundPort(s.passive->fd());
     const auto* b = reinterpret_cast<const unsigned char*>(&local_.address);
-    reply(s, "227 Entering Passive Mode (" + std::to_string(b[0]) + "," + std::to_string(b[1]) + "," +
+    reply(s, "227 PASV ok (" + std::to_string(b[0]) + "," + std::to_string(b[1]) + "," +
                  std::to_string(b[2]) + "," + std::to_string(b[3]) + "," + std::to_string(port >> 8) + "," +
                  std::to_string(port & 0xFF) + ")");
   } else if (verb == "SIZE") {

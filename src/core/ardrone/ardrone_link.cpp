@@ -164,18 +164,160 @@ LinkStats ArdroneLink::stats() const {
   return s;
 }
 
+std::map<std::string, std::string> parseConfigDump(const std::string& dump) {
+  std::map<std::string, std::string> out;
+  std::size_t start = 0;
+  while (start < dump.size()) {
+    std::size_t end = dump.find_first_of("\n\0", start);
+    if (end == std::string::npos) end = dump.size();
+    const std::string line = dump.substr(start, end - start);
+    start = end + 1;
+    const std::size_t eq = line.find(" = ");
+    if (eq == std::string::npos || eq == 0) continue;
+    std::string value = line.substr(eq + 3);
+    if (!value.empty() && value.back() == '\r') value.pop_back();
+    out[line.substr(0, eq)] = value;
+  }
+  return out;
+}
+
+bool configValueMatches(const std::string& asked, const std::string& actual) {
+  auto upper = [](std::string v) {
+    std::transform(v.begin(), v.end(), v.begin(), [](unsigned char c) { return std::toupper(c); });
+    return v;
+  };
+  if (upper(asked) == upper(actual)) return true;
+  try {
+    std::size_t ua = 0, ub = 0;
+    const double a = std::stod(asked, &ua), b = std::stod(actual, &ub);
+    if (ua != asked.size() || ub != actual.size()) return false;
+    return std::abs(a - b) <= 1e-4 * std::max(1.0, std::abs(a));
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 void ArdroneLink::queueConfiguration() {
+  // Phase 1: navdata_demo alone (CAT_COMMON, applies without ids; it takes the drone out of bootstrap).
   configs_.clear();
+  pushed_.clear();
   configs_.push_back({"general:navdata_demo", boolText(config_.navdata_demo)});
-  configs_.push_back({"general:navdata_options",
-                      std::to_string(config_.navdata_demo ? kDemoOptionsMask : kAllOptionsMask)});
+  pushed_.push_back(configs_.back());
+  ack_phase_ = AckPhase::kIdle;
+  phase_ = ConfigPhase::kDemo;
+  have_ids_ = false;
+  dump_stream_.reset();
+}
+
+void ArdroneLink::queueRemainingConfiguration() {
+  // CAT_COMMON keys first: control:outdoor makes the firmware load its indoor_* / outdoor_* limit
+  // set, overwriting the active limits, so the limits must come after it (ardrone_autonomy's
+  // snippet_configure_drone.h order). Then the CAT_USER limits and the CAT_APPLI options mask.
+  configs_.push_back({"control:outdoor", boolText(config_.outdoor)});
+  configs_.push_back({"control:flight_without_shell", boolText(config_.flight_without_shell)});
+  configs_.push_back({"control:altitude_max", std::to_string(std::lround(config_.altitude_max_mm))});
   configs_.push_back({"control:euler_angle_max", numberText(config_.euler_angle_max_rad)});
   configs_.push_back({"control:control_vz_max", numberText(config_.control_vz_max_mmps)});
   configs_.push_back({"control:control_yaw", numberText(config_.control_yaw_radps)});
-  configs_.push_back({"control:altitude_max", std::to_string(std::lround(config_.altitude_max_mm))});
-  configs_.push_back({"control:outdoor", boolText(config_.outdoor)});
-  configs_.push_back({"control:flight_without_shell", boolText(config_.flight_without_shell)});
-  ack_phase_ = AckPhase::kIdle;
+  configs_.push_back({"general:navdata_options",
+                      std::to_string(config_.navdata_demo ? kDemoOptionsMask : kAllOptionsMask)});
+  for (const auto& c : configs_) pushed_.push_back(c);
+  phase_ = ConfigPhase::kPush;
+}
+
+void ArdroneLink::restartConfiguration() {
+  queueConfiguration();
+  std::lock_guard<std::mutex> lock(mutex_);
+  stats_.config_verified = false;
+  stats_.config_mismatches.clear();
+}
+
+void ArdroneLink::startDumpRead(Clock::time_point now) {
+  dump_text_.clear();
+  dump_ctrl_pending_ = false;
+  dump_ctrl_sent_ = Clock::time_point{};
+  dump_deadline_ = now + fromSeconds(config_.config_dump_timeout_s);
+  try {
+    dump_stream_ = std::make_unique<TcpStream>(Endpoint::parse(config_.drone_ip, config_.control_port));
+  } catch (const std::exception& e) {
+    dump_stream_.reset();
+    std::lock_guard<std::mutex> lock(mutex_);
+    stats_.config_dump_error = e.what();
+  }
+}
+
+void ArdroneLink::serviceDumpRead(Clock::time_point now) {
+  if (phase_ != ConfigPhase::kReadIds && phase_ != ConfigPhase::kVerify) return;
+  if (!dump_stream_) {
+    finishDumpRead(false, now);
+    return;
+  }
+  const auto st = dump_stream_->state();
+  // Connected: ask for the dump with AT*CTRL=..,4,0 (again every 0.4 s while nothing arrives: UDP).
+  if (st == TcpStream::State::kConnected && dump_text_.empty() &&
+      (dump_ctrl_sent_ == Clock::time_point{} || now - dump_ctrl_sent_ > fromSeconds(0.4))) {
+    dump_ctrl_pending_ = true;
+    dump_ctrl_sent_ = now;
+  }
+  char buf[2048];
+  for (int i = 0; i < 16 && dump_text_.size() < 65536; ++i) {
+    const long n = dump_stream_->receive(buf, sizeof buf);
+    if (n <= 0) break;
+    dump_text_.append(buf, static_cast<std::size_t>(n));
+  }
+  if (dump_text_.find('\0') != std::string::npos) {
+    finishDumpRead(true, now);
+    return;
+  }
+  if (st == TcpStream::State::kFailed || now > dump_deadline_) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stats_.config_dump_error = st == TcpStream::State::kFailed
+                                     ? dump_stream_->error()
+                                     : "no configuration dump within " + numberText(config_.config_dump_timeout_s) + " s";
+    }
+    finishDumpRead(false, now);
+  }
+}
+
+void ArdroneLink::finishDumpRead(bool ok, Clock::time_point) {
+  dump_stream_.reset();
+  const auto dump = ok ? parseConfigDump(dump_text_) : std::map<std::string, std::string>{};
+  if (phase_ == ConfigPhase::kReadIds) {
+    const auto s = dump.find("custom:session_id"), p = dump.find("custom:profile_id"),
+               a = dump.find("custom:application_id");
+    have_ids_ = s != dump.end() && p != dump.end() && a != dump.end();
+    if (have_ids_) {
+      session_id_ = s->second;
+      profile_id_ = p->second;
+      application_id_ = a->second;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stats_.multiconfig_ids = have_ids_ ? session_id_ + "/" + profile_id_ + "/" + application_id_ : "";
+      if (ok) stats_.config_dump_error.clear();
+    }
+    // The dump request set the ACK bit: the kIdle step clears it with CTRL 5 before the next CONFIG.
+    queueRemainingConfiguration();
+    return;
+  }
+  // Read-back: report every key whose value differs from what was asked.
+  std::vector<std::string> mismatches;
+  if (ok) {
+    for (const auto& c : pushed_) {
+      const auto it = dump.find(c.key);
+      if (it == dump.end()) mismatches.push_back(c.key + ": asked " + c.value + ", missing from the drone's dump");
+      else if (!configValueMatches(c.value, it->second)) {
+        mismatches.push_back(c.key + ": asked " + c.value + ", drone has " + it->second);
+      }
+    }
+  }
+  phase_ = ConfigPhase::kDone;
+  configured_once_ = true;
+  std::lock_guard<std::mutex> lock(mutex_);
+  stats_.config_verified = ok;
+  stats_.config_mismatches = mismatches;
+  if (ok) stats_.config_dump_error.clear();
 }
 
 void ArdroneLink::subscribe(Clock::time_point now) {
@@ -210,7 +352,7 @@ void ArdroneLink::run() {
     const auto now = Clock::now();
     if (readable[0]) receiveNavdata(now);
     housekeeping(now);
-    if (send_now || now >= next_tick || send_config_now_ || send_ack_now_) {
+    if (send_now || now >= next_tick || send_config_now_ || send_ack_now_ || dump_ctrl_pending_) {
       sendControl(now);
       next_tick = now + period;
     }
@@ -239,6 +381,9 @@ void ArdroneLink::receiveNavdata(Clock::time_point now) {
       stats_.last_navdata_error = r.message();
       continue;
     }
+    // With the com-watchdog bit set the drone may have restarted its count: like the SDK, reset the
+    // sequence expectation (and answer with AT*COMWDG, see sendControl).
+    if (packet_.has(kStateComWatchdog)) last_sequence_ = 0;
     if (last_sequence_ != 0 && packet_.sequence <= last_sequence_) {
       std::lock_guard<std::mutex> lock(mutex_);
       ++stats_.navdata_out_of_order;
@@ -268,37 +413,48 @@ void ArdroneLink::handlePacket(const Navdata& n, Clock::time_point now) {
   ++rate_window_count_;
   drone_state_ = n.state;
   const bool ack = n.has(kStateCommandAck);
-  if (n.bootstrap() && configured_once_) {
-    configured_once_ = false;  // the drone rebooted after we configured it: start over
-    queueConfiguration();
-  } else if (!configured_once_ && configs_.empty() && ack_phase_ == AckPhase::kIdle) {
+  if (n.bootstrap() && phase_ != ConfigPhase::kDemo) {
+    // Bootstrap again after the drone had left it: it rebooted. Configure it from the start, and
+    // drop START so that a drone now standing on the ground does not take off from a latched takeoff.
+    configured_once_ = false;
+    restartConfiguration();
+    std::lock_guard<std::mutex> lock(mutex_);
+    takeoff_ = false;
+    ++stats_.drone_reboots;
+  } else if (phase_ == ConfigPhase::kDemo && configs_.empty() && ack_phase_ == AckPhase::kIdle) {
     queueConfiguration();
   }
   switch (ack_phase_) {
     case AckPhase::kIdle:
-      if (!configs_.empty()) {
-        if (ack) {
-          send_ack_now_ = true;  // a stale ACK from someone else: clear it first
-        } else {
-          send_config_now_ = true;
-        }
-      }
+      // A CONFIG goes out only after a packet without the ACK bit: a stale ACK (from the dump
+      // request, an earlier CONFIG or another client) is cleared first and never taken as ours.
+      if (ack) ack_wanted_ = true;
+      else if (!configs_.empty()) send_config_now_ = true;
       break;
     case AckPhase::kWaitAckSet:
       if (ack) {
         configs_.pop_front();
         send_ack_now_ = true;
         ack_phase_ = AckPhase::kWaitAckClear;
-        ack_deadline_ = now + fromSeconds(config_.config_ack_timeout_s);
       }
       break;
     case AckPhase::kWaitAckClear:
-      if (!ack) {
+      if (ack) {
+        ack_wanted_ = true;  // CTRL 5 again at the next tick, until the drone clears the bit
+      } else {
         ack_phase_ = AckPhase::kIdle;
-        if (configs_.empty()) configured_once_ = true;
-        else send_config_now_ = true;
+        if (!configs_.empty()) send_config_now_ = true;
       }
       break;
+  }
+  if (configs_.empty() && ack_phase_ == AckPhase::kIdle && !ack) {
+    if (phase_ == ConfigPhase::kDemo) {
+      phase_ = ConfigPhase::kReadIds;  // read the multiconfig ids before the keys that need them
+      startDumpRead(now);
+    } else if (phase_ == ConfigPhase::kPush) {
+      phase_ = ConfigPhase::kVerify;  // read the dump back and compare with what was asked
+      startDumpRead(now);
+    }
   }
   if (reset_active_ && n.has(kStateEmergency) != reset_start_emergency_) reset_active_ = false;
 
@@ -312,8 +468,9 @@ void ArdroneLink::handlePacket(const Navdata& n, Clock::time_point now) {
       stats_.battery_percent = n.demo->vbat_flying_percentage;
     }
     stats_.configs_pending = configs_.size();
-    stats_.state = configs_.empty() && ack_phase_ == AckPhase::kIdle && !n.bootstrap() ? LinkState::kConnected
-                                                                                       : LinkState::kConfiguring;
+    // Connected once configured, verified and the last ACK (of the read-back's CTRL 4) cleared.
+    stats_.state = phase_ == ConfigPhase::kDone && !n.bootstrap() && !ack ? LinkState::kConnected
+                                                                        : LinkState::kConfiguring;
   }
   if (usable && callback_) callback_(n, converted);
 }
@@ -333,13 +490,14 @@ void ArdroneLink::housekeeping(Clock::time_point now) {
     stats_.state = navdata_seen_ ? LinkState::kLost : LinkState::kSubscribing;
     if (navdata_seen_) stats_.navdata_rate_hz = std::min(stats_.navdata_rate_hz, 1.0 / seconds(now - last_navdata_));
   }
-  if (ack_phase_ != AckPhase::kIdle && now > ack_deadline_) {
-    // The ACK did not arrive (or did not clear): resend from the CONFIG step.
+  if (ack_phase_ == AckPhase::kWaitAckSet && now > ack_deadline_) {
+    // The ACK did not come: back to idle; the next packet without the ACK bit resends the CONFIG.
+    // (Waiting for the ACK to clear has no timeout: CTRL 5 is repeated until it does.)
     ack_phase_ = AckPhase::kIdle;
-    if (!configs_.empty()) send_config_now_ = true; else send_ack_now_ = true;
     std::lock_guard<std::mutex> lock(mutex_);
     ++stats_.config_timeouts;
   }
+  serviceDumpRead(now);
   if (reset_active_ && now > reset_deadline_) reset_active_ = false;
 }
 
@@ -366,11 +524,20 @@ void ArdroneLink::sendControl(Clock::time_point now) {
   if (stateHas(drone_state_, kStateComWatchdog) && !stateHas(drone_state_, kStateNavdataBootstrap)) {
     cmds.push_back(encoder_.comwdg());
   }
-  if (send_ack_now_) {
+  if (dump_ctrl_pending_) {
+    cmds.push_back(encoder_.ctrl(kCtrlCfgGet, 0));
+    dump_ctrl_pending_ = false;
+  }
+  std::uint64_t ack_clears = 0;
+  if (send_ack_now_ || ack_wanted_) {
     cmds.push_back(encoder_.ctrl(kCtrlAck, 0));
-    send_ack_now_ = false;
+    send_ack_now_ = ack_wanted_ = false;
+    ++ack_clears;
     if (ack_phase_ == AckPhase::kIdle && !configs_.empty()) send_config_now_ = false;
   } else if (send_config_now_ && !configs_.empty()) {
+    // Multiconfig: the session's ids before every CONFIG, as ARDroneTool does; without them a drone
+    // with an open session silently ignores CAT_USER / CAT_APPLI keys.
+    if (have_ids_) cmds.push_back(encoder_.configIds(session_id_, profile_id_, application_id_));
     cmds.push_back(encoder_.config(configs_.front().key, configs_.front().value));
     send_config_now_ = false;
     ack_phase_ = AckPhase::kWaitAckSet;
@@ -394,6 +561,7 @@ void ArdroneLink::sendControl(Clock::time_point now) {
   }
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.at_datagrams_sent += sent;
+  stats_.ack_clears_sent += ack_clears;
 }
 
 LinkHealth assessLink(const LinkStats& s, double expected_rate_hz) {
@@ -425,11 +593,22 @@ LinkHealth assessLink(const LinkStats& s, double expected_rate_hz) {
     if (stateHas(s.drone_state, static_cast<StateBit>(b))) bits += std::string(bits.empty() ? "" : " ") + stateBitName(b);
   }
   add("state bits", bits);
+  add("CTRL 5 (ACK clear) sent", std::to_string(s.ack_clears_sent));
+  add("multiconfig ids", s.multiconfig_ids.empty() ? "none read" : s.multiconfig_ids);
+  add("config dump error", s.config_dump_error);
+  add("config verified", s.config_verified ? "true" : "false");
+  std::string mismatches;
+  for (const auto& m : s.config_mismatches) mismatches += (mismatches.empty() ? "" : "; ") + m;
+  add("config mismatches", mismatches);
+  add("drone reboots", std::to_string(s.drone_reboots));
   switch (s.state) {
     case LinkState::kSubscribing: raise(2, "no navdata from the drone yet"); break;
     case LinkState::kLost: raise(2, "navdata lost, re-subscribing"); break;
     case LinkState::kConfiguring: raise(1, "configuring the drone"); break;
-    case LinkState::kConnected: break;
+    case LinkState::kConnected:
+      if (!s.config_mismatches.empty()) raise(1, "drone did not apply: " + mismatches);
+      else if (!s.config_verified) raise(1, "configuration not verified (" + s.config_dump_error + ")");
+      break;
   }
   if (s.have_navdata) {
     if (stateHas(s.drone_state, kStateEmergency)) raise(2, "EMERGENCY (motors cut)");

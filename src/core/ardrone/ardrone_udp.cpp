@@ -136,6 +136,44 @@ FileDescriptor TcpListener::accept() {
   return FileDescriptor(c);
 }
 
+TcpStream::TcpStream(const Endpoint& remote)
+    : fd_(::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0)) {
+  if (!fd_.valid()) throwErrno("socket(TCP)");
+  const sockaddr_in a = toSockaddr(remote);
+  if (::connect(fd_.get(), reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0) {
+    state_ = State::kConnected;
+  } else if (errno != EINPROGRESS) {
+    state_ = State::kFailed;
+    error_ = "connect TCP " + remote.toString() + ": " + std::strerror(errno);
+  }
+}
+
+TcpStream::State TcpStream::state() {
+  if (state_ != State::kConnecting) return state_;
+  pollfd p{fd_.get(), POLLOUT, 0};
+  if (::poll(&p, 1, 0) <= 0) return state_;
+  int err = 0;
+  socklen_t len = sizeof err;
+  ::getsockopt(fd_.get(), SOL_SOCKET, SO_ERROR, &err, &len);
+  if (err == 0) {
+    state_ = State::kConnected;
+  } else {
+    state_ = State::kFailed;
+    error_ = std::string("connect TCP: ") + std::strerror(err);
+  }
+  return state_;
+}
+
+long TcpStream::receive(void* buffer, std::size_t capacity) {
+  if (state() != State::kConnected) return -1;
+  const ssize_t n = ::recv(fd_.get(), buffer, capacity, MSG_DONTWAIT);
+  if (n >= 0) return static_cast<long>(n);
+  if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return -1;
+  state_ = State::kFailed;
+  error_ = std::string("recv TCP: ") + std::strerror(errno);
+  return -1;
+}
+
 void pollReadable(const int* fds, bool* readable, std::size_t count, int timeout_ms) {
   pollfd p[8];
   if (count > 8) throw std::invalid_argument("pollReadable: at most 8 descriptors");

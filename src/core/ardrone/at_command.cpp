@@ -357,6 +357,9 @@ void AtDecoder::decodeLine(std::string_view line, std::vector<AtCommand>& out) {
     return;
   }
   push(rest.substr(field_start));
+  // The SDK writes argument-less commands with a trailing comma (at_msgs.h: "AT*FTRIM=%d,"): one
+  // empty last field is that comma, not an argument.
+  if (n_fields > 1 && fields[n_fields - 1].empty()) --n_fields;
   if (too_many && spec != nullptr) {
     reject(AtReject::kWrongArgumentCount);
     return;

@@ -32,11 +32,13 @@ bool waitFor(const std::function<bool()>& done, double timeout_s) {
 
 // Ports for this process: the protocol does not care, and it keeps two concurrent runs of this
 // test on one machine (several engineers' `make test`) from colliding on 127.0.0.6-9.
-std::uint16_t portBase() { return static_cast<std::uint16_t>(30000 + (::getpid() % 5000) * 4); }
+std::uint16_t portBase() { return static_cast<std::uint16_t>(30000 + (::getpid() % 4000) * 8); }
 std::uint16_t navPort() { return portBase(); }
 std::uint16_t atPort() { return static_cast<std::uint16_t>(portBase() + 1); }
 std::uint16_t controlPort() { return static_cast<std::uint16_t>(portBase() + 2); }
 std::uint16_t ftpPort() { return static_cast<std::uint16_t>(portBase() + 3); }
+std::uint16_t ftpAltPort() { return static_cast<std::uint16_t>(portBase() + 4); }  // the drone's 21
+std::uint16_t videoPort() { return static_cast<std::uint16_t>(portBase() + 5); }
 
 EmulatedDroneConfig emulatorAt(const std::string& ip) {
   EmulatedDroneConfig c;
@@ -47,6 +49,8 @@ EmulatedDroneConfig emulatorAt(const std::string& ip) {
   c.at_port = atPort();
   c.control_port = controlPort();
   c.ftp_port = ftpPort();
+  c.ftp_port_alt = ftpAltPort();
+  c.video_port = videoPort();
   return c;
 }
 
@@ -55,6 +59,7 @@ ArdroneLinkConfig linkTo(const std::string& ip) {
   c.drone_ip = ip;
   c.navdata_port = navPort();
   c.at_port = atPort();
+  c.control_port = controlPort();
   return c;
 }
 
@@ -130,7 +135,13 @@ TEST(AtLinkHealth, EmergencyAndLostAreErrors) {
   s.state = LinkState::kConnected;
   s.have_navdata = true;
   s.navdata_rate_hz = 200;
+  EXPECT_EQ(assessLink(s, 200).level, 1) << "connected but the configuration was not read back";
+  s.config_verified = true;
   EXPECT_EQ(assessLink(s, 200).level, 0);
+  s.config_mismatches = {"control:euler_angle_max: asked 0.3, drone has 0.349"};
+  EXPECT_EQ(assessLink(s, 200).level, 1);
+  EXPECT_NE(assessLink(s, 200).summary.find("did not apply: control:euler_angle_max"), std::string::npos);
+  s.config_mismatches.clear();
   s.drone_state = stateMask(kStateEmergency) | stateMask(kStateVbatLow);
   const LinkHealth h = assessLink(s, 200);
   EXPECT_EQ(h.level, 2);
@@ -367,9 +378,8 @@ TEST(AtEmulatorThirdParty, FtpServesVersionTxtLikeArdroneToolExpects) {
   TcpClient ctl;
   ASSERT_TRUE(ctl.connectTo(ip, ftpPort()));
   EXPECT_EQ(ctl.line().substr(0, 3), "220");
+  // ARDroneTool (ardrone_ftp.c) sends only USER anonymous and requires 230, as busybox ftpd answers.
   ctl.send("USER anonymous\r\n");
-  EXPECT_EQ(ctl.line().substr(0, 3), "331");
-  ctl.send("PASS \r\n");
   EXPECT_EQ(ctl.line().substr(0, 3), "230");
   ctl.send("TYPE I\r\n");
   EXPECT_EQ(ctl.line().substr(0, 3), "200");
@@ -379,7 +389,7 @@ TEST(AtEmulatorThirdParty, FtpServesVersionTxtLikeArdroneToolExpects) {
   const std::string pasv = ctl.line();
   ASSERT_EQ(pasv.substr(0, 3), "227") << pasv;
   unsigned h1, h2, h3, h4, p1, p2;
-  ASSERT_EQ(std::sscanf(pasv.c_str(), "227 Entering Passive Mode (%u,%u,%u,%u,%u,%u)", &h1, &h2, &h3, &h4, &p1, &p2), 6);
+  ASSERT_EQ(std::sscanf(pasv.c_str(), "227 PASV ok (%u,%u,%u,%u,%u,%u)", &h1, &h2, &h3, &h4, &p1, &p2), 6);
   EXPECT_EQ(h1, 127u);
   EXPECT_EQ(h4, 6u);
   TcpClient data;

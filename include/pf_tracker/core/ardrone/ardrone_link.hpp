@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -27,6 +28,8 @@ struct ArdroneLinkConfig {
   std::string drone_ip = "192.168.1.1";
   std::uint16_t navdata_port = kNavdataPort;
   std::uint16_t at_port = kAtPort;
+  std::uint16_t control_port = kControlPort;  ///< TCP configuration dump (multiconfig ids, read-back)
+  double config_dump_timeout_s = 1.5;  ///< give up reading the dump after this long [s]
   double command_period_s = 0.02;     ///< REF + PCMD at least this often [s], (0, 0.03]
   double cmd_vel_timeout_s = 0.3;     ///< an older command is replaced by hover [s], > 0
   double navdata_timeout_s = 0.5;     ///< silent navdata this long: link lost, re-subscribe [s]
@@ -51,6 +54,12 @@ enum class LinkState : std::uint8_t {
   kLost,         ///< navdata silent for navdata_timeout_s; re-subscribing
 };
 const char* linkStateName(LinkState s);
+
+/// Parses the 5559 configuration dump (`section:key = value` lines, NUL-terminated) into a map.
+std::map<std::string, std::string> parseConfigDump(const std::string& dump);
+/// True when the drone's `actual` value is what `asked` requested (numbers compared to 1e-4
+/// relative, booleans case-insensitively, anything else exactly).
+bool configValueMatches(const std::string& asked, const std::string& actual);
 
 /// geometry_msgs/Twist content, ardrone_autonomy semantics (fractions of the firmware limits).
 struct VelocityCommand {
@@ -82,6 +91,12 @@ struct LinkStats {
   std::string last_command_error;
   bool command_stale = true;             ///< hover because cmd_vel is older than the timeout
   std::size_t configs_pending = 0;
+  std::uint64_t ack_clears_sent = 0;     ///< AT*CTRL=..,5,0 sent (repeated until the ACK bit clears)
+  std::string multiconfig_ids;           ///< "session/profile/application" read from the dump, or ""
+  std::string config_dump_error;         ///< why the dump could not be read (then: no ids, no check)
+  bool config_verified = false;          ///< the dump was read back after the push
+  std::vector<std::string> config_mismatches;  ///< "key: asked X, drone has Y"
+  std::uint64_t drone_reboots = 0;       ///< bootstrap seen again after configuration
 };
 
 /// Diagnostics summary of a link: level 0 OK, 1 WARN, 2 ERROR (diagnostic_msgs levels), a one-line
@@ -133,6 +148,11 @@ class ArdroneLink {
   void housekeeping(Clock::time_point now);
   void sendControl(Clock::time_point now);
   void queueConfiguration();
+  void queueRemainingConfiguration();
+  void startDumpRead(Clock::time_point now);
+  void serviceDumpRead(Clock::time_point now);
+  void finishDumpRead(bool ok, Clock::time_point now);
+  void restartConfiguration();
   void subscribe(Clock::time_point now);
 
   ArdroneLinkConfig config_;
@@ -157,9 +177,19 @@ class ArdroneLink {
   AtEncoder encoder_;
   struct ConfigItem { std::string key, value; };
   std::deque<ConfigItem> configs_;
+  std::vector<ConfigItem> pushed_;  // what was asked, for the read-back
+  // Configuration phases: navdata_demo (leaves bootstrap), read the dump (multiconfig ids), push the
+  // rest with AT*CONFIG_IDS before each CONFIG, read the dump back and compare.
+  enum class ConfigPhase { kDemo, kReadIds, kPush, kVerify, kDone } phase_ = ConfigPhase::kDemo;
+  std::unique_ptr<TcpStream> dump_stream_;
+  std::string dump_text_;
+  bool dump_ctrl_pending_ = false;
+  Clock::time_point dump_deadline_{}, dump_ctrl_sent_{};
+  bool have_ids_ = false;
+  std::string session_id_, profile_id_, application_id_;
   enum class AckPhase { kIdle, kWaitAckSet, kWaitAckClear } ack_phase_ = AckPhase::kIdle;
   Clock::time_point ack_deadline_{};
-  bool send_config_now_ = false, send_ack_now_ = false;
+  bool send_config_now_ = false, send_ack_now_ = false, ack_wanted_ = false;
   bool configured_once_ = false;
   bool reset_active_ = false, reset_start_emergency_ = false;
   Clock::time_point reset_deadline_{};

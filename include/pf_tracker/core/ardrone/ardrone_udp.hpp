@@ -81,6 +81,24 @@ class TcpListener {
   FileDescriptor fd_;
 };
 
+/// Non-blocking TCP client (the driver's read of the configuration dump on 5559). Never blocks:
+/// the caller polls state() from its own loop.
+class TcpStream {
+ public:
+  enum class State { kConnecting, kConnected, kFailed };
+  /// Starts a non-blocking connect; throws std::runtime_error if no socket can be made.
+  explicit TcpStream(const Endpoint& remote);
+  State state();
+  /// Bytes read (> 0), 0 at end of stream, -1 when nothing is pending or not connected yet.
+  long receive(void* buffer, std::size_t capacity);
+  std::string error() const { return error_; }
+
+ private:
+  FileDescriptor fd_;
+  State state_ = State::kConnecting;
+  std::string error_;
+};
+
 /// Waits until one of `fds` is readable or timeout_ms passes; readable[i] tells which.
 /// EINTR counts as a timeout. At most 8 descriptors.
 void pollReadable(const int* fds, bool* readable, std::size_t count, int timeout_ms);

@@ -19,6 +19,7 @@ namespace ardrone {
 
 // ---- protocol constants (one place for all of them) ----
 constexpr std::uint16_t kNavdataPort = 5554;       ///< UDP, drone -> client
+constexpr std::uint16_t kVideoPort = 5555;         ///< TCP, PaVE-framed H.264, drone -> client
 constexpr std::uint16_t kAtPort = 5556;            ///< UDP, client -> drone
 constexpr std::uint16_t kControlPort = 5559;       ///< TCP, configuration dump
 constexpr std::size_t kMaxAtDatagramChars = 1024;  ///< a longer datagram is dropped entirely

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -31,6 +32,28 @@
 namespace pf_tracker {
 namespace ardrone {
 
+/// What differs between the firmwares a driver meets: version.txt and the navdata option sizes
+/// (ARDRONE_PROTOCOL.md section 5: every option but demo may grow at its end).
+struct FirmwareProfile {
+  std::string name;
+  std::string version;  ///< version.txt and general:num_version_soft
+  std::array<std::uint16_t, kNavdataOptionCount> option_sizes = kNavdataOptionSizes;
+};
+/// Known profiles: "2.4.8" (the sizes of the real capture: pwm 76, magneto 75, wind 56, zimmu 216),
+/// "2.4.8-grown" (pwm 92, magneto 83, wind 64, zimmu 216), "2.3.3-sdk" (zimmu 12 as the SDK's struct,
+/// magneto 83). Which firmware sends which sizes was not verified on hardware: the profiles cover the
+/// sizes recorded on real drones. Throws std::invalid_argument listing the names.
+FirmwareProfile firmwareProfile(const std::string& name);
+std::vector<std::string> firmwareProfileNames();
+
+/// The multiconfig ids a drone holds (custom:session_id, profile_id, application_id; "00000000" =
+/// no session). Once a session exists, CAT_USER / CAT_APPLI / CAT_SESSION keys are applied only
+/// when the AT*CONFIG_IDS just before the CONFIG names these ids.
+struct MulticonfigIds {
+  std::string session = "00000000", profile = "00000000", application = "00000000";
+  bool active() const { return session != "00000000"; }
+};
+
 struct EmulatedDroneConfig {
   std::string name = "drone1";
   std::string ip = "127.0.0.2";
@@ -38,6 +61,13 @@ struct EmulatedDroneConfig {
   std::uint16_t at_port = kAtPort;
   std::uint16_t control_port = kControlPort;
   std::uint16_t ftp_port = kFtpPort;     ///< serves version.txt (ARDroneTool's version check)
+  std::uint16_t ftp_port_alt = 21;       ///< the same FTP server on the drone's port 21 too (0 = off)
+  std::uint16_t video_port = kVideoPort; ///< TCP PaVE-framed video (a synthetic frame); 0 = off
+  std::string firmware_profile = "2.4.8";  ///< see firmwareProfile()
+  /// A multiconfig session already open on the drone (as FreeFlight leaves one); default: none.
+  MulticonfigIds existing_session;
+  /// Navdata stops this long after the last AT command (a new 5554 datagram resumes it) [s].
+  double navdata_stop_s = 2.0;
   Eigen::Vector3d start_position_W = Eigen::Vector3d::Zero();  ///< [m], z = ground height
   double start_yaw_rad = 0.0;                                  ///< CCW from world +x [rad]
   double command_latency_s = 0.1;        ///< AT commands take effect this long after arrival [s]
@@ -51,7 +81,8 @@ struct EmulatedDroneConfig {
   double demo_rate_hz = 15.0;            ///< navdata rate in demo / bootstrap mode [Hz]
   double full_rate_hz = 200.0;           ///< navdata rate with navdata_demo FALSE [Hz]
   double physics_rate_hz = 200.0;        ///< dynamics integration rate [Hz]
-  std::string firmware_version = "2.4.8";
+  /// Overrides the profile's version.txt when not empty.
+  std::string firmware_version;
   /// Wind gusts: horizontal disturbance acceleration, a seeded Ornstein-Uhlenbeck process per axis
   /// with this standard deviation [m/s^2] (0 = no wind) and correlation time [s].
   double wind_gust_mps2 = 0.0;
@@ -79,6 +110,10 @@ struct EmulatorSnapshot {
   std::uint32_t last_ref = 0;
   std::uint64_t at_accepted = 0, at_rejected = 0, navdata_sent = 0;
   std::uint64_t configs_applied = 0, ftrims = 0;
+  std::uint64_t configs_ignored = 0;     ///< CONFIGs refused for want of the session's CONFIG_IDS
+  std::uint64_t video_frames_sent = 0;
+  double altitude_max_m = 3.0;           ///< control:altitude_max in effect [m]
+  DroneLimits limits;                    ///< limits in effect
 };
 
 class EmulatedDrone {
@@ -109,6 +144,8 @@ class EmulatedDrone {
   void serviceTcp();
   void apply(const AtCommand& c, Clock::time_point now);
   void applyConfig(const std::string& key, const std::string& value);
+  void rebuildDynamics();
+  void serviceVideo(Clock::time_point now);
   void step(Clock::time_point now, double dt);
   void sendNavdata(Clock::time_point now);
   std::uint32_t stateWord() const;
@@ -117,7 +154,21 @@ class EmulatedDrone {
   EmulatedDroneConfig config_;
   UdpSocket navdata_socket_, at_socket_;
   std::unique_ptr<TcpListener> tcp_;
-  std::unique_ptr<MiniFtpServer> ftp_;
+  std::unique_ptr<MiniFtpServer> ftp_, ftp_alt_;
+  std::unique_ptr<TcpListener> video_;
+  std::vector<FileDescriptor> video_clients_;
+  Clock::time_point next_video_frame_{};
+  std::uint32_t video_frame_number_ = 0;
+  std::uint64_t video_frames_sent_ = 0;
+  FirmwareProfile profile_;
+  MulticonfigIds ids_;                 // what the drone holds
+  MulticonfigIds pending_ids_;         // from the last AT*CONFIG_IDS, for the next CONFIG only
+  bool pending_ids_valid_ = false;
+  DroneLimits indoor_limits_, outdoor_limits_;
+  bool outdoor_ = false;
+  double altitude_max_m_ = 3.0;
+  std::uint64_t configs_ignored_ = 0;
+  Clock::time_point last_subscription_{};
   std::vector<FileDescriptor> tcp_clients_;
   WakeEvent wake_;
   std::thread thread_;
