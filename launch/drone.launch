@@ -36,6 +36,7 @@
     <arg name="drone" value="$(arg drone)"/>
     <arg name="drone_ip" value="$(arg drone_ip)"/>
     <arg name="manager" value="$(arg _manager)"/>
+    <arg name="tf_prefix" value="$(arg drone)"/>  <!-- each drone's odom / base_link TF apart -->
     <arg name="euler_angle_max" value="$(arg euler_angle_max)"/>
     <arg name="control_vz_max" value="$(arg control_vz_max)"/>
     <arg name="control_yaw" value="$(arg control_yaw)"/>

@@ -1,5 +1,7 @@
-# AR.Drone 2.0 navdata with ardrone_autonomy's field names and units (its Navdata.msg), REP-103 signs.
-# Published by ArdroneDriverNodelet on ardrone/navdata.
+# AR.Drone 2.0 navdata on ardrone/navdata: exactly the fields of ardrone_autonomy's Navdata.msg (same
+# ROS MD5, so nodes typed on ardrone_autonomy/Navdata connect; test/data/ardrone_autonomy/Navdata.msg is
+# the reference and test_navdata_msg_md5 checks it). Units and REP-103 signs as ardrone_autonomy.
+# Fields that are not ardrone_autonomy's are on ardrone/navdata_extra (pf_tracker/NavdataExtra).
 Header header
 float32 batteryPercent   # [%]
 # ctrl_state >> 16: 0 Unknown, 1 Inited, 2 Landed, 3 and 7 Flying, 4 Hovering, 5 Test, 6 Taking off,
@@ -16,7 +18,7 @@ float32 wind_comp_angle  # [deg]
 float32 rotX             # roll [deg], left side up positive (REP-103)
 float32 rotY             # pitch [deg], nose down positive (REP-103)
 float32 rotZ             # yaw [deg], counter-clockwise positive (REP-103)
-int32 altd               # altitude [mm]
+int32 altd               # altitude [mm] (ardrone_autonomy's comment says cm; the firmware sends mm)
 float32 vx               # body-frame velocity [mm/s], forward
 float32 vy               # [mm/s], left
 float32 vz               # [mm/s], up
@@ -36,6 +38,3 @@ uint32[] tags_height
 float32[] tags_orientation
 float32[] tags_distance
 float32 tm               # drone time [us]
-# pf_tracker additions (not in ardrone_autonomy):
-uint32 drone_state       # the raw 32 state bits (bit 31 emergency, 30 com watchdog, 15 low battery, ...)
-uint32 sequence          # navdata sequence number

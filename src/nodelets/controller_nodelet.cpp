@@ -6,7 +6,7 @@
 #include "pf_tracker/ros/controller_params.hpp"
 
 #include "pf_tracker/ControllerState.h"
-#include "pf_tracker/Navdata.h"
+#include "pf_tracker/NavdataExtra.h"
 #include "pf_tracker/ObstacleArray.h"
 #include "pf_tracker/SetMode.h"
 
@@ -57,7 +57,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     own_sub_ = nh.subscribe("odom", 5, &ControllerNodelet::onOwnOdom, this, hints);
     target_sub_ = nh.subscribe("target/odom", 5, &ControllerNodelet::onTargetOdom, this, hints);
     obstacles_sub_ = nh.subscribe("obstacles", 5, &ControllerNodelet::onObstacles, this, hints);
-    navdata_sub_ = nh.subscribe("ardrone/navdata", 5, &ControllerNodelet::onNavdata, this, hints);
+    // navdata_extra: ardrone_autonomy's Navdata has no state bits (emergency); the driver publishes them here.
+    navdata_sub_ = nh.subscribe("ardrone/navdata_extra", 5, &ControllerNodelet::onNavdata, this, hints);
     mode_srv_ = pnh.advertiseService("set_mode", &ControllerNodelet::onSetMode, this);
 
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<ControllerGainsConfig>>(reconfigure_mutex_, pnh);
@@ -102,7 +103,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     if (core_->config().require_obstacles) control(msg->header.stamp);
   }
 
-  void onNavdata(const NavdataConstPtr& msg) {
+  void onNavdata(const NavdataExtraConstPtr& msg) {
     const bool emergency = ardrone::stateHas(msg->drone_state, ardrone::kStateEmergency);
     core_->setNavdata(msg->batteryPercent, flightStateFromNavdata(static_cast<int>(msg->state), emergency),
                       ros::Time::now().toSec());

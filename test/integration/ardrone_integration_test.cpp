@@ -17,6 +17,7 @@
 
 #include "pf_tracker/ArdroneEmulatorStatus.h"
 #include "pf_tracker/Navdata.h"
+#include "pf_tracker/NavdataExtra.h"
 
 namespace {
 
@@ -32,10 +33,12 @@ class Probe {
     land_pub_ = nh_.advertise<std_msgs::Empty>("ardrone/land", 1, true);
     reset_pub_ = nh_.advertise<std_msgs::Empty>("ardrone/reset", 1);
     nav_sub_ = nh_.subscribe("ardrone/navdata", 10, &Probe::onNav, this);
+    extra_sub_ = nh_.subscribe("ardrone/navdata_extra", 10, &Probe::onExtra, this);
     truth_sub_ = sim_.subscribe("truth", 10, &Probe::onTruth, this);
     status_sub_ = sim_.subscribe("status", 10, &Probe::onStatus, this);
   }
   pf_tracker::Navdata nav() { std::lock_guard<std::mutex> l(m_); return nav_; }
+  pf_tracker::NavdataExtra extra() { std::lock_guard<std::mutex> l(m_); return extra_; }
   nav_msgs::Odometry truth() { std::lock_guard<std::mutex> l(m_); return truth_; }
   pf_tracker::ArdroneEmulatorStatus status() { std::lock_guard<std::mutex> l(m_); return status_; }
   bool ready() { std::lock_guard<std::mutex> l(m_); return have_nav_ && have_truth_ && have_status_; }
@@ -67,6 +70,7 @@ class Probe {
 
  private:
   void onNav(const pf_tracker::Navdata::ConstPtr& m) { std::lock_guard<std::mutex> l(m_); nav_ = *m; have_nav_ = true; }
+  void onExtra(const pf_tracker::NavdataExtra::ConstPtr& m) { std::lock_guard<std::mutex> l(m_); extra_ = *m; }
   void onTruth(const nav_msgs::Odometry::ConstPtr& m) { std::lock_guard<std::mutex> l(m_); truth_ = *m; have_truth_ = true; }
   void onStatus(const pf_tracker::ArdroneEmulatorStatus::ConstPtr& m) {
     std::lock_guard<std::mutex> l(m_);
@@ -75,9 +79,10 @@ class Probe {
   }
   ros::NodeHandle nh_, sim_;
   ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_;
-  ros::Subscriber nav_sub_, truth_sub_, status_sub_;
+  ros::Subscriber nav_sub_, extra_sub_, truth_sub_, status_sub_;
   std::mutex m_;
   pf_tracker::Navdata nav_;
+  pf_tracker::NavdataExtra extra_;
   nav_msgs::Odometry truth_;
   pf_tracker::ArdroneEmulatorStatus status_;
   bool have_nav_ = false, have_truth_ = false, have_status_ = false;
@@ -194,13 +199,13 @@ TEST(Flight, LandEndsLanded) {
 }
 
 TEST(Flight, ResetTogglesEmergency) {
-  ASSERT_EQ(probe_a->nav().drone_state & kEmergencyBit, 0u);
+  ASSERT_EQ(probe_a->extra().drone_state & kEmergencyBit, 0u);
   probe_a->reset();
-  ASSERT_TRUE(waitFor([&] { return (probe_a->nav().drone_state & kEmergencyBit) != 0; }, 3.0)) << "no emergency";
+  ASSERT_TRUE(waitFor([&] { return (probe_a->extra().drone_state & kEmergencyBit) != 0; }, 3.0)) << "no emergency";
   ros::WallDuration(1.2).sleep();  // the driver drops SELECT once it sees the bit change
-  EXPECT_NE(probe_a->nav().drone_state & kEmergencyBit, 0u) << "emergency must persist until the next reset";
+  EXPECT_NE(probe_a->extra().drone_state & kEmergencyBit, 0u) << "emergency must persist until the next reset";
   probe_a->reset();
-  ASSERT_TRUE(waitFor([&] { return (probe_a->nav().drone_state & kEmergencyBit) == 0; }, 3.0)) << "still emergency";
+  ASSERT_TRUE(waitFor([&] { return (probe_a->extra().drone_state & kEmergencyBit) == 0; }, 3.0)) << "still emergency";
   EXPECT_EQ(probe_a->nav().state, kLanded);
   EXPECT_EQ(probe_a->status().at_rejected, 0u) << "the driver sent AT commands the drone rejected";
 }

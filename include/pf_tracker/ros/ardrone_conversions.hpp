@@ -2,6 +2,8 @@
 #pragma once
 
 #include <geometry_msgs/Twist.h>
+#include <geometry_msgs/Vector3Stamped.h>
+#include <nav_msgs/Odometry.h>
 #include <sensor_msgs/Imu.h>
 #include <tf2/LinearMath/Quaternion.h>
 
@@ -9,7 +11,9 @@
 #include <string>
 
 #include "pf_tracker/Navdata.h"
+#include "pf_tracker/NavdataExtra.h"
 #include "pf_tracker/core/ardrone/ardrone_link.hpp"
+#include "pf_tracker/core/ardrone/autonomy_interface.hpp"
 
 namespace pf_tracker {
 
@@ -70,8 +74,42 @@ inline void toNavdataMsg(const ardrone::Navdata& n, const ardrone::AutonomyNavda
     }
   }
   m.tm = a.tm;
+}
+
+inline void toNavdataExtraMsg(const ardrone::Navdata& n, const ardrone::AutonomyNavdata& a,
+                              pf_tracker::NavdataExtra& m) {
+  m.batteryPercent = a.batteryPercent;
+  m.state = a.state;
+  m.ctrl_state = n.demo ? n.demo->ctrl_state : 0;
   m.drone_state = n.state;
   m.sequence = n.sequence;
+}
+
+/// ardrone/mag as ardrone_autonomy: magX/Y/Z normalised to unit length; false (not published) when
+/// the field is (almost) zero.
+inline bool toMagMsg(const ardrone::AutonomyNavdata& a, geometry_msgs::Vector3Stamped& m) {
+  const double norm = std::sqrt(static_cast<double>(a.magX) * a.magX + static_cast<double>(a.magY) * a.magY +
+                                static_cast<double>(a.magZ) * a.magZ);
+  if (!(norm > 1e-9)) return false;
+  m.vector.x = a.magX / norm;
+  m.vector.y = a.magY / norm;
+  m.vector.z = a.magZ / norm;
+  return true;
+}
+
+inline void toOdometryMsg(const ardrone::AutonomyOdometry::Pose& p, nav_msgs::Odometry& o) {
+  o.pose.pose.position.x = p.x_m;
+  o.pose.pose.position.y = p.y_m;
+  o.pose.pose.position.z = p.z_m;
+  tf2::Quaternion q;
+  q.setRPY(p.roll_rad, p.pitch_rad, p.yaw_rad);
+  o.pose.pose.orientation.x = q.x();
+  o.pose.pose.orientation.y = q.y();
+  o.pose.pose.orientation.z = q.z();
+  o.pose.pose.orientation.w = q.w();
+  o.twist.twist.linear.x = p.vx_mps;
+  o.twist.twist.linear.y = p.vy_mps;
+  o.twist.twist.linear.z = p.vz_mps;
 }
 
 inline void toImuMsg(const ardrone::AutonomyNavdata& a, sensor_msgs::Imu& imu) {

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "pf_tracker/core/ardrone/autonomy_interface.hpp"
 #include "pf_tracker/core/util/validation.hpp"
 
 namespace pf_tracker {
@@ -152,6 +153,9 @@ void ArdroneLink::ledAnimation(int animation, float freq_hz, int duration_s) {
 void ArdroneLink::flightAnimation(int animation, int duration_ms) {
   requireInRange("flight animation type", animation, 0, kMaxFlightAnimation);
   requireNonNegative("flight animation duration", duration_ms);
+  // As ARDroneTool / ardrone_autonomy: CONFIG control:flight_anim "id,ms" (with the ACK handshake),
+  // 0 ms meaning the SDK's default duration of that animation.
+  if (duration_ms == 0) duration_ms = defaultFlightAnimationMs(animation);
   { std::lock_guard<std::mutex> lock(mutex_); one_shot_queue_.push_back({OneShot::kAnim, animation, duration_ms, 0.f}); }
   wake_.notify();
 }
@@ -547,7 +551,9 @@ void ArdroneLink::sendControl(Clock::time_point now) {
     switch (s.kind) {
       case OneShot::kFtrim: cmds.push_back(encoder_.ftrim()); break;
       case OneShot::kLed: cmds.push_back(encoder_.led(s.a, s.b, s.c)); break;
-      case OneShot::kAnim: cmds.push_back(encoder_.anim(s.a, s.c)); break;
+      case OneShot::kAnim:
+        configs_.push_back({"control:flight_anim", std::to_string(s.a) + "," + std::to_string(s.c)});
+        break;
     }
   }
   std::uint64_t sent = 0;

@@ -846,6 +846,13 @@ void EmulatedDrone::sendNavdata(Clock::time_point now) {
       NavdataMagneto m;
       m.heading_fusion_unwrapped = m.heading_unwrapped = static_cast<float>(-s.yaw_rad * 180.0 / M_PI);
       m.magneto_calibration_ok = 1;
+      // A level drone in a field pointing north (+y world) and down, in raw axes (x fwd, y right,
+      // z down), so that ardrone/mag turns with the heading.
+      const Eigen::Vector3d field_W(0.0, 200.0, -400.0);
+      const Eigen::Vector3d field_B = worldToBody(field_W, s.yaw_rad);
+      m.mx = static_cast<std::int16_t>(std::lround(field_B.x()));
+      m.my = static_cast<std::int16_t>(std::lround(-field_B.y()));
+      m.mz = static_cast<std::int16_t>(std::lround(-field_B.z()));
       n.magneto = m;
     }
     if (want(kTagWindSpeed)) n.wind_speed = NavdataWindSpeed{};

@@ -136,6 +136,7 @@ class ArdroneLink {
   void flatTrim();
   /// Throws std::invalid_argument for an id/frequency/duration out of range.
   void ledAnimation(int animation, float freq_hz, int duration_s);
+  /// Flight animation 0..19 via CONFIG control:flight_anim; duration 0 = the SDK default.
   void flightAnimation(int animation, int duration_ms);
 
   LinkStats stats() const;
