@@ -8,7 +8,9 @@
 //   command_latency [s] 0.1, takeoff_altitude [m] 0.8, battery_start [%] 100,
 //   battery_flight_minutes 12, world_frame "world", publish_rate [Hz] 100,
 //   euler_angle_max [rad] 0.21, control_vz_max [m/s] 0.7, control_yaw [rad/s] 1.75 (initial limits),
-//   wind_gust [m/s^2] 0 (off), wind_gust_time_constant [s] 2, wind_seed 1 (drone i uses seed + i)
+//   wind_gust [m/s^2] 0 (off), wind_gust_time_constant [s] 2, wind_seed 1 (drone i uses seed + i),
+//   firmware_profile "2.4.8", existing_session false (+ session_id/profile_id/application_id),
+//   ftp_port_alt 21, video_port 5555, client_navdata_port 0 (doc/readme/ardrone.md)
 // Environment: PF_LOOPBACK_NET=a.b.c moves every 127.0.0.N address to a.b.c.N (scripts/rostest_isolated.py
 // sets it so that concurrent test runs use disjoint addresses; fleet_launch.py moves the drivers too).
 #include <nav_msgs/Odometry.h>
@@ -95,6 +97,18 @@ int main(int argc, char** argv) {
   pnh.param("wind_gust_time_constant", base.wind_gust_time_constant_s, base.wind_gust_time_constant_s);
   int wind_seed = 1;
   pnh.param("wind_seed", wind_seed, wind_seed);
+  // Protocol behaviour (issue 16): firmware profile, a multiconfig session left open by another app,
+  // the FTP copy on port 21, the video port, and the mode for clients that bind 5554 themselves.
+  pnh.param("firmware_profile", base.firmware_profile, base.firmware_profile);
+  if (pnh.param("existing_session", false)) {
+    base.existing_session.session = pnh.param<std::string>("session_id", "d2e081a3");
+    base.existing_session.profile = pnh.param<std::string>("profile_id", "be27e2e4");
+    base.existing_session.application = pnh.param<std::string>("application_id", "b0a9ddb3");
+  }
+  base.ftp_port_alt = static_cast<std::uint16_t>(pnh.param("ftp_port_alt", static_cast<int>(base.ftp_port_alt)));
+  base.video_port = static_cast<std::uint16_t>(pnh.param("video_port", static_cast<int>(base.video_port)));
+  base.client_navdata_port =
+      static_cast<std::uint16_t>(pnh.param("client_navdata_port", static_cast<int>(base.client_navdata_port)));
   const std::string world_frame = pnh.param<std::string>("world_frame", "world");
   const double publish_rate_hz = pnh.param("publish_rate", 100.0);
 

@@ -245,7 +245,8 @@ EmulatedDrone::EmulatedDrone(const EmulatedDroneConfig& config)
         return p;
       }(), config.limits),
       limits_(config.limits) {
-  navdata_socket_.bind(Endpoint::parse(config_.ip, config_.navdata_port));
+  // client_navdata_port mode: leave 5554 to the client (see the config); ephemeral source port.
+  navdata_socket_.bind(Endpoint::parse(config_.ip, config_.client_navdata_port != 0 ? 0 : config_.navdata_port));
   at_socket_.bind(Endpoint::parse(config_.ip, config_.at_port));
   tcp_ = std::make_unique<TcpListener>(Endpoint::parse(config_.ip, config_.control_port));
   profile_ = firmwareProfile(config_.firmware_profile);
@@ -411,14 +412,22 @@ void EmulatedDrone::run() {
 void EmulatedDrone::receiveCommands(Clock::time_point now) {
   char buf[2048];
   std::vector<AtCommand> cmds;
+  Endpoint from;
   for (int i = 0; i < 64; ++i) {
     long n = -1;
     try {
-      n = at_socket_.receive(buf, sizeof buf, nullptr);
+      n = at_socket_.receive(buf, sizeof buf, &from);
     } catch (const std::exception&) {
       return;
     }
     if (n < 0) return;
+    if (config_.client_navdata_port != 0) {
+      // The AT sender is the navdata client (it cannot subscribe: its 5554 is its own socket).
+      const Endpoint client{from.address, config_.client_navdata_port};
+      if (subscriber_ != client) com_lost_bit_ = false;
+      subscriber_ = client;
+      last_subscription_ = now;
+    }
     cmds.clear();
     // A datagram longer than the buffer was truncated by the kernel: MSG_TRUNC reports its real
     // size, which the decoder rejects as too long (> 1024).

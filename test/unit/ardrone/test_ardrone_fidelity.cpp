@@ -491,3 +491,27 @@ TEST(ArdroneEmulatorVideo, PortServesPaveFramedH264AndFtpAnswersOnTheAltPort) {
   EXPECT_EQ(reply.substr(0, 3), "230");
   ::close(f);
 }
+
+TEST(ArdroneEmulatorClientPortMode, ClientThatBinds5554OnAllAddressesGetsNavdata) {
+  // python-ardrone binds 0.0.0.0:5554 itself; with the drone's own 5554 bound that bind fails. In
+  // client_navdata_port mode the emulator leaves the port free and answers the AT sender there.
+  const std::string ip = "127.0.0.24";
+  const std::uint16_t client_port = static_cast<std::uint16_t>(portBase() + 6);
+  EmulatedDroneConfig ec = emulatorAt(ip);
+  ec.navdata_port = client_port;  // the "5554" of this run
+  ec.client_navdata_port = client_port;
+  EmulatedDrone drone(ec);
+  drone.start();
+  UdpSocket nav, at;
+  ASSERT_NO_THROW(nav.bind(Endpoint::parse("0.0.0.0", client_port))) << "the client's own 5554 must be free";
+  at.bind(Endpoint::parse("127.0.0.1", 0));
+  const std::string cfg = "AT*CONFIG=1,\"general:navdata_demo\",\"TRUE\"\r";
+  at.sendTo(Endpoint::parse(ip, static_cast<std::uint16_t>(portBase() + 1)), cfg.data(), cfg.size());
+  std::vector<std::uint8_t> buf(kNavdataMaxSize);
+  Navdata n;
+  ASSERT_TRUE(waitFor([&] {
+    const long len = nav.receive(buf.data(), buf.size(), nullptr);
+    return len > 0 && parseNavdata(buf.data(), static_cast<std::size_t>(len), n).ok() && n.demo.has_value();
+  }, 2.0)) << "no demo navdata on the client's own port";
+  EXPECT_TRUE(n.has(kStateNavdataDemo));
+}

@@ -66,6 +66,11 @@ struct EmulatedDroneConfig {
   std::string firmware_profile = "2.4.8";  ///< see firmwareProfile()
   /// A multiconfig session already open on the drone (as FreeFlight leaves one); default: none.
   MulticonfigIds existing_session;
+  /// Mode for clients that bind UDP 5554 on all addresses themselves (python-ardrone style), which
+  /// cannot coexist with the drone's own 5554 socket on one machine: when > 0 the drone does not bind
+  /// navdata_port; once AT commands arrive it sends navdata from an ephemeral port to (the AT
+  /// sender's address, this port). 0 = off (the real drone's behaviour).
+  std::uint16_t client_navdata_port = 0;
   /// Navdata stops this long after the last AT command (a new 5554 datagram resumes it) [s].
   double navdata_stop_s = 2.0;
   Eigen::Vector3d start_position_W = Eigen::Vector3d::Zero();  ///< [m], z = ground height
