@@ -21,6 +21,8 @@ PACKAGES=(
   libgtest-dev googletest xvfb xauth imagemagick xdotool x11-utils mesa-utils libgl1-mesa-dri
   # offscreen GUI tests (test/render): python message modules and image reading
   python3-nav-msgs python3-visualization-msgs python3-pil qtbase5-dev
+  # third-party AR.Drone clients flown against the emulator (test_third_party_clients)
+  nodejs python3-pip
 )
 
 missing=()
@@ -29,8 +31,34 @@ for p in "${PACKAGES[@]}"; do
   [[ "$status" == "install ok installed" ]] || missing+=("$p")
 done
 
+SUDO=""
+[[ $(id -u) -eq 0 ]] || SUDO="sudo"
+
+install_third_party() {
+  # AR.Drone client libraries no one here wrote, pinned, into the workspace (never system-wide):
+  # node-ar-drone (npm ar-drone) and pyardrone (PyPI). Skipped in a few ms when present.
+  local dir="${PF_THIRD_PARTY_DIR:-$(cd "$(dirname "$0")/.." && pwd)/.ws/third_party}"
+  mkdir -p "$dir/node" "$dir/python"
+  if ! command -v npm >/dev/null; then  # NodeSource's nodejs ships npm; Debian's needs the npm package
+    $SUDO apt-get install -y -qq --no-install-recommends npm >/tmp/pf_tracker_apt.log 2>&1 || {
+      echo "install_deps: ERROR: no npm and apt-get install npm failed" >&2; exit 1; }
+  fi
+  if [[ ! -f "$dir/node/node_modules/ar-drone/package.json" ]]; then
+    echo "install_deps: npm install ar-drone@0.3.3 into $dir/node"
+    (cd "$dir/node" && npm install --no-audit --no-fund --silent ar-drone@0.3.3 >/tmp/pf_tracker_npm.log 2>&1) || {
+      echo "install_deps: ERROR: npm install ar-drone failed; see /tmp/pf_tracker_npm.log" >&2; exit 1; }
+  fi
+  if [[ ! -f "$dir/python/pyardrone/__init__.py" ]]; then
+    echo "install_deps: pip install pyardrone==0.6.1 into $dir/python"
+    /usr/bin/python3 -m pip install --quiet --no-deps --target "$dir/python" pyardrone==0.6.1 \
+      >/tmp/pf_tracker_pip.log 2>&1 || {
+      echo "install_deps: ERROR: pip install pyardrone failed; see /tmp/pf_tracker_pip.log" >&2; exit 1; }
+  fi
+}
+
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install_deps: all ${#PACKAGES[@]} packages present"
+  install_third_party
   exit 0
 fi
 
@@ -47,4 +75,5 @@ if ! $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/tmp/
   tail -n 30 /tmp/pf_tracker_apt.log >&2
   exit 1
 fi
+install_third_party
 echo "install_deps: done"
