@@ -54,7 +54,7 @@ std::string field(const std::string& json, const std::string& key) {
 
 // Runs `command`, checking each JSON line it prints against the emulated drone. Returns the log.
 struct Flight {
-  bool navdata = false, hovering = false, forward = false, landed = false;
+  bool navdata = false, video = false, hovering = false, forward = false, landed = false;
   double forward_m = 0, sideways_m = 0;
   int exit_code = -1;
   std::string log;
@@ -79,6 +79,9 @@ Flight fly(const std::string& command, EmulatedDrone& drone) {
       // What the client parsed matches what the drone sent.
       f.navdata = snap.subscribed && stateHas(snap.drone_state, kStateNavdataDemo) &&
                   snap.control_state == ControlState::kLanded;
+    } else if (event == "video") {
+      // node-ar-drone's PaVE parser framed it and the payload starts with an H.264 SPS (00 00 00 01 67).
+      f.video = field(l, "signature") == "PaVE" && field(l, "nal") == "0000000167" && snap.video_frames_sent > 0;
     } else if (event == "hovering") {
       f.hovering = snap.control_state == ControlState::kHovering && snap.dynamics.position_W.z() > 0.5;
       p0 = snap.dynamics.position_W;
@@ -124,6 +127,7 @@ TEST(ThirdPartyClients, NodeArDroneFliesTheEmulator) {
                            c.ip,
                        drone);
   expectFlight(f, "node-ar-drone");
+  EXPECT_TRUE(f.video) << "node-ar-drone's PaVE parser did not yield an H.264 frame:\n" << f.log;
 }
 
 TEST(ThirdPartyClients, PyardroneFliesTheEmulator) {
