@@ -4,7 +4,8 @@
 // state as /sim/<name>/status (pf_tracker/ArdroneEmulatorStatus).
 //
 // Parameters (private):
-//   drones: list of {name, ip, x, y, z, yaw}   [m, rad]; default one drone "drone1" at 127.0.0.2
+//   drones: list of {name, ip, x, y, z, yaw [, firmware_profile, existing_session]}   [m, rad];
+//           default one drone "drone1" at 127.0.0.2
 //   command_latency [s] 0.1, takeoff_altitude [m] 0.8, battery_start [%] 100,
 //   battery_flight_minutes 12, world_frame "world", publish_rate [Hz] 100,
 //   euler_angle_max [rad] 0.21, control_vz_max [m/s] 0.7, control_yaw [rad/s] 1.75 (initial limits),
@@ -68,6 +69,10 @@ std::vector<EmulatedDroneConfig> readDrones(ros::NodeHandle& pnh, const Emulated
       if (d.hasMember(k)) c.start_position_W[k[0] - 'x'] = number(d[k], k);
     }
     if (d.hasMember("yaw")) c.start_yaw_rad = number(d["yaw"], "yaw");
+    if (d.hasMember("firmware_profile")) c.firmware_profile = static_cast<std::string>(d["firmware_profile"]);
+    if (d.hasMember("existing_session") && static_cast<bool>(d["existing_session"])) {
+      c.existing_session = {"d2e081a3", "be27e2e4", "b0a9ddb3"};  // as FreeFlight would leave one open
+    }
     c.validate();
     out.push_back(c);
   }
