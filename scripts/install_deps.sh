@@ -36,7 +36,8 @@ SUDO=""
 
 install_third_party() {
   # AR.Drone client libraries no one here wrote, pinned, into the workspace (never system-wide):
-  # node-ar-drone (npm ar-drone) and pyardrone (PyPI). Skipped in a few ms when present.
+  # node-ar-drone (npm ar-drone) and pyardrone (PyPI), and PyAV (PyPI av, FFmpeg) to decode the
+  # emulator's video. Skipped in a few ms when present.
   local dir="${PF_THIRD_PARTY_DIR:-$(cd "$(dirname "$0")/.." && pwd)/.ws/third_party}"
   mkdir -p "$dir/node" "$dir/python"
   if ! command -v npm >/dev/null; then  # NodeSource's nodejs ships npm; Debian's needs the npm package
@@ -53,6 +54,12 @@ install_third_party() {
     /usr/bin/python3 -m pip install --quiet --no-deps --target "$dir/python" pyardrone==0.6.1 \
       >/tmp/pf_tracker_pip.log 2>&1 || {
       echo "install_deps: ERROR: pip install pyardrone failed; see /tmp/pf_tracker_pip.log" >&2; exit 1; }
+  fi
+  if [[ ! -f "$dir/python/av/__init__.py" ]]; then  # FFmpeg (bundled in the wheel) decodes the emulator's video
+    echo "install_deps: pip install av==18.1.1 into $dir/python"
+    /usr/bin/python3 -m pip install --quiet --no-deps --target "$dir/python" av==18.1.1 \
+      >/tmp/pf_tracker_pip.log 2>&1 || {
+      echo "install_deps: ERROR: pip install av failed; see /tmp/pf_tracker_pip.log" >&2; exit 1; }
   fi
 }
 

@@ -1,5 +1,6 @@
 // Third-party AR.Drone clients that no one here wrote fly the emulator: node-ar-drone (npm ar-drone
-// 0.3.3) and pyardrone (PyPI 0.6.1), installed into the workspace by scripts/install_deps.sh. Each
+// 0.3.3) and pyardrone (PyPI 0.6.1), installed into the workspace by scripts/install_deps.sh (with
+// PyAV, whose FFmpeg decodes the emulator's video). Each
 // runs its own script (test/third_party/) as a child process: navdata parsed, takeoff, a forward
 // command, land; every step is judged by the emulator's ground truth (EmulatedDrone::snapshot).
 #include "pf_tracker/core/sim/ardrone_emulator_core.hpp"
@@ -144,4 +145,31 @@ TEST(ThirdPartyClients, PyardroneFliesTheEmulator) {
                            c.ip + " " + std::to_string(c.at_port) + " " + std::to_string(c.navdata_port),
                        drone);
   expectFlight(f, "pyardrone");
+}
+
+TEST(ThirdPartyClients, FfmpegDecodesTheEmulatorsVideoStream) {
+  // The synthetic PaVE/H.264 stream must be a real stream: FFmpeg (PyAV) decodes the 16x16 I_PCM
+  // frame to the mid-grey (luma 128) the emulator codes.
+  const std::string python = thirdPartyDir() + "/python";
+  ASSERT_TRUE(exists(python + "/av/__init__.py")) << "PyAV missing in " << python << ": run scripts/install_deps.sh";
+  EmulatedDroneConfig c;
+  c.name = "video";
+  c.ip = uniqueAddress(32);
+  EmulatedDrone drone(c);
+  drone.start();
+  FILE* p = ::popen(("PYTHONPATH=" + python + " /usr/bin/python3 " PF_SOURCE_DIR "/test/third_party/ffmpeg_decode_video.py " +
+                     c.ip + " " + std::to_string(c.video_port) + " 2>&1")
+                        .c_str(),
+                    "r");
+  ASSERT_NE(p, nullptr);
+  std::string out;
+  char line[4096];
+  while (std::fgets(line, sizeof line, p) != nullptr) out += line;
+  const int status = ::pclose(p);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << out;
+  EXPECT_EQ(field(out, "event"), "decoded") << out;
+  EXPECT_EQ(field(out, "width"), "16") << out;
+  EXPECT_EQ(field(out, "height"), "16") << out;
+  EXPECT_EQ(field(out, "luma"), "128") << out;
+  EXPECT_GE(std::atoi(field(out, "frames").c_str()), 2) << out;
 }
