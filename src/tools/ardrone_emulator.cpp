@@ -134,6 +134,7 @@ int main(int argc, char** argv) {
       h.truth = drone_nh.advertise<nav_msgs::Odometry>("truth", 10);
       h.status = drone_nh.advertise<pf_tracker::ArdroneEmulatorStatus>("status", 10);
       h.drone->start();
+      for (const auto& w : h.drone->warnings()) ROS_WARN("ardrone_emulator: '%s': %s", cfg.name.c_str(), w.c_str());
       ROS_INFO("ardrone_emulator: '%s' on %s (5554/5556 UDP, 5559 TCP) at (%.2f, %.2f, %.2f) yaw %.2f rad",
                cfg.name.c_str(), cfg.ip.c_str(), cfg.start_position_W.x(), cfg.start_position_W.y(),
                cfg.start_position_W.z(), cfg.start_yaw_rad);

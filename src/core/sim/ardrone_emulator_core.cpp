@@ -254,7 +254,12 @@ EmulatedDrone::EmulatedDrone(const EmulatedDroneConfig& config)
   const std::map<std::string, std::string> files{{"version.txt", profile_.version + "\n"}};
   ftp_ = std::make_unique<MiniFtpServer>(Endpoint::parse(config_.ip, config_.ftp_port), files);
   if (config_.ftp_port_alt != 0 && config_.ftp_port_alt != config_.ftp_port) {
-    ftp_alt_ = std::make_unique<MiniFtpServer>(Endpoint::parse(config_.ip, config_.ftp_port_alt), files);
+    // Port 21 needs root (or CAP_NET_BIND_SERVICE): without it the drone still runs, FTP on 5551 only.
+    try {
+      ftp_alt_ = std::make_unique<MiniFtpServer>(Endpoint::parse(config_.ip, config_.ftp_port_alt), files);
+    } catch (const std::runtime_error& e) {
+      warnings_.push_back(std::string("second FTP port not served: ") + e.what());
+    }
   }
   if (config_.video_port != 0) video_ = std::make_unique<TcpListener>(Endpoint::parse(config_.ip, config_.video_port));
   indoor_limits_ = indoorDefaults(config_.limits);
@@ -307,6 +312,11 @@ void EmulatedDrone::stop() {
 }
 
 std::string EmulatedDrone::configDump() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return configDumpLocked();
+}
+
+std::string EmulatedDrone::configDumpLocked() const {
   std::string dump;
   for (const auto& kv : settings_) dump += kv.first + " = " + kv.second + "\n";
   return dump;
@@ -495,7 +505,7 @@ void EmulatedDrone::serviceTcp() {
     ++it;
   }
   if (dump_requested_ && !tcp_clients_.empty()) {
-    std::string dump = configDump();
+    std::string dump = configDumpLocked();  // the thread holds mutex_ here
     dump.push_back('\0');
     for (auto& c : tcp_clients_) {
       [[maybe_unused]] const ssize_t n = ::send(c.get(), dump.data(), dump.size(), MSG_NOSIGNAL | MSG_DONTWAIT);

@@ -515,3 +515,17 @@ TEST(ArdroneEmulatorClientPortMode, ClientThatBinds5554OnAllAddressesGetsNavdata
   }, 2.0)) << "no demo navdata on the client's own port";
   EXPECT_TRUE(n.has(kStateNavdataDemo));
 }
+
+TEST(ArdroneEmulatorConfig, UnavailableSecondFtpPortIsAWarningNotAFailure) {
+  // Port 21 without root: the drone must still start (FTP on its main port), saying why.
+  const std::string ip = "127.0.0.25";
+  EmulatedDroneConfig ec = emulatorAt(ip);
+  TcpListener taken(Endpoint::parse(ip, ec.ftp_port_alt));
+  std::unique_ptr<EmulatedDrone> drone;
+  ASSERT_NO_THROW(drone = std::make_unique<EmulatedDrone>(ec));
+  ASSERT_EQ(drone->warnings().size(), 1u);
+  EXPECT_NE(drone->warnings()[0].find("second FTP port"), std::string::npos) << drone->warnings()[0];
+  EXPECT_TRUE(emulatorAt("127.0.0.26").ftp_port_alt != 0);
+  EmulatedDrone other(emulatorAt("127.0.0.26"));
+  EXPECT_TRUE(other.warnings().empty());
+}

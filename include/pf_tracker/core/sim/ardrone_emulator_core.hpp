@@ -137,6 +137,8 @@ class EmulatedDrone {
   const EmulatedDroneConfig& config() const { return config_; }
   /// The configuration dump text (`section:key = value` lines), as sent on TCP 5559.
   std::string configDump() const;
+  /// What could not be set up but does not stop the drone (e.g. FTP on port 21 without root).
+  const std::vector<std::string>& warnings() const { return warnings_; }
 
  private:
   struct Queued {
@@ -150,6 +152,7 @@ class EmulatedDrone {
   void apply(const AtCommand& c, Clock::time_point now);
   void applyConfig(const std::string& key, const std::string& value);
   void rebuildDynamics();
+  std::string configDumpLocked() const;
   void serviceVideo(Clock::time_point now);
   void step(Clock::time_point now, double dt);
   void sendNavdata(Clock::time_point now);
@@ -160,6 +163,7 @@ class EmulatedDrone {
   UdpSocket navdata_socket_, at_socket_;
   std::unique_ptr<TcpListener> tcp_;
   std::unique_ptr<MiniFtpServer> ftp_, ftp_alt_;
+  std::vector<std::string> warnings_;
   std::unique_ptr<TcpListener> video_;
   std::vector<FileDescriptor> video_clients_;
   Clock::time_point next_video_frame_{};
