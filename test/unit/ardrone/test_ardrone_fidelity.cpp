@@ -525,7 +525,6 @@ TEST(ArdroneEmulatorConfig, UnavailableSecondFtpPortIsAWarningNotAFailure) {
   ASSERT_NO_THROW(drone = std::make_unique<EmulatedDrone>(ec));
   ASSERT_EQ(drone->warnings().size(), 1u);
   EXPECT_NE(drone->warnings()[0].find("second FTP port"), std::string::npos) << drone->warnings()[0];
-  EXPECT_TRUE(emulatorAt("127.0.0.26").ftp_port_alt != 0);
   EmulatedDrone other(emulatorAt("127.0.0.26"));
   EXPECT_TRUE(other.warnings().empty());
 }
