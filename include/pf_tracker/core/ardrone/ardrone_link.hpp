@@ -1,7 +1,11 @@
 // The client side of the AR.Drone 2.0 protocol (what ardrone_autonomy's ARDroneTool does), no ROS:
-// navdata subscription and re-subscription, leaving bootstrap, CONFIG + ACK handshakes, REF + PCMD
-// every command period from its own I/O thread, a new velocity command sent at once, hover when the
-// command is stale or invalid, emergency toggling, COMWDG answers, link state and counters.
+// navdata subscription and re-subscription, leaving bootstrap, the multiconfig ids read from the TCP
+// 5559 dump and sent as AT*CONFIG_IDS before every CONFIG, CAT_COMMON keys before the limits, CONFIG
+// + ACK handshakes (a CONFIG only under a clear ACK bit, CTRL 5 repeated until it clears), the dump
+// read back and compared, REF + PCMD every command period from its own I/O thread, a new velocity
+// command sent at once, hover when the command is stale or invalid, emergency toggling, COMWDG
+// answers (and the navdata sequence reset on the com-watchdog bit), START dropped when the drone
+// reboots, link state and counters.
 #pragma once
 
 #include <atomic>

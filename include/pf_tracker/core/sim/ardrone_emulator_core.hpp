@@ -1,7 +1,11 @@
 // One emulated AR.Drone 2.0 speaking the real protocol (ARDRONE_PROTOCOL.md) on its own address,
 // no ROS. UDP 5554 (navdata, sent from the 5554 socket to whoever last sent a datagram there),
 // UDP 5556 (AT commands, CR / LF / CRLF, bare or SDK REF values), TCP 5559 (configuration dump),
-// TCP 5551 (FTP serving version.txt, which ARDroneTool / ardrone_autonomy fetch first).
+// TCP 5551 and 21 (FTP serving version.txt, which ARDroneTool / ardrone_autonomy fetch first), TCP
+// 5555 (PaVE-framed synthetic H.264). Firmware profiles (option sizes, version), multiconfig
+// sessions (CAT_USER / CAT_APPLI keys need the session's CONFIG_IDS), the indoor/outdoor limit
+// reload, altitude_max, navdata stopping 2 s after the last command, configuration traffic free of
+// the flight latency.
 // Flight state machine LANDED -> TAKING_OFF -> HOVERING / FLYING -> LANDING -> LANDED, emergency
 // cut-out and reset, CONFIG + ACK handshake, bootstrap, com watchdog (hover after 250 ms without
 // commands) and com lost (2 s), battery drain, command latency, and the flight dynamics of
