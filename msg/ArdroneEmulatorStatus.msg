@@ -17,3 +17,10 @@ uint32 last_ref           # last AT*REF argument
 uint64 at_accepted
 uint64 at_rejected
 uint64 navdata_sent
+# Configuration the drone holds (what it applied, not what a client asked):
+string firmware_profile
+uint64 configs_ignored    # CONFIGs refused for want of the multiconfig session's CONFIG_IDS
+float32 euler_angle_max   # [rad] limits in effect
+float32 control_vz_max    # [m/s]
+float32 control_yaw       # [rad/s]
+float32 altitude_max      # [m] (inf: unlimited)

@@ -188,6 +188,12 @@ int main(int argc, char** argv) {
       st.at_accepted = s.at_accepted;
       st.at_rejected = s.at_rejected;
       st.navdata_sent = s.navdata_sent;
+      st.firmware_profile = h.drone->config().firmware_profile;
+      st.configs_ignored = s.configs_ignored;
+      st.euler_angle_max = static_cast<float>(s.limits.euler_angle_max_rad);
+      st.control_vz_max = static_cast<float>(s.limits.control_vz_max_mps);
+      st.control_yaw = static_cast<float>(s.limits.control_yaw_radps);
+      st.altitude_max = static_cast<float>(s.altitude_max_m);
       h.status.publish(st);
     }
     ros::spinOnce();

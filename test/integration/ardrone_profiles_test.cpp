@@ -46,7 +46,9 @@ struct Drone {
   std::string name, ip;
   bool demo = false, realtime = true;
   double yaw = 0;
-  ros::Subscriber nav_sub, extra_sub, mag_sub, odom_sub, truth_sub;
+  ros::Subscriber nav_sub, extra_sub, mag_sub, odom_sub, truth_sub, status_sub;
+  pf_tracker::ArdroneEmulatorStatus status;
+  bool have_status = false;
   ros::Publisher takeoff, land, cmd;
   std::mutex m;
   pf_tracker::Navdata nav;
@@ -126,6 +128,15 @@ TEST(Profiles, EveryDroneConnectsWithItsConfigurationReadBack) {
       EXPECT_EQ(diagValue(s, "config mismatches"), "") << d->name;
       EXPECT_EQ(diagValue(s, "navdata rejected"), "0") << d->name << ": " << diagValue(s, "last navdata error");
     }
+    // What the drone itself holds (emulator status, not the driver's belief): the launch file's
+    // limits (euler 0.25 rad, vz 700 mm/s, yaw 1.75 rad/s, altitude 3 m), none of them ignored.
+    ASSERT_TRUE(d->get(&Drone::have_status)) << d->name;
+    const auto st = d->get(&Drone::status);
+    EXPECT_EQ(st.configs_ignored, 0u) << d->name << " (" << st.firmware_profile << ")";
+    EXPECT_NEAR(st.euler_angle_max, 0.25, 1e-6) << d->name << " (" << st.firmware_profile << ")";
+    EXPECT_NEAR(st.control_vz_max, 0.7, 1e-6) << d->name;
+    EXPECT_NEAR(st.control_yaw, 1.75, 1e-6) << d->name;
+    EXPECT_NEAR(st.altitude_max, 3.0, 1e-6) << d->name;
     // OK once the 1 s rate window after the handshake is full.
     std::string message;
     EXPECT_TRUE(waitFor([&] {
@@ -290,6 +301,12 @@ int main(int argc, char** argv) {
                                                       p->truth = *m;
                                                       p->have_truth = true;
                                                     });
+    d->status_sub = nh.subscribe<pf_tracker::ArdroneEmulatorStatus>(
+        "sim/" + d->name + "/status", 10, [p](const pf_tracker::ArdroneEmulatorStatus::ConstPtr& m) {
+          std::lock_guard<std::mutex> l(p->m);
+          p->status = *m;
+          p->have_status = true;
+        });
     d->takeoff = dn.advertise<std_msgs::Empty>("ardrone/takeoff", 1, true);
     d->land = dn.advertise<std_msgs::Empty>("ardrone/land", 1, true);
     d->cmd = dn.advertise<geometry_msgs::Twist>("cmd_vel", 10);
