@@ -8,6 +8,8 @@ export ROS_HOME ?= $(WS)/ros_home
 export ROS_LOG_DIR ?= $(WS)/ros_home/log
 # Experiment reports of `make test` stay inside this workspace (two clones never share one).
 export PF_REPORT_DIR ?= $(WS)/test_report
+# Third-party AR.Drone clients (install_deps.sh installs them here; test_third_party_clients runs them).
+export PF_THIRD_PARTY_DIR ?= $(WS)/third_party
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
