@@ -13,7 +13,7 @@ export PF_THIRD_PARTY_DIR ?= $(WS)/third_party
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench clean
+.PHONY: all deps workspace build test demo bench faults fuzz clean
 all: build
 
 deps:
@@ -45,6 +45,15 @@ demo: build
 
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker
+
+# The fault campaign on the full stack (doc/readme/faults.md): report/faults.json and faults.md.
+faults: build
+	@$(SETUP) && /usr/bin/python3 scripts/fault_campaign.py --report $(CURDIR)/report
+
+# libFuzzer harnesses (test/fuzz/) with ASan/UBSan, FUZZ_BUDGET seconds each (findings in .ws/fuzz/findings/).
+FUZZ_BUDGET ?= 60
+fuzz: deps
+	@bash scripts/fuzz.sh --budget $(FUZZ_BUDGET) --work $(WS)/fuzz
 
 clean:
 	rm -rf $(WS)
