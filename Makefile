@@ -13,7 +13,7 @@ export PF_THIRD_PARTY_DIR ?= $(WS)/third_party
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench faults fuzz clean
+.PHONY: all deps workspace build test demo bench sweep faults fuzz clean
 all: build
 
 deps:
@@ -45,6 +45,10 @@ demo: build
 
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker
+
+# Experiments 1-4 on plants that are not the controller's model (scripts/sweep.py): report/sweep.{json,md,png}.
+sweep: build
+	@$(SETUP) && /usr/bin/python3 scripts/sweep.py --report $(CURDIR)/report
 
 # The fault campaign on the full stack (doc/readme/faults.md): report/faults.json and faults.md.
 faults: build
