@@ -22,7 +22,8 @@ set_target_properties(bench_latency PROPERTIES
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones
-            experiment_1_drag_minus30 experiment_3_drag_minus30)  # the last two: sweep corners (make sweep)
+            experiment_1_drag_minus30 experiment_3_drag_minus30  # sweep corners (make sweep)
+            fleet_transaction)
     pf_add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
   endforeach()
   # every launch file of this component parses and resolves its includes and arguments

@@ -21,9 +21,10 @@
   <arg name="drone_frame_id" default="ardrone_base"/>  <!-- frames <tf_prefix>/<id>_link, _frontcam, _bottomcam -->
   <arg name="tf_prefix" default=""/>               <!-- ardrone_autonomy's tf_prefix; give each drone of a fleet its own -->
   <arg name="output" default="screen"/>
+  <arg name="machine" default=""/>                <!-- a <machine> of the launch; "" = this one -->
 
   <group ns="$(arg drone)">
-    <node pkg="nodelet" type="nodelet" name="ardrone_driver" output="$(arg output)"
+    <node pkg="nodelet" type="nodelet" name="ardrone_driver" output="$(arg output)" machine="$(arg machine)"
           args="$(eval ('standalone pf_tracker/ArdroneDriverNodelet' if manager == '' else 'load pf_tracker/ArdroneDriverNodelet ' + manager))">
       <param name="drone_ip" value="$(arg drone_ip)"/>
       <param name="looprate" value="$(arg looprate)" type="double"/>

@@ -11,7 +11,7 @@
   <arg name="mapping" default="model"/>           <!-- paper | model -->
   <arg name="sim" default="true"/>                <!-- informational: the pipeline is the same -->
   <arg name="manager" default=""/>                <!-- existing nodelet manager; "" = start /<drone>/manager -->
-  <arg name="machine" default=""/>                <!-- reserved for multi-machine fleets -->
+  <arg name="machine" default=""/>                <!-- a <machine> declared by the fleet launch (fleet YAML `machines`); "" = this one -->
   <arg name="euler_angle_max" default="0.21"/>    <!-- [rad], shared by driver and controller -->
   <arg name="control_vz_max" default="700"/>      <!-- [mm/s] -->
   <arg name="control_yaw" default="1.75"/>        <!-- [rad/s] -->
@@ -21,8 +21,8 @@
 
   <group ns="$(arg drone)">
     <node if="$(eval manager == '')" pkg="nodelet" type="nodelet" name="manager" args="manager"
-          output="$(arg output)"/>
-    <node pkg="nodelet" type="nodelet" name="controller" output="$(arg output)"
+          output="$(arg output)" machine="$(arg machine)"/>
+    <node pkg="nodelet" type="nodelet" name="controller" output="$(arg output)" machine="$(arg machine)"
           args="load pf_tracker/ControllerNodelet $(arg _manager)">
       <param name="mapping" value="$(arg mapping)"/>
       <param name="euler_angle_max" value="$(arg euler_angle_max)" type="double"/>
@@ -41,5 +41,6 @@
     <arg name="control_vz_max" value="$(arg control_vz_max)"/>
     <arg name="control_yaw" value="$(arg control_yaw)"/>
     <arg name="output" value="$(arg output)"/>
+    <arg name="machine" value="$(arg machine)"/>
   </include>
 </launch>

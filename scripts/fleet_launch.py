@@ -17,6 +17,10 @@ Fleet YAML (top-level keys; the same file configures the simulated world, see do
         mapping: model          # paper | model
         controller: {...}       # optional ControllerNodelet parameters (gains, geofence, ...)
     controller: {...}           # optional parameters common to every drone (per-drone ones win)
+    machines:                   # optional: other ground PCs (roslaunch <machine>); a drone with
+      - {name: ground2, address: 192.168.1.20, env_loader: /opt/pf_tracker/env.sh, user: lab}
+                                # `machine: ground2` runs its driver and controller there, in a
+                                # nodelet manager of its own (a manager cannot span machines)
 
 Used by scripts/fleet_spawner.py (which full_stack.launch starts); also usable by hand, e.g. to
 write one launch file per machine.
@@ -56,9 +60,34 @@ def load_fleet(path):
     return parse_fleet(doc, path)
 
 
+MACHINE_KEYS = {"name", "address", "env_loader", "user", "timeout"}
+
+
+def parse_machines(doc, where="fleet"):
+    """{name: machine dict} of the optional top-level `machines` list (validated)."""
+    machines = {}
+    for i, m in enumerate(doc.get("machines", []) or []):
+        field = "%s: machines[%d]" % (where, i)
+        if not isinstance(m, dict):
+            raise FleetError("%s must be a mapping" % field)
+        unknown = set(m) - MACHINE_KEYS
+        if unknown:
+            raise FleetError("%s has unknown keys %s" % (field, sorted(unknown)))
+        for key in ("name", "address"):
+            if not isinstance(m.get(key), str) or not m[key]:
+                raise FleetError("%s.%s must be a non-empty string" % (field, key))
+        if m["name"] in machines:
+            raise FleetError("%s.name '%s' is used twice" % (field, m["name"]))
+        machines[m["name"]] = m
+    return machines
+
+
 def parse_fleet(doc, where="fleet"):
     if not isinstance(doc, dict):
         raise FleetError("%s: must be a YAML mapping with a 'drones' list" % where)
+    if "machines" in doc and not isinstance(doc["machines"], list):
+        raise FleetError("%s: machines must be a list" % where)
+    machines = parse_machines(doc, where)
     drones = doc.get("drones")
     if not isinstance(drones, list) or not drones:
         raise FleetError("%s: drones must be a non-empty list" % where)
@@ -90,6 +119,11 @@ def parse_fleet(doc, where="fleet"):
         merged = dict(common)
         merged.update(d.get("controller", {}))
         d["controller"] = merged
+        if d.get("machine"):
+            if d["machine"] not in machines:
+                raise FleetError("%s.machine '%s' is not in the fleet's machines list %s" %
+                                 (field, d["machine"], sorted(machines)))
+            d["machine_spec"] = machines[d["machine"]]
     return drones
 
 
@@ -109,6 +143,14 @@ def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_i
             lines.append("    <arg name=\"manager\" value=%s/>" % q(manager))
             lines.append("    <arg name=\"start_manager\" value=\"false\"/>")
         lines.append("  </include>")
+    declared = set()
+    for d in drones:
+        spec = d.get("machine_spec")
+        if spec and spec["name"] not in declared:
+            declared.add(spec["name"])
+            attrs = " ".join("%s=%s" % (k.replace("_", "-"), q(str(spec[k])))
+                             for k in ("name", "address", "env_loader", "user", "timeout") if k in spec)
+            lines.append("  <machine %s/>" % attrs)
     for d in drones:
         if sim:
             ip = in_loopback_net(d.get("driver_ip", d["ip"]))
@@ -123,6 +165,7 @@ def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_i
                 "sim": "true" if sim else "false", "manager": manager}
         if d.get("machine"):
             args["machine"] = d["machine"]
+            args["manager"] = ""  # its own manager, on its machine
         args.update(extra_args or {})
         for k, v in args.items():
             lines.append("    <arg name=%s value=%s/>" % (q(k), q(str(v))))

@@ -9,45 +9,140 @@ fleet-wide mode service.
   ~map (obstacle map config file; "" = none): the obstacle map is started for exactly these drones.
   ~sim and ~manager are passed to every drone.launch; ~mapping ("paper"/"model") overrides every
   drone's command mapping; ~require_obstacles (false when no map runs) goes to every controller.
-- /fleet/set_mode (pf_tracker/SetMode): forwards the request to every /<drone>/controller/set_mode,
-  in fleet order; success only if every drone accepted; the message lists each drone's answer.
+- /fleet/set_mode (pf_tracker/SetMode): one transaction for the whole fleet.
+  HOVER, LAND, EMERGENCY go to every drone at once (in parallel; they never wait for one another).
+  TAKEOFF, TRACK, RESET: every present drone is asked first (/<drone>/controller/check_mode: the
+  controller's own rules, nothing changes); if any refuses, none is changed and the answer lists each
+  drone's reason; otherwise all are changed at once. Should one still refuse at that moment (its state
+  changed in between), the drones that did change are put back (TRACK -> HOVER, TAKEOFF -> LAND).
+- /fleet/state (pf_tracker/FleetState, 2 Hz): who is in the fleet, each drone's mode, link, battery and
+  hold reason. A drone whose controller reports no live navdata link within ~start_timeout_s (10 s)
+  is reported absent and left out of TAKEOFF/TRACK/RESET; it joins when its link comes up.
 """
 import os
 import signal
 import sys
 import tempfile
 import threading
+import time
 
 import rospy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import fleet_launch  # noqa: E402
+from pf_tracker.msg import ControllerState, FleetMember, FleetState  # noqa: E402
 from pf_tracker.srv import SetMode, SetModeResponse  # noqa: E402
 
 
+# Requests that must reach every drone at once, whatever the others answer (safety first).
+ALL_AT_ONCE = ("HOVER", "LAND", "EMERGENCY")
+# What undoes an accepted request when the fleet transaction fails half-way.
+UNDO = {"TRACK": "HOVER", "TAKEOFF": "LAND"}
+
+
 class Fleet:
-    def __init__(self, drones, call_timeout_s):
+    def __init__(self, drones, call_timeout_s, start_timeout_s):
         self.drones = drones
         self.call_timeout_s = call_timeout_s
-        self.proxies = {d["name"]: rospy.ServiceProxy("/%s/controller/set_mode" % d["name"], SetMode)
-                        for d in drones}
-        self.lock = threading.Lock()
+        self.start_timeout_s = start_timeout_s
+        self.started = time.time()
+        self.set_proxies = {d["name"]: rospy.ServiceProxy("/%s/controller/set_mode" % d["name"], SetMode)
+                            for d in drones}
+        self.check_proxies = {d["name"]: rospy.ServiceProxy("/%s/controller/check_mode" % d["name"], SetMode)
+                              for d in drones}
+        self.states = {}  # name -> (ControllerState, receive time)
+        self.state_lock = threading.Lock()
+        self.lock = threading.Lock()  # one fleet request at a time: every drone sees them in one order
+        for d in drones:
+            rospy.Subscriber("/%s/controller/state" % d["name"], ControllerState, self.on_state,
+                             callback_args=d["name"], queue_size=5)
+        self.state_pub = rospy.Publisher("/fleet/state", FleetState, queue_size=5, latch=True)
+
+    def on_state(self, msg, name):
+        with self.state_lock:
+            self.states[name] = (msg, time.time())
+
+    def presence(self, name):
+        """(present, reason): a drone is present while its controller reports a live link."""
+        with self.state_lock:
+            entry = self.states.get(name)
+        if entry is None:
+            if time.time() - self.started < self.start_timeout_s:
+                return True, ""  # still starting: not left out yet
+            return False, "no controller state within %.0f s" % self.start_timeout_s
+        msg, stamp = entry
+        if time.time() - stamp > 2.0:
+            return False, "controller silent for %.1f s" % (time.time() - stamp)
+        if msg.link_state != "OK" and time.time() - self.started >= self.start_timeout_s:
+            return False, "no navdata (link %s)" % msg.link_state
+        return True, ""
+
+    def publish_state(self):
+        out = FleetState()
+        out.header.stamp = rospy.Time.now()
+        for d in self.drones:
+            m = FleetMember(name=d["name"])
+            m.present, m.absent_reason = self.presence(d["name"])
+            with self.state_lock:
+                entry = self.states.get(d["name"])
+            if entry is None:
+                m.mode_name, m.link_state, m.battery_percent, m.state_age_s = "UNKNOWN", "UNKNOWN", -1.0, -1.0
+            else:
+                msg, stamp = entry
+                m.mode, m.mode_name, m.link_state = msg.mode, msg.mode_name, msg.link_state
+                m.battery_percent, m.hold_reason, m.state_age_s = msg.battery_percent, msg.hold_reason, time.time() - stamp
+            out.drones.append(m)
+        self.state_pub.publish(out)
+
+    def call_all(self, proxies, names, mode):
+        """Calls proxies[name](mode) for every name in parallel; {name: (ok, message)}."""
+        answers = {}
+
+        def one(name):
+            try:
+                proxies[name].wait_for_service(timeout=self.call_timeout_s)
+                r = proxies[name](mode)
+                answers[name] = (r.success, r.message)
+            except (rospy.ServiceException, rospy.ROSException) as e:
+                answers[name] = (False, "unreachable (%s)" % e)
+
+        threads = [threading.Thread(target=one, args=(n,)) for n in names]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        return answers
 
     def set_mode(self, req):
-        answers, ok = [], True
-        with self.lock:  # one fleet request at a time, so drones see requests in the same order
-            for d in self.drones:
-                name = d["name"]
-                try:
-                    rospy.wait_for_service("/%s/controller/set_mode" % name, timeout=self.call_timeout_s)
-                    r = self.proxies[name](req.mode)
-                    ok = ok and r.success
-                    answers.append("%s: %s%s" % (name, "" if r.success else "REFUSED ", r.message))
-                except (rospy.ServiceException, rospy.ROSException) as e:
-                    ok = False
-                    answers.append("%s: unreachable (%s)" % (name, e))
-        msg = "; ".join(answers)
-        (rospy.loginfo if ok else rospy.logwarn)("fleet %s: %s", req.mode, msg)
+        mode = req.mode.strip().upper()
+        with self.lock:
+            if mode in ALL_AT_ONCE:
+                answers = self.call_all(self.set_proxies, [d["name"] for d in self.drones], mode)
+                ok = all(a[0] for a in answers.values())
+                msg = "; ".join("%s: %s%s" % (n, "" if answers[n][0] else "REFUSED ", answers[n][1])
+                                for n in sorted(answers))
+                return self.answer(mode, ok, msg)
+            present = [d["name"] for d in self.drones if self.presence(d["name"])[0]]
+            absent = ["%s: left out (%s)" % (d["name"], self.presence(d["name"])[1])
+                      for d in self.drones if d["name"] not in present]
+            if not present:
+                return self.answer(mode, False, "no drone present; " + "; ".join(absent))
+            checks = self.call_all(self.check_proxies, present, mode)
+            refused = sorted(n for n in present if not checks[n][0])
+            if refused:
+                msg = "nothing changed: " + "; ".join(
+                    "%s: %s" % (n, "would accept" if checks[n][0] else "REFUSED " + checks[n][1]) for n in sorted(present))
+                return self.answer(mode, False, "; ".join([msg] + absent))
+            applied = self.call_all(self.set_proxies, present, mode)
+            failed = sorted(n for n in present if not applied[n][0])
+            parts = ["%s: %s%s" % (n, "" if applied[n][0] else "REFUSED ", applied[n][1]) for n in sorted(present)]
+            if failed and mode in UNDO:
+                undone = self.call_all(self.set_proxies, [n for n in present if applied[n][0]], UNDO[mode])
+                parts.append("undone with %s on %s" % (UNDO[mode], ", ".join(sorted(undone)) or "none"))
+            return self.answer(mode, not failed, "; ".join(parts + absent))
+
+    def answer(self, mode, ok, msg):
+        (rospy.loginfo if ok else rospy.logwarn)("fleet %s: %s", mode, msg)
         return SetModeResponse(success=ok, message=msg)
 
 
@@ -70,7 +165,7 @@ def main():
             d["controller"].setdefault("require_obstacles", bool(rospy.get_param("~require_obstacles")))
     rospy.set_param("/fleet/drones", [{"name": d["name"], "target": d["target"], "mapping": d["mapping"]}
                                       for d in drones])
-    fleet = Fleet(drones, rospy.get_param("~call_timeout_s", 2.0))
+    fleet = Fleet(drones, rospy.get_param("~call_timeout_s", 2.0), rospy.get_param("~start_timeout_s", 10.0))
     rospy.Service("/fleet/set_mode", SetMode, fleet.set_mode)
 
     parent = None
@@ -92,9 +187,13 @@ def main():
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    next_state = 0.0
     while not stop.is_set() and not rospy.is_shutdown():
         if parent is not None:
             parent.spin_once()
+        if time.time() >= next_state:
+            fleet.publish_state()
+            next_state = time.time() + 0.5
         stop.wait(0.1)
     if parent is not None:
         parent.shutdown()
