@@ -24,3 +24,7 @@ float32 euler_angle_max   # [rad] limits in effect
 float32 control_vz_max    # [m/s]
 float32 control_yaw       # [rad/s]
 float32 altitude_max      # [m] (inf: unlimited)
+# Who commands it: distinct AT senders heard in the last 2 s (more than one: a second client; a real
+# AR.Drone obeys every one of them).
+uint32 at_clients
+string at_client_list     # "ip:port ip:port"

@@ -206,6 +206,12 @@ int main(int argc, char** argv) {
       st.control_vz_max = static_cast<float>(s.limits.control_vz_max_mps);
       st.control_yaw = static_cast<float>(s.limits.control_yaw_radps);
       st.altitude_max = static_cast<float>(s.altitude_max_m);
+      st.at_clients = static_cast<std::uint32_t>(s.at_clients);
+      st.at_client_list = s.at_client_list;
+      if (s.at_clients > 1) {
+        ROS_WARN_THROTTLE(2.0, "emulator %s: commanded by %zu AT clients (%s): a second client controls it",
+                          h.drone->config().name.c_str(), s.at_clients, s.at_client_list.c_str());
+      }
       h.status.publish(st);
     }
     ros::spinOnce();

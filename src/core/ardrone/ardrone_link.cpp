@@ -376,7 +376,12 @@ void ArdroneLink::receiveNavdata(Clock::time_point now) {
       return;
     }
     if (n < 0) return;
-    if (from.address != navdata_ep_.address) continue;  // not our drone
+    if (from != navdata_ep_) {  // not our drone's 5554: never parsed, counted (a spoofing attempt shows)
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.navdata_foreign;
+      stats_.last_foreign_source = from.toString();
+      continue;
+    }
     const auto size = std::min<std::size_t>(static_cast<std::size_t>(n), rx_buffer_.size());
     const NavdataParseResult r = parseNavdata(rx_buffer_.data(), size, packet_);
     if (!r.ok()) {
@@ -461,6 +466,7 @@ void ArdroneLink::handlePacket(const Navdata& n, Clock::time_point now) {
     }
   }
   if (reset_active_ && n.has(kStateEmergency) != reset_start_emergency_) reset_active_ = false;
+  watchStartBit(n, now);
 
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -477,6 +483,35 @@ void ArdroneLink::handlePacket(const Navdata& n, Clock::time_point now) {
                                                                         : LinkState::kConfiguring;
   }
   if (usable && callback_) callback_(n, converted);
+}
+
+// The drone echoes the REF takeoff bit it obeys as its START bit. If that disagrees with what this
+// driver sends for longer than a command round trip (kForeignCommandAfter), another client is
+// commanding the drone: reported, not fought (the drone obeys whoever sent last).
+void ArdroneLink::watchStartBit(const Navdata& n, Clock::time_point now) {
+  constexpr double kForeignCommandAfter_s = 1.0;
+  bool wanted;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    wanted = takeoff_;
+  }
+  const bool drone_start = n.has(kStateUserStart);
+  if (drone_start == wanted || n.bootstrap() || n.has(kStateEmergency)) {
+    start_mismatch_ = start_mismatch_reported_ = false;
+    return;
+  }
+  if (!start_mismatch_) {
+    start_mismatch_ = true;
+    start_mismatch_since_ = now;
+    return;
+  }
+  if (!start_mismatch_reported_ && seconds(now - start_mismatch_since_) >= kForeignCommandAfter_s) {
+    start_mismatch_reported_ = true;
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.foreign_commands;
+    stats_.last_foreign_command = drone_start ? "the drone obeys a takeoff this driver did not send: another client?"
+                                              : "the drone obeys a land this driver did not send: another client?";
+  }
 }
 
 void ArdroneLink::housekeeping(Clock::time_point now) {
@@ -607,6 +642,13 @@ LinkHealth assessLink(const LinkStats& s, double expected_rate_hz) {
   for (const auto& m : s.config_mismatches) mismatches += (mismatches.empty() ? "" : "; ") + m;
   add("config mismatches", mismatches);
   add("drone reboots", std::to_string(s.drone_reboots));
+  add("navdata from other sources (ignored)", std::to_string(s.navdata_foreign));
+  add("last other source", s.last_foreign_source);
+  add("commands from another client", std::to_string(s.foreign_commands));
+  add("last foreign command", s.last_foreign_command);
+  if (s.foreign_commands > 0) raise(1, s.last_foreign_command);
+  if (s.navdata_foreign > 0) raise(1, std::to_string(s.navdata_foreign) + " navdata datagrams from " +
+                                          s.last_foreign_source + " (not the drone) ignored");
   switch (s.state) {
     case LinkState::kSubscribing: raise(2, "no navdata from the drone yet"); break;
     case LinkState::kLost: raise(2, "navdata lost, re-subscribing"); break;

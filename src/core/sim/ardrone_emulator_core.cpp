@@ -333,6 +333,14 @@ EmulatorSnapshot EmulatedDrone::snapshot() const {
   s.control_state = control_;
   s.battery_percent = battery_percent_;
   s.subscribed = subscriber_.valid();
+  for (const auto& [key, last] : at_senders_) {
+    if (now - last > std::chrono::seconds(2)) continue;
+    Endpoint e;
+    e.address = static_cast<std::uint32_t>(key >> 16);
+    e.port = static_cast<std::uint16_t>(key & 0xffff);
+    ++s.at_clients;
+    s.at_client_list += (s.at_client_list.empty() ? "" : " ") + e.toString();
+  }
   s.pcmd_progressive = rx_progressive_;
   s.pcmd_roll = rx_roll_;
   s.pcmd_pitch = rx_pitch_;
@@ -434,6 +442,7 @@ void EmulatedDrone::receiveCommands(Clock::time_point now) {
     }
     if (n < 0) return;
     if (link_.dropAt()) continue;  // lost on the way (Wi-Fi), never seen by the drone
+    at_senders_[(static_cast<std::uint64_t>(from.address) << 16) | from.port] = now;
     if (config_.client_navdata_port != 0) {
       // The AT sender is the navdata client (it cannot subscribe: its 5554 is its own socket).
       const Endpoint client{from.address, config_.client_navdata_port};

@@ -101,6 +101,13 @@ struct LinkStats {
   bool config_verified = false;          ///< the dump was read back after the push
   std::vector<std::string> config_mismatches;  ///< "key: asked X, drone has Y"
   std::uint64_t drone_reboots = 0;       ///< bootstrap seen again after configuration
+  /// Navdata datagrams from another address or port than the drone's 5554: ignored, counted.
+  std::uint64_t navdata_foreign = 0;
+  std::string last_foreign_source;       ///< "ip:port" of the last one
+  /// The drone's START bit disagreed with this driver's takeoff request for longer than the command
+  /// round trip: someone else commands the drone (it obeys any client on its network).
+  std::uint64_t foreign_commands = 0;
+  std::string last_foreign_command;
 };
 
 /// Diagnostics summary of a link: level 0 OK, 1 WARN, 2 ERROR (diagnostic_msgs levels), a one-line
@@ -145,11 +152,14 @@ class ArdroneLink {
 
   LinkStats stats() const;
   const ArdroneLinkConfig& config() const { return config_; }
+  /// The local port navdata arrives on (the drone answers the subscription's source).
+  std::uint16_t navdataLocalPort() const { return navdata_socket_.localEndpoint().port; }
 
  private:
   void run();
   void receiveNavdata(Clock::time_point now);
   void handlePacket(const Navdata& n, Clock::time_point now);
+  void watchStartBit(const Navdata& n, Clock::time_point now);
   void housekeeping(Clock::time_point now);
   void sendControl(Clock::time_point now);
   void queueConfiguration();
@@ -197,6 +207,9 @@ class ArdroneLink {
   bool send_config_now_ = false, send_ack_now_ = false, ack_wanted_ = false;
   bool configured_once_ = false;
   bool reset_active_ = false, reset_start_emergency_ = false;
+  // START-bit watch (a second client): since when the drone's START bit disagrees with takeoff_.
+  Clock::time_point start_mismatch_since_{};
+  bool start_mismatch_ = false, start_mismatch_reported_ = false;
   Clock::time_point reset_deadline_{};
   Clock::time_point last_navdata_{}, last_subscribe_{}, rate_window_start_{};
   std::uint64_t rate_window_count_ = 0;

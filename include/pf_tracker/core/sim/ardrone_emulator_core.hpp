@@ -121,6 +121,10 @@ struct EmulatorSnapshot {
   double hover_since_s = -1.0;           ///< since arriving PCMDs switched to hover; -1 progressive
   bool watchdog_hold = false;            ///< the com watchdog is holding hover
   std::uint32_t last_ref = 0;
+  /// Distinct AT senders (address:port) heard in the last 2 s: more than one means a second client
+  /// commands this drone (a real AR.Drone obeys any of them).
+  std::size_t at_clients = 0;
+  std::string at_client_list;            ///< "ip:port ip:port"
   std::uint64_t at_accepted = 0, at_rejected = 0, navdata_sent = 0;
   std::uint64_t configs_applied = 0, ftrims = 0;
   std::uint64_t configs_ignored = 0;     ///< CONFIGs refused for want of the session's CONFIG_IDS
@@ -214,6 +218,7 @@ class EmulatedDrone {
   double battery_percent_ = 100.0;
   double ground_z_m_ = 0.0;
   Endpoint subscriber_;
+  std::map<std::uint64_t, Clock::time_point> at_senders_;  // (address << 16 | port) -> last datagram
   std::uint32_t navdata_sequence_ = 0;
   std::map<std::string, std::string> settings_;
   bool dump_requested_ = false;
