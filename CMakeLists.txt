@@ -49,7 +49,7 @@ endif()
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES pf_tracker_util pf_tracker_control pf_tracker_ardrone pf_tracker_mocap pf_tracker_map
-            pf_tracker_viz pf_tracker_faults pf_tracker_sim
+            pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_sim
   CATKIN_DEPENDS message_runtime ${PF_CATKIN_COMPONENTS}
   DEPENDS EIGEN3)
 
@@ -75,9 +75,12 @@ pf_core_component(ardrone DEPENDS util)
 pf_core_component(mocap   DEPENDS util control)
 pf_core_component(map     DEPENDS util LIBS ${OCTOMAP_LIBRARIES} fcl yaml-cpp)
 pf_core_component(viz     DEPENDS util control)
+pf_core_component(ident   DEPENDS util)
+# gcc 12 warns falsely ("maybe-uninitialized") inside Eigen 3.4's SelfAdjointEigenSolver at -O2.
+set_source_files_properties(src/core/ident/plant_identifier.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 pf_core_component(faults  DEPENDS util ardrone LIBS yaml-cpp)
 pf_core_component(sim     DEPENDS util control ardrone mocap map LIBS yaml-cpp)
-set(PF_CORE_COMPONENTS util control ardrone mocap map viz faults sim)
+set(PF_CORE_COMPONENTS util control ardrone mocap map viz ident faults sim)
 # pf_tracker_core: every component at once, for the ROS-side targets and the tests.
 add_library(pf_tracker_core INTERFACE)
 foreach(c ${PF_CORE_COMPONENTS})
@@ -154,7 +157,7 @@ endforeach()
 
 # ---- install ----
 install(TARGETS pf_tracker_util pf_tracker_control pf_tracker_ardrone pf_tracker_mocap pf_tracker_map
-  pf_tracker_viz pf_tracker_faults pf_tracker_sim
+  pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_sim
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/pf_tracker/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

@@ -1,0 +1,97 @@
+// Online identification of the horizontal AR.Drone model from what the controller already has: the
+// tilt it commanded and the mocap velocity that followed (SAFETY.md section 5). Pure C++ + Eigen.
+//
+// Model, per horizontal world axis, with f the commanded horizontal unit-thrust component (world
+// frame) passed through the airframe's first-order tilt lag (tilt_time_constant_s, known from the
+// firmware's attitude loop) and applied after the command latency D:
+//     dv/dt = theta1 f(t - D) - theta2 v + b,    theta1 = c1 c2,  theta2 = c1,  b = trim / wind
+// One recursive-least-squares estimator per candidate delay (a bank), compared on their a-priori
+// residuals; the regressors are window means matched to the velocity increment over the window.
+// Excitation gate: an estimator forgets (and so can move) only while the windowed information matrix
+// has enough excitation in every direction; while hovering nothing changes (no covariance windup).
+// Bounds: an estimate outside [bound_low, bound_high] x nominal is not used (nominal is kept).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <deque>
+#include <vector>
+
+namespace pf_tracker {
+
+struct PlantIdentifierConfig {
+  double nominal_drag_per_s = 0.58;       ///< c1 the mapping starts from [1/s]
+  double nominal_thrust_speed_mps = 17.8; ///< c2 [m/s]
+  std::vector<double> delays_s = {0.05, 0.10, 0.15, 0.20, 0.25, 0.30};  ///< candidate D [s]
+  /// First-order lag of the tilt behind the command [s], >= 0 (0: none). A lag modelled as a delay
+  /// biases the drag estimate by ~25 % (measured), so it is modelled.
+  double tilt_time_constant_s = 0.1;
+  double window_s = 0.1;                  ///< velocity increment window [s], > 0
+  double forgetting = 0.995;              ///< per window while excited, (0, 1]
+  double info_window_s = 3.0;             ///< the excitation test looks this far back [s]
+  /// Smallest eigenvalue of the (normalised) windowed information matrix to count as excited [-].
+  double min_excitation = 0.02;
+  double bound_low = 0.5, bound_high = 2.0;  ///< accepted range, as factors of nominal
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+struct PlantEstimate {
+  double drag_per_s = 0.58;        ///< c1 [1/s]
+  double thrust_speed_mps = 17.8;  ///< c2 [m/s]
+  double delay_s = 0.1;            ///< best effective delay D [s]
+  Eigen::Vector2d bias_mps2_W = Eigen::Vector2d::Zero();  ///< constant acceleration (trim, wind) [m/s^2]
+  double excitation = 0.0;         ///< smallest eigenvalue of the windowed information [-]
+  double residual_rms_mps2 = 0.0;  ///< a-priori residual of the chosen delay [m/s^2]
+  std::size_t updates = 0;         ///< windows used
+  bool valid = false;              ///< excited enough once, and inside the bounds: use it
+};
+
+class PlantIdentifier {
+ public:
+  /// Throws std::invalid_argument (config.validate()).
+  explicit PlantIdentifier(const PlantIdentifierConfig& config = PlantIdentifierConfig());
+
+  /// The horizontal unit-thrust component commanded at stamp_s, world frame (held until the next).
+  /// Stamps must not go backwards (std::invalid_argument); non-finite values are rejected.
+  void addCommand(double stamp_s, const Eigen::Vector2d& thrust_tilt_W);
+  /// A measured velocity (mocap) at stamp_s, world frame; closes a window every window_s.
+  void addVelocity(double stamp_s, const Eigen::Vector2d& velocity_W);
+  /// Forget the data (not the estimate): e.g. after a hover or a mode change broke the command stream.
+  void resetData();
+
+  const PlantEstimate& estimate() const { return estimate_; }
+  const PlantIdentifierConfig& config() const { return config_; }
+
+ private:
+  struct Candidate {
+    double delay_s;
+    Eigen::Vector4d theta;      // theta1, theta2, bx, by
+    Eigen::Matrix4d P;
+    double residual_ms = 0.0;   // EWMA of the squared a-priori residual
+  };
+  double meanCommand(double from_s, double to_s, int axis) const;
+  void extendLag(double until_s);
+  Eigen::Vector2d commandAt(double t_s) const;
+  void update(double t0, double t1, const Eigen::Vector2d& v0, const Eigen::Vector2d& v1);
+  void choose();
+
+  PlantIdentifierConfig config_;
+  std::deque<std::pair<double, Eigen::Vector2d>> commands_;  // (stamp, f_W), oldest first
+  std::deque<std::pair<double, Eigen::Vector2d>> lagged_;    // the lagged f on a 5 ms grid
+  std::vector<Candidate> bank_;
+  std::deque<std::pair<double, Eigen::Matrix4d>> info_;      // per-window phi phi^T, for the gate
+  bool have_window_start_ = false;
+  double window_start_s_ = 0.0;
+  Eigen::Vector2d window_start_v_ = Eigen::Vector2d::Zero();
+  double last_command_s_ = -1e300, last_velocity_s_ = -1e300;
+  bool excited_once_ = false;
+  PlantEstimate estimate_;
+};
+
+/// The horizontal unit-thrust component the firmware flies for cmd_vel fractions (ardrone_autonomy
+/// semantics: linear_x forward -> pitch = linear_x e_max nose down, linear_y left -> roll) at heading
+/// yaw, world frame: f_B = (cos(roll) sin(pitch), -sin(roll)) rotated by yaw.
+Eigen::Vector2d commandedThrustTilt_W(double linear_x, double linear_y, double yaw_rad, double euler_angle_max_rad);
+
+}  // namespace pf_tracker

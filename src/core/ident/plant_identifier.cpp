@@ -1,0 +1,223 @@
+#include "pf_tracker/core/ident/plant_identifier.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "pf_tracker/core/util/validation.hpp"
+
+namespace pf_tracker {
+
+namespace {
+// Residual EWMA weight per window: ~2 s memory at 0.1 s windows, the same for every candidate.
+constexpr double kResidualWeight = 0.05;
+// Initial covariance: the prior (nominal) is weak.
+constexpr double kInitialCovariance = 100.0;
+// Grid of the lagged command [s]: fine against the 0.1 s windows and the lag.
+constexpr double kLagGrid_s = 0.005;
+
+double smallestEigenvalue(const Eigen::Matrix4d& symmetric) {
+  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(symmetric, Eigen::EigenvaluesOnly).eigenvalues().minCoeff();
+}
+}  // namespace
+
+void PlantIdentifierConfig::validate() const {
+  requirePositive("PlantIdentifierConfig.nominal_drag_per_s", nominal_drag_per_s);
+  requirePositive("PlantIdentifierConfig.nominal_thrust_speed_mps", nominal_thrust_speed_mps);
+  if (delays_s.empty()) throw std::invalid_argument("PlantIdentifierConfig.delays_s must not be empty");
+  for (std::size_t i = 0; i < delays_s.size(); ++i) {
+    requireInRange("PlantIdentifierConfig.delays_s[" + std::to_string(i) + "]", delays_s[i], 0.0, 1.0);
+  }
+  requireInRange("PlantIdentifierConfig.window_s", window_s, 0.01, 1.0);
+  requireInRange("PlantIdentifierConfig.tilt_time_constant_s", tilt_time_constant_s, 0.0, 1.0);
+  requireInRange("PlantIdentifierConfig.forgetting", forgetting, 0.5, 1.0);
+  requirePositive("PlantIdentifierConfig.info_window_s", info_window_s);
+  requirePositive("PlantIdentifierConfig.min_excitation", min_excitation);
+  requirePositive("PlantIdentifierConfig.bound_low", bound_low);
+  if (!(bound_high > bound_low && bound_low <= 1.0 && bound_high >= 1.0)) {
+    throw std::invalid_argument("PlantIdentifierConfig: bounds must satisfy bound_low <= 1 <= bound_high, got [" +
+                                std::to_string(bound_low) + ", " + std::to_string(bound_high) + "]");
+  }
+}
+
+PlantIdentifier::PlantIdentifier(const PlantIdentifierConfig& config) : config_(config) {
+  config_.validate();
+  const double c1 = config_.nominal_drag_per_s, c2 = config_.nominal_thrust_speed_mps;
+  for (double d : config_.delays_s) {
+    Candidate c;
+    c.delay_s = d;
+    c.theta << c1 * c2, c1, 0.0, 0.0;
+    c.P = Eigen::Matrix4d::Identity() * kInitialCovariance;
+    bank_.push_back(c);
+  }
+  estimate_.drag_per_s = c1;
+  estimate_.thrust_speed_mps = c2;
+  estimate_.delay_s = config_.delays_s.front();
+}
+
+void PlantIdentifier::addCommand(double stamp_s, const Eigen::Vector2d& f_W) {
+  requireFinite("PlantIdentifier command stamp", stamp_s);
+  if (!f_W.allFinite()) throw std::invalid_argument("PlantIdentifier command thrust_tilt_W must be finite");
+  if (stamp_s < last_command_s_) {
+    throw std::invalid_argument("PlantIdentifier command stamp went backwards (" + std::to_string(stamp_s) + " < " +
+                                std::to_string(last_command_s_) + ")");
+  }
+  last_command_s_ = stamp_s;
+  commands_.emplace_back(stamp_s, f_W);
+  // Keep what the longest delay and one window need.
+  const double keep_s = *std::max_element(config_.delays_s.begin(), config_.delays_s.end()) + 2.0 * config_.window_s + 0.5;
+  while (commands_.size() > 2 && commands_[1].first < stamp_s - keep_s) commands_.pop_front();
+  while (lagged_.size() > 2 && lagged_[1].first < stamp_s - keep_s) lagged_.pop_front();
+}
+
+Eigen::Vector2d PlantIdentifier::commandAt(double t_s) const {
+  Eigen::Vector2d f = commands_.front().second;
+  for (const auto& c : commands_) {
+    if (c.first > t_s) break;
+    f = c.second;
+  }
+  return f;
+}
+
+// Extends the lagged command up to until_s: df/dt = (f_cmd - f) / tau, exact for a held command.
+void PlantIdentifier::extendLag(double until_s) {
+  if (commands_.empty()) return;
+  if (lagged_.empty()) lagged_.emplace_back(commands_.front().first, commands_.front().second);
+  const double decay = config_.tilt_time_constant_s > 0.0 ? std::exp(-kLagGrid_s / config_.tilt_time_constant_s) : 0.0;
+  while (lagged_.back().first + kLagGrid_s <= until_s) {
+    const auto& [t, f] = lagged_.back();
+    const Eigen::Vector2d target = commandAt(t);
+    lagged_.emplace_back(t + kLagGrid_s, target + (f - target) * decay);
+  }
+}
+
+void PlantIdentifier::resetData() {
+  commands_.clear();
+  lagged_.clear();
+  info_.clear();
+  have_window_start_ = false;
+  last_command_s_ = last_velocity_s_ = -1e300;
+}
+
+double PlantIdentifier::meanCommand(double from_s, double to_s, int axis) const {
+  // Mean of the lagged command over [from, to] from its grid samples.
+  double sum = 0.0;
+  int n = 0;
+  for (const auto& [t, f] : lagged_) {
+    if (t < from_s) continue;
+    if (t > to_s) break;
+    sum += f[axis];
+    ++n;
+  }
+  return n > 0 ? sum / n : 0.0;
+}
+
+void PlantIdentifier::addVelocity(double stamp_s, const Eigen::Vector2d& v_W) {
+  requireFinite("PlantIdentifier velocity stamp", stamp_s);
+  if (!v_W.allFinite()) throw std::invalid_argument("PlantIdentifier velocity_W must be finite");
+  if (stamp_s < last_velocity_s_) {
+    throw std::invalid_argument("PlantIdentifier velocity stamp went backwards");
+  }
+  last_velocity_s_ = stamp_s;
+  if (!have_window_start_) {
+    have_window_start_ = true;
+    window_start_s_ = stamp_s;
+    window_start_v_ = v_W;
+    return;
+  }
+  if (stamp_s - window_start_s_ < config_.window_s) return;
+  update(window_start_s_, stamp_s, window_start_v_, v_W);
+  window_start_s_ = stamp_s;
+  window_start_v_ = v_W;
+}
+
+void PlantIdentifier::update(double t0, double t1, const Eigen::Vector2d& v0, const Eigen::Vector2d& v1) {
+  const double h = t1 - t0;
+  const double max_delay = *std::max_element(config_.delays_s.begin(), config_.delays_s.end());
+  const double min_delay = *std::min_element(config_.delays_s.begin(), config_.delays_s.end());
+  // Every candidate needs its commands: the oldest command must cover t0 - max delay.
+  if (commands_.empty() || commands_.front().first > t0 - max_delay) return;
+  extendLag(t1 - min_delay);
+  const Eigen::Vector2d y = (v1 - v0) / h;
+  const Eigen::Vector2d v_mean = 0.5 * (v0 + v1);
+
+  // Excitation gate on the windowed information of the nominal-delay regressors (the same for all
+  // candidates up to the delay shift), normalised by the window count and the regressor scales.
+  const double d_ref = config_.delays_s[config_.delays_s.size() / 2];
+  Eigen::Matrix4d info = Eigen::Matrix4d::Zero();
+  const Eigen::Vector4d scale(1.0 / 0.1, 1.0 / 1.0, 1.0, 1.0);  // f ~ 0.1, v ~ 1 m/s
+  for (int axis = 0; axis < 2; ++axis) {
+    Eigen::Vector4d phi(meanCommand(t0 - d_ref, t1 - d_ref, axis), -v_mean[axis], axis == 0 ? 1.0 : 0.0,
+                        axis == 1 ? 1.0 : 0.0);
+    phi = phi.cwiseProduct(scale);
+    info += phi * phi.transpose();
+  }
+  info_.emplace_back(t1, info);
+  while (!info_.empty() && info_.front().first < t1 - config_.info_window_s) info_.pop_front();
+  Eigen::Matrix4d windowed = Eigen::Matrix4d::Zero();
+  for (const auto& w : info_) windowed += w.second;
+  windowed /= static_cast<double>(info_.size());
+  const double excitation = smallestEigenvalue(windowed);
+  const bool excited = excitation >= config_.min_excitation;
+  estimate_.excitation = excitation;
+  if (!excited) return;  // hover or steady cruise: the data does not say anything about all four
+  excited_once_ = true;
+
+  for (Candidate& c : bank_) {
+    for (int axis = 0; axis < 2; ++axis) {
+      const Eigen::Vector4d phi(meanCommand(t0 - c.delay_s, t1 - c.delay_s, axis), -v_mean[axis],
+                                axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0);
+      const double residual = y[axis] - phi.dot(c.theta);  // a priori
+      c.residual_ms = (1.0 - kResidualWeight) * c.residual_ms + kResidualWeight * residual * residual;
+      const double lambda = axis == 0 ? config_.forgetting : 1.0;  // forget once per window
+      const Eigen::Vector4d Pphi = c.P * phi;
+      const double denom = lambda + phi.dot(Pphi);
+      const Eigen::Vector4d k = Pphi / denom;
+      c.theta += k * residual;
+      c.P = (c.P - k * Pphi.transpose()) / lambda;
+      // Keep P symmetric and its trace bounded (constant-trace safeguard against windup).
+      c.P = 0.5 * (c.P + c.P.transpose());
+      const double trace = c.P.trace();
+      if (trace > 4.0 * kInitialCovariance) c.P *= 4.0 * kInitialCovariance / trace;
+    }
+  }
+  ++estimate_.updates;
+  choose();
+}
+
+void PlantIdentifier::choose() {
+  const Candidate* best = &bank_.front();
+  for (const Candidate& c : bank_) {
+    if (c.residual_ms < best->residual_ms) best = &c;
+  }
+  const double theta1 = best->theta[0], theta2 = best->theta[1];
+  estimate_.delay_s = best->delay_s;
+  estimate_.residual_rms_mps2 = std::sqrt(best->residual_ms);
+  estimate_.bias_mps2_W = best->theta.tail<2>();
+  const double c1 = theta2, c2 = theta2 > 0.0 ? theta1 / theta2 : 0.0;
+  const auto inside = [&](double value, double nominal) {
+    return value >= config_.bound_low * nominal && value <= config_.bound_high * nominal;
+  };
+  const bool in_bounds = inside(c1, config_.nominal_drag_per_s) && inside(c2, config_.nominal_thrust_speed_mps);
+  estimate_.valid = excited_once_ && in_bounds && std::isfinite(c1) && std::isfinite(c2);
+  if (estimate_.valid) {
+    estimate_.drag_per_s = c1;
+    estimate_.thrust_speed_mps = c2;
+  } else {  // a bad estimate never reaches the mapping: the nominal model stays
+    estimate_.drag_per_s = config_.nominal_drag_per_s;
+    estimate_.thrust_speed_mps = config_.nominal_thrust_speed_mps;
+  }
+}
+
+Eigen::Vector2d commandedThrustTilt_W(double linear_x, double linear_y, double yaw_rad, double euler_angle_max_rad) {
+  const double pitch = std::clamp(linear_x, -1.0, 1.0) * euler_angle_max_rad;
+  const double roll = -std::clamp(linear_y, -1.0, 1.0) * euler_angle_max_rad;
+  const Eigen::Vector2d f_B(std::cos(roll) * std::sin(pitch), -std::sin(roll));
+  const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
+  return Eigen::Vector2d(c * f_B.x() - s * f_B.y(), s * f_B.x() + c * f_B.y());
+}
+
+}  // namespace pf_tracker

@@ -1,0 +1,153 @@
+// PlantIdentifier on the emulated airframe (DroneDynamics, tilt lag, command latency, noisy mocap
+// velocity): a mismatched plant is identified within 10 %, hovering teaches nothing, a trim shows as
+// a bias, an absurd plant is rejected (the nominal model stays), bad input is named.
+#include "pf_tracker/core/ident/plant_identifier.hpp"
+#include "pf_tracker/core/sim/drone_dynamics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <random>
+
+using namespace pf_tracker;
+
+namespace {
+
+struct Flight {
+  DynamicsParams params;
+  double latency_s = 0.1;
+  double noise_mps = 0.02;
+  double yaw_rad = 0.0;
+  bool excite = true;
+  unsigned seed = 7;
+};
+
+// Flies `seconds` of random tilt steps (every 0.4-1.2 s, fractions in [-0.6, 0.6]) through the latency,
+// feeding the identifier what a controller has: the commands when sent, the mocap velocity at 120 Hz.
+PlantIdentifier fly(const Flight& f, double seconds, PlantIdentifierConfig cfg = PlantIdentifierConfig()) {
+  DroneLimits limits;
+  DroneDynamics dyn(f.params, limits);
+  DynamicsState s;
+  s.position_W = Eigen::Vector3d(0, 0, 1);
+  s.yaw_rad = f.yaw_rad;
+  dyn.reset(s);
+  PlantIdentifier id(cfg);
+  std::mt19937 rng(f.seed);
+  std::uniform_real_distribution<double> frac(-0.6, 0.6), hold(0.4, 1.2);
+  std::normal_distribution<double> noise(0.0, f.noise_mps);
+  std::deque<std::pair<double, CommandFractions>> in_flight;
+  const double dt = 1.0 / 120.0;
+  double next_change = 0.0;
+  CommandFractions cmd;
+  cmd.linear_z = 1e-9;  // progressive, not the own hover
+  for (double t = 0.0; t < seconds; t += dt) {
+    if (f.excite && t >= next_change) {
+      cmd.linear_x = frac(rng);
+      cmd.linear_y = frac(rng);
+      next_change = t + hold(rng);
+    }
+    id.addCommand(t, commandedThrustTilt_W(cmd.linear_x, cmd.linear_y, dyn.state().yaw_rad, limits.euler_angle_max_rad));
+    in_flight.emplace_back(t + f.latency_s, cmd);
+    while (!in_flight.empty() && in_flight.front().first <= t) {
+      dyn.setCommand(in_flight.front().second);
+      in_flight.pop_front();
+    }
+    dyn.step(dt);
+    const Eigen::Vector3d v = dyn.state().velocity_W;
+    id.addVelocity(t + dt, Eigen::Vector2d(v.x() + noise(rng), v.y() + noise(rng)));
+  }
+  return id;
+}
+
+}  // namespace
+
+TEST(PlantIdentifier, MismatchedPlantIsIdentifiedWithinTenPercent) {
+  for (const auto& [drag, gain] : {std::pair<double, double>{0.7, 1.0}, {1.3, 1.0}, {1.0, 0.7}, {1.0, 1.3}, {0.7, 1.3}}) {
+    Flight f;
+    f.params.drag_per_s = 0.58 * drag;
+    f.params.thrust_speed_mps = 17.8 * gain;
+    const PlantIdentifier id = fly(f, 40.0);
+    const PlantEstimate& e = id.estimate();
+    ASSERT_TRUE(e.valid) << "drag x" << drag << " gain x" << gain;
+    std::printf("plant drag x%.1f gain x%.1f: c1 %.3f (true %.3f), c2 %.2f (true %.2f), delay %.2f s, %zu windows\n",
+                drag, gain, e.drag_per_s, f.params.drag_per_s, e.thrust_speed_mps, f.params.thrust_speed_mps,
+                e.delay_s, e.updates);
+    EXPECT_NEAR(e.drag_per_s, f.params.drag_per_s, 0.1 * f.params.drag_per_s) << "drag x" << drag << " gain x" << gain;
+    EXPECT_NEAR(e.thrust_speed_mps, f.params.thrust_speed_mps, 0.1 * f.params.thrust_speed_mps)
+        << "drag x" << drag << " gain x" << gain;
+    EXPECT_NEAR(e.delay_s, f.latency_s, 0.026) << "the command latency (the tilt lag is modelled apart)";
+    EXPECT_GT(e.updates, 100u);
+  }
+}
+
+TEST(PlantIdentifier, TheCommandLatencyIsIdentifiedFromTheBank) {
+  for (double latency : {0.05, 0.2, 0.25}) {
+    Flight f;
+    f.latency_s = latency;
+    const PlantEstimate e = fly(f, 40.0).estimate();
+    ASSERT_TRUE(e.valid);
+    EXPECT_NEAR(e.delay_s, latency, 0.026) << "latency " << latency;
+    EXPECT_NEAR(e.drag_per_s, 0.58, 0.058) << "latency " << latency;
+  }
+}
+
+TEST(PlantIdentifier, TheHeadingDoesNotMatter) {
+  Flight f;
+  f.params.drag_per_s = 0.58 * 0.7;
+  f.yaw_rad = 1.2;
+  const PlantEstimate e = fly(f, 40.0).estimate();
+  ASSERT_TRUE(e.valid);
+  EXPECT_NEAR(e.drag_per_s, f.params.drag_per_s, 0.1 * f.params.drag_per_s);
+  EXPECT_NEAR(e.thrust_speed_mps, 17.8, 0.1 * 17.8);
+}
+
+TEST(PlantIdentifier, HoveringTeachesNothingAndKeepsTheNominalModel) {
+  Flight f;
+  f.excite = false;
+  f.params.drag_per_s = 0.58 * 0.5;  // very different, but the data cannot show it
+  const PlantEstimate e = fly(f, 20.0).estimate();
+  EXPECT_EQ(e.updates, 0u);
+  EXPECT_FALSE(e.valid);
+  EXPECT_DOUBLE_EQ(e.drag_per_s, 0.58);
+  EXPECT_DOUBLE_EQ(e.thrust_speed_mps, 17.8);
+}
+
+TEST(PlantIdentifier, AFlatTrimShowsAsAConstantBias) {
+  Flight f;
+  f.params.trim_pitch_rad = 1.0 * M_PI / 180.0;  // nose down 1 deg: drifts forward (+x at yaw 0)
+  const PlantEstimate e = fly(f, 40.0).estimate();
+  ASSERT_TRUE(e.valid);
+  const double expected = 0.58 * 17.8 * std::sin(f.params.trim_pitch_rad);  // c1 c2 sin(trim) = 0.18 m/s^2
+  EXPECT_NEAR(e.bias_mps2_W.x(), expected, 0.3 * expected) << e.bias_mps2_W.transpose();
+  EXPECT_NEAR(e.bias_mps2_W.y(), 0.0, 0.3 * expected);
+}
+
+TEST(PlantIdentifier, AnEstimateOutsideTheBoundsIsNotUsed) {
+  Flight f;
+  f.params.drag_per_s = 0.58 * 3.0;  // beyond the 2x bound
+  const PlantEstimate e = fly(f, 30.0).estimate();
+  EXPECT_GT(e.updates, 0u);
+  EXPECT_FALSE(e.valid) << "an estimate 3x nominal must be rejected";
+  EXPECT_DOUBLE_EQ(e.drag_per_s, 0.58) << "the mapping keeps the nominal model";
+}
+
+TEST(PlantIdentifier, BadInputAndConfigurationAreNamed) {
+  PlantIdentifier id;
+  EXPECT_THROW(id.addCommand(0.0, Eigen::Vector2d(std::nan(""), 0.0)), std::invalid_argument);
+  id.addCommand(1.0, Eigen::Vector2d::Zero());
+  EXPECT_THROW(id.addCommand(0.5, Eigen::Vector2d::Zero()), std::invalid_argument);
+  EXPECT_THROW(id.addVelocity(0.0, Eigen::Vector2d(0.0, INFINITY)), std::invalid_argument);
+  PlantIdentifierConfig bad;
+  bad.forgetting = 1.5;
+  try {
+    PlantIdentifier p(bad);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("forgetting"), std::string::npos) << e.what();
+  }
+  bad = PlantIdentifierConfig();
+  bad.delays_s.clear();
+  EXPECT_THROW(PlantIdentifier{bad}, std::invalid_argument);
+}
