@@ -44,7 +44,10 @@ def soak_files(tmp, minutes, seed):
     duration = minutes * 60.0
     fleet = os.path.join(tmp, "fleet_soak.yaml")
     with open(fleet, "w") as f:
-        f.write("""drones:
+        # The emulated battery lasts 12 minutes by default (then the drone lands and may not take off):
+        # a soak measures the software, not the battery.
+        f.write("""battery_flight_minutes: 100000
+drones:
   - {name: %(d)s, ip: 127.0.0.62, driver_ip: 127.0.0.63, x: -1.0, y: 0.0, target: %(t)s, mapping: model}
 controller:
   mocap_rate_hz: 120
@@ -217,9 +220,12 @@ def main(argv):
     try:
         master = xmlrpc.client.ServerProxy(env["ROS_MASTER_URI"])
         flyer = Flyer()
+        stop = threading.Event()  # Ctrl-C / SIGTERM end the soak early, with the report and a clean stack stop
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: stop.set())
         total = args.minutes * 60.0
         next_sample = time.time() + args.period
-        while time.time() - started < total:
+        while time.time() - started < total and not stop.is_set():
             if stack.poll() is not None or proxy.poll() is not None:
                 problems.append("the stack or the link proxy died after %.0f s" % (time.time() - started))
                 break
