@@ -13,7 +13,8 @@ report/soak.png, prints progress (minutes done of total, time left), and fails (
   - a process's RSS grew by more than --rss-growth-mb (default 8 MB) between the end of the warm-up
     (the first fifth) and the end, or
   - the latency p50 of the last fifth exceeds the first fifth's by more than --latency-drift-ms (1 ms),
-  - the stack died, or the drone was not flying (HOVER/TRACK) for at least 90 % of the time.
+  - the stack died, or the drone was not flying (HOVER/TRACK) for at least 90 % of the time after its
+    first takeoff.
 
     scripts/soak.py [--minutes 30] [--period 5] [--seed 1] [--report report] [--junit FILE]
 """
@@ -177,7 +178,11 @@ class Flyer:
         elif mode == "HOVER":
             self.set_mode("TRACK")
         with self.lock:
-            self.modes.append(mode)
+            # the flying fraction counts from the first time the drone was up (the first takeoff takes
+            # several seconds of a short soak)
+            self.airborne_once = getattr(self, "airborne_once", False) or mode in ("HOVER", "TRACK")
+            if self.airborne_once:
+                self.modes.append(mode)
             if self.drone_xy and self.target_xy and mode == "TRACK":
                 d = ((self.drone_xy[0] - self.target_xy[0]) ** 2 + (self.drone_xy[1] - self.target_xy[1]) ** 2) ** 0.5
                 self.errors.append(abs(d - 1.0))
@@ -240,7 +245,9 @@ def main(argv):
                 s = proc_sample(pid)
                 if s:
                     procs[name] = {"pid": pid, "rss_mb": round(s[0], 2), "cpu_s": round(s[1], 2)}
-            flying = sum(1 for m in modes if m in ("HOVER", "TRACK")) / max(1, len(modes))
+            if not modes:
+                continue  # still on the ground before the first takeoff: not a sample of the flight
+            flying = sum(1 for m in modes if m in ("HOVER", "TRACK")) / len(modes)
             samples.append({"t_s": round(time.time() - started, 1), "procs": procs,
                             "latency_p50_ms": percentile(lat, 50), "latency_p99_ms": percentile(lat, 99),
                             "latencies": len(lat), "tracking_rms_m": (sum(e * e for e in err) / len(err)) ** 0.5
