@@ -7,7 +7,7 @@ set -euo pipefail
 PACKAGES=(
   # build tools
   build-essential cmake python3-catkin-pkg python3-empy python3-rospkg python3-yaml python3-numpy
-  python3-matplotlib python3-rosdep2 catkin
+  python3-matplotlib python3-scipy python3-rosdep2 catkin   # scipy: the QP oracle (scripts/qp_oracle.py)
   # ROS 1 core and the pieces we use
   ros-core-dev ros-message-generation ros-std-msgs ros-geometry-msgs ros-nav-msgs ros-sensor-msgs
   ros-visualization-msgs ros-diagnostic-msgs ros-std-srvs

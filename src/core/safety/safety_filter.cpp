@@ -1,0 +1,271 @@
+#include "pf_tracker/core/safety/safety_filter.hpp"
+
+#include "pf_tracker/core/util/validation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace pf_tracker {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kUnitTolerance = 1e-3;
+constexpr double kMeasuredViolation_mps = 0.05;
+constexpr double kMinStallSpeed_mps = 0.2;  // below this wish there is no deadlock to break
+
+/// Reaction time and deceleration along a unit direction u, blended by its vertical share: the
+/// horizontal and vertical loops of the AR.Drone are separate, a slanted row needs both.
+void directional(const SafetyConfig& c, const Eigen::Vector3d& u, double age_s, double* T, double* a) {
+  const double z2 = std::min(1.0, u.z() * u.z());
+  const double h2 = 1.0 - z2;
+  *T = h2 * c.reaction_time_s + z2 * c.vertical_reaction_time_s + age_s;
+  // Harmonic blend: the time to brake along u is the sum of the per-axis shares.
+  *a = 1.0 / (h2 / c.horizontal_decel_mps2 + z2 / c.vertical_decel_mps2);
+}
+
+}  // namespace
+
+const char* toString(SafetyStatus status) {
+  switch (status) {
+    case SafetyStatus::Disabled: return "disabled";
+    case SafetyStatus::Ok: return "ok";
+    case SafetyStatus::Active: return "active";
+    case SafetyStatus::Infeasible: return "infeasible";
+  }
+  return "unknown";
+}
+
+void SafetyConfig::validate() const {
+  requireNonNegative("SafetyConfig.static_margin_m", static_margin_m);
+  requireNonNegative("SafetyConfig.body_margin_m", body_margin_m);
+  requirePositive("SafetyConfig.peer_horizontal_m", peer_horizontal_m);
+  requirePositive("SafetyConfig.peer_vertical_m", peer_vertical_m);
+  requireNonNegative("SafetyConfig.peer_margin_m", peer_margin_m);
+  requirePositive("SafetyConfig.reaction_time_s", reaction_time_s);
+  requirePositive("SafetyConfig.vertical_reaction_time_s", vertical_reaction_time_s);
+  requirePositive("SafetyConfig.horizontal_decel_mps2", horizontal_decel_mps2);
+  requirePositive("SafetyConfig.vertical_decel_mps2", vertical_decel_mps2);
+  requirePositive("SafetyConfig.speed_limit_mps", speed_limit_mps);
+  requirePositive("SafetyConfig.vertical_speed_limit_mps", vertical_speed_limit_mps);
+  if (speed_polygon_sides < 4 || speed_polygon_sides > 64) {
+    throw std::invalid_argument("SafetyConfig.speed_polygon_sides must be in [4, 64], got " +
+                                std::to_string(speed_polygon_sides));
+  }
+  requireFinite("SafetyConfig.geofence_min_W", geofence_min_W);
+  requireFinite("SafetyConfig.geofence_max_W", geofence_max_W);
+  requireNonNegative("SafetyConfig.geofence_stop_margin_m", geofence_stop_margin_m);
+  if (geofence_enabled) {
+    for (int i = 0; i < 3; ++i) {
+      if (!(geofence_max_W(i) - geofence_min_W(i) > 2.0 * geofence_stop_margin_m)) {
+        std::ostringstream msg;
+        msg << "SafetyConfig.geofence_max_W[" << i << "] (" << geofence_max_W(i)
+            << ") must exceed geofence_min_W + 2 * geofence_stop_margin_m (" << geofence_min_W(i) << " + "
+            << 2.0 * geofence_stop_margin_m << ")";
+        throw std::invalid_argument(msg.str());
+      }
+    }
+  }
+  requireInRange("SafetyConfig.stall_fraction", stall_fraction, 0.0, 1.0);
+  requireInRange("SafetyConfig.headon_cos", headon_cos, 0.0, 1.0);
+  requireInRange("SafetyConfig.sidestep_fraction", sidestep_fraction, 0.0, 2.0);
+  requirePositive("SafetyConfig.max_measurement_age_s", max_measurement_age_s);
+}
+
+double maxClosingSpeed(double barrier_m, double reaction_time_s, double decel_mps2) {
+  if (!(reaction_time_s > 0.0) || !(decel_mps2 > 0.0) || !std::isfinite(barrier_m)) {
+    std::ostringstream msg;
+    msg << "maxClosingSpeed needs a finite barrier, T > 0 and a > 0, got " << barrier_m << ", " << reaction_time_s
+        << ", " << decel_mps2;
+    throw std::invalid_argument(msg.str());
+  }
+  const double T = reaction_time_s;
+  if (barrier_m < 0.0) return barrier_m / T;  // k = 1/T: C1 at the margin, opens the gap
+  // Root of c T + c^2 / (2a) = h written without cancellation (valid at T = 0 too).
+  return 2.0 * barrier_m / (T + std::sqrt(T * T + 2.0 * barrier_m / decel_mps2));
+}
+
+SafetyFilter::SafetyFilter(const SafetyConfig& config) : config_(config) {
+  config_.validate();
+  const int n = config_.speed_polygon_sides;
+  for (int k = 0; k < n; ++k) {
+    const double theta = 2.0 * kPi * k / n;
+    SafetyRow r;
+    r.id = "speed";
+    r.hazard = false;
+    r.row.normal = -Eigen::Vector3d(std::cos(theta), std::sin(theta), 0.0);
+    r.row.offset = -config_.speed_limit_mps;
+    r.row.tier = QpRow::Tier::Hard;
+    fixed_rows_.push_back(r);
+  }
+  for (double sign : {1.0, -1.0}) {
+    SafetyRow r;
+    r.id = "speed";
+    r.hazard = false;
+    r.row.normal = Eigen::Vector3d(0.0, 0.0, -sign);
+    r.row.offset = -config_.vertical_speed_limit_mps;
+    r.row.tier = QpRow::Tier::Hard;
+    fixed_rows_.push_back(r);
+  }
+}
+
+std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
+                                          const std::vector<SafetyHazard>& hazards) const {
+  requireFinite("position_W", position_W);
+  std::vector<SafetyRow> out;
+  out.reserve(hazards.size() + 6 + fixed_rows_.size());
+  const SafetyConfig& c = config_;
+  for (std::size_t i = 0; i < hazards.size(); ++i) {
+    const SafetyHazard& h = hazards[i];
+    const std::string name = "hazards[" + std::to_string(i) + "] (" + h.id + ")";
+    requireFinite(name + ".velocity_W", h.velocity_W);
+    requireInRange(name + ".age_s", h.age_s, 0.0, c.max_measurement_age_s);
+    SafetyRow r;
+    r.id = h.id;
+    r.kind = h.kind;
+    double T = 0.0, a = 0.0;
+    if (h.kind == SafetyHazard::Kind::Peer) {
+      requireFinite(name + ".peer_position_W", h.peer_position_W);
+      // Scaled space S = diag(1, 1, s): the ellipsoid becomes a sphere of radius peer_horizontal_m.
+      const double s = c.peer_horizontal_m / c.peer_vertical_m;
+      Eigen::Vector3d Sdp = position_W - h.peer_position_W;
+      Sdp.z() *= s;
+      const double L = Sdp.norm();
+      if (L < 1e-6) throw std::invalid_argument(name + " is at the drone's own centre");
+      Eigen::Vector3d w = Sdp / L;  // n' in scaled space
+      w.z() *= s;                   // S n': d(d')/dt = (S n') . (v_i - v_j)
+      const double w_norm = w.norm();
+      const Eigen::Vector3d u = w / w_norm;
+      directional(c, u, h.age_s, &T, &a);
+      // Barrier in physical metres along u: the scaled gap divided by |S n'|.
+      r.distance_m = (L - c.peer_horizontal_m - c.peer_margin_m) / w_norm;
+      r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
+      r.row.normal = u;
+      if (h.cooperative) {
+        r.row.offset = -0.5 * r.max_closing_mps;  // half of the pair's closing budget, own velocity only
+      } else {
+        r.row.offset = u.dot(h.velocity_W) - r.max_closing_mps;
+      }
+      r.row.tier = QpRow::Tier::Soft;
+    } else {
+      requireFinite(name + ".clearance_m", h.clearance_m);
+      requireFinite(name + ".normal_W", h.normal_W);
+      const double norm = h.normal_W.norm();
+      if (std::abs(norm - 1.0) > kUnitTolerance) {
+        std::ostringstream msg;
+        msg << name << ".normal_W must be a unit vector, got norm " << norm;
+        throw std::invalid_argument(msg.str());
+      }
+      const Eigen::Vector3d n = h.normal_W / norm;
+      directional(c, n, h.age_s, &T, &a);
+      const double margin = h.kind == SafetyHazard::Kind::Static ? c.static_margin_m : c.body_margin_m;
+      r.distance_m = h.clearance_m - margin;
+      r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
+      r.row.normal = n;
+      r.row.offset = n.dot(h.velocity_W) - r.max_closing_mps;
+      r.row.tier = h.kind == SafetyHazard::Kind::Static ? QpRow::Tier::Firm : QpRow::Tier::Soft;
+    }
+    out.push_back(r);
+  }
+  if (c.geofence_enabled) {
+    static const char* kFace[3][2] = {{"geofence:-x", "geofence:+x"}, {"geofence:-y", "geofence:+y"},
+                                      {"geofence:-z", "geofence:+z"}};
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int side = 0; side < 2; ++side) {
+        SafetyRow r;
+        r.id = kFace[axis][side];
+        r.hazard = false;
+        Eigen::Vector3d n = Eigen::Vector3d::Zero();
+        n(axis) = side == 0 ? 1.0 : -1.0;  // from the face into the box
+        const double wall = side == 0 ? position_W(axis) - c.geofence_min_W(axis)
+                                      : c.geofence_max_W(axis) - position_W(axis);
+        double T = 0.0, a = 0.0;
+        directional(c, n, 0.0, &T, &a);
+        r.distance_m = wall - c.geofence_stop_margin_m;
+        r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
+        r.row.normal = n;
+        r.row.offset = -r.max_closing_mps;
+        r.row.tier = QpRow::Tier::Firm;
+        out.push_back(r);
+      }
+    }
+  }
+  out.insert(out.end(), fixed_rows_.begin(), fixed_rows_.end());
+  return out;
+}
+
+SafetyDecision SafetyFilter::filter(const Eigen::Vector3d& position_W, const Eigen::Vector3d& velocity_W,
+                                    const Eigen::Vector3d& v_desired_W,
+                                    const std::vector<SafetyHazard>& hazards) const {
+  requireFinite("velocity_W", velocity_W);
+  requireFinite("v_desired_W", v_desired_W);
+  SafetyDecision d;
+  d.v_desired_W = v_desired_W;
+  d.v_safe_W = v_desired_W;
+  if (!config_.enabled) {
+    d.status = SafetyStatus::Disabled;
+    return d;
+  }
+  d.rows = rows(position_W, hazards);
+  std::vector<QpRow> qp;
+  qp.reserve(d.rows.size());
+  d.min_distance_m = std::numeric_limits<double>::infinity();
+  for (const SafetyRow& r : d.rows) {
+    qp.push_back(r.row);
+    if (r.hazard) {
+      d.min_distance_m = std::min(d.min_distance_m, r.distance_m);
+      if (r.row.normal.dot(velocity_W) < r.row.offset - kMeasuredViolation_mps) d.measured_violation = true;
+    }
+  }
+
+  QpResult res = solveRelaxed(v_desired_W, qp);
+  auto worst = [&](const QpResult& q) {
+    int best = -1;
+    double best_mult = -1.0;
+    for (int j = 0; j < q.active_count; ++j) {
+      if (q.multiplier[j] > best_mult) {
+        best_mult = q.multiplier[j];
+        best = q.active[j];
+      }
+    }
+    return best;
+  };
+  int w = worst(res);
+
+  // Deadlock tie-break: stalled on a row that the wish points straight into -> sidestep right.
+  const double wish = v_desired_W.head<2>().norm();
+  if (w >= 0 && wish > kMinStallSpeed_mps && res.v.head<2>().norm() < config_.stall_fraction * wish) {
+    Eigen::Vector2d n_h = d.rows[w].row.normal.head<2>();
+    if (n_h.norm() > 1e-6) {
+      n_h.normalize();
+      const Eigen::Vector2d toward = -n_h;  // from the drone into the hazard
+      if (toward.dot(v_desired_W.head<2>() / wish) > config_.headon_cos) {
+        const Eigen::Vector2d right(toward.y(), -toward.x());
+        Eigen::Vector3d biased = v_desired_W;
+        biased.head<2>() += config_.sidestep_fraction * wish * right;
+        res = solveRelaxed(biased, qp);
+        w = worst(res);
+        d.sidestep = true;
+      }
+    }
+  }
+
+  d.v_safe_W = res.v;
+  d.worst_row = w;
+  if (w >= 0) {
+    d.worst_id = d.rows[w].id;
+    d.worst_distance_m = d.rows[w].distance_m;
+  }
+  if (res.status == QpStatus::Relaxed || res.status == QpStatus::Infeasible) {
+    d.status = SafetyStatus::Infeasible;
+    d.relaxation_mps = res.relaxation;
+    if (res.status == QpStatus::Infeasible) d.v_safe_W = Eigen::Vector3d::Zero();  // Hard rows contradict: stop
+  } else {
+    d.status = (res.v - v_desired_W).norm() > 1e-9 ? SafetyStatus::Active : SafetyStatus::Ok;
+  }
+  return d;
+}
+
+}  // namespace pf_tracker
