@@ -4,6 +4,10 @@
        Pass manager:=<name> to load into an existing nodelet manager (zero-copy with the controllers). -->
   <arg name="config_file" default="$(find pf_tracker)/config/map_paper_lab.yaml"/>
   <arg name="drones" default="[drone1]"/>
+  <!-- each drone's own target, in the order of drones ('' for none): not an obstacle for that drone;
+       every other target is (avoid_targets) -->
+  <arg name="drone_targets" default="[]"/>
+  <arg name="avoid_targets" default="true"/>
   <arg name="hull_radius_m" default="0.3"/>
   <arg name="influence_radius_m" default="1.5"/>
   <arg name="world_frame" default="world"/>
@@ -15,6 +19,8 @@
   <node pkg="nodelet" type="nodelet" name="obstacle_map" args="load pf_tracker/ObstacleMapNodelet $(arg manager)" output="screen">
     <param name="config_file" value="$(arg config_file)"/>
     <rosparam param="drones" subst_value="true">$(arg drones)</rosparam>
+    <rosparam param="drone_targets" subst_value="true">$(arg drone_targets)</rosparam>
+    <param name="avoid_targets" value="$(arg avoid_targets)"/>
     <param name="hull_radius_m" value="$(arg hull_radius_m)"/>
     <param name="influence_radius_m" value="$(arg influence_radius_m)"/>
     <param name="world_frame" value="$(arg world_frame)"/>

@@ -22,6 +22,14 @@ geometry_msgs/Vector3 position_error # q_g - q_d, world frame [m]
 float64 yaw_error_rad                # wrapped heading error toward the target [rad]
 geometry_msgs/Vector3 v_attractive   # attractive part of the field, world frame [m/s]
 geometry_msgs/Vector3 v_repulsive    # sum of repulsive parts, world frame [m/s]
-geometry_msgs/Vector3 v_command      # saturated desired velocity, world frame [m/s]
+geometry_msgs/Vector3 v_desired      # field + keep-out, before the safety filter, world frame [m/s]
+geometry_msgs/Vector3 v_command      # the velocity flown: the safety filter's output, world frame [m/s]
 float64 nearest_clearance_m          # smallest obstacle clearance; +inf if none [m]
 geometry_msgs/Twist cmd_vel          # the command fractions sent to the driver
+string degraded_reason               # computed, but holding with avoidance because of this ("" if not)
+string safety_status                 # last-stage filter: "ok", "active", "infeasible", "disabled" ("" when not computed)
+string safety_worst                  # id of its most binding row ("" when none): an obstacle id, "geofence:+x", "speed"
+float64 safety_worst_distance_m      # that row's barrier value: clearance - margin (ellipsoid metric for drones) [m]
+float64 safety_min_distance_m        # smallest barrier value over all hazards (negative: inside a margin) [m]
+float64 safety_relaxation_mps        # infeasible: the largest violation left of a body/drone row [m/s]
+bool safety_measured_violation       # the measured velocity already closes faster than any command can recover

@@ -93,7 +93,7 @@ def parse_fleet(doc, where="fleet"):
     return drones
 
 
-def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_influence_m=2.0):
+def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_influence_m=3.5):
     """roslaunch XML text including drone.launch for each drone and, when map_config is set, the
     obstacle map for exactly these drones."""
     q = su.quoteattr
@@ -101,9 +101,13 @@ def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_i
     if map_config and map_config != "none":
         lines.append("  <include file=\"$(find pf_tracker)/launch/obstacle_map.launch\">")
         lines.append("    <arg name=\"drones\" value=%s/>" % q("[%s]" % ", ".join(d["name"] for d in drones)))
+        # every target is an obstacle for every drone except the one tracking it
+        lines.append("    <arg name=\"drone_targets\" value=%s/>"
+                     % q("[%s]" % ", ".join("'%s'" % d.get("target", "") for d in drones)))
         lines.append("    <arg name=\"config_file\" value=%s/>" % q(map_config))
         lines.append("    <arg name=\"bodies_topic\" value=\"/mocap/bodies\"/>")
-        # d0 acts on clearance - safety margin: report obstacles up to d0 + margin (2.0 m by default)
+        # d0 acts on clearance - safety margin (2.0 m); the safety filter needs more: a body closing at
+        # 2 m/s must be seen ~3 m out for the drone to get away in time (3.5 m by default)
         lines.append("    <arg name=\"influence_radius_m\" value=\"%.3f\"/>" % map_influence_m)
         if manager:
             lines.append("    <arg name=\"manager\" value=%s/>" % q(manager))

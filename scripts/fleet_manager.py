@@ -79,7 +79,7 @@ def main():
         xml = fleet_launch.generate(drones, sim=rospy.get_param("~sim", True),
                                     manager=rospy.get_param("~manager", ""),
                                     map_config=rospy.get_param("~map", ""),
-                                    map_influence_m=rospy.get_param("~map_influence_m", 2.0))
+                                    map_influence_m=rospy.get_param("~map_influence_m", 3.5))
         fd, path = tempfile.mkstemp(prefix="pf_fleet_", suffix=".launch")
         with os.fdopen(fd, "w") as f:
             f.write(xml)

@@ -97,6 +97,10 @@ class ControllerNodelet : public nodelet::Nodelet {
       obstacles_[i].normal_W = toEigen(o.normal);
       obstacles_[i].nearest_point_W = toEigen(o.nearest_point);
       obstacles_[i].velocity_W = toEigen(o.velocity);
+      obstacles_[i].kind = o.kind == Obstacle::DRONE  ? ObstacleKind::Drone
+                           : o.kind == Obstacle::BODY ? ObstacleKind::Body
+                                                      : ObstacleKind::Static;
+      obstacles_[i].center_W = toEigen(o.center);
     }
     core_->setObstacles(obstacles_, msg->header.stamp.toSec());
     if (core_->config().require_obstacles) control(msg->header.stamp);
@@ -166,6 +170,15 @@ class ControllerNodelet : public nodelet::Nodelet {
       if (cause != last_hold_cause_ && !cause.empty() && flying) {
         NODELET_WARN("%s: own hover: %s", drone_.c_str(), s.hold_reason.c_str());
       }
+      const std::string degraded = s.degraded_reason.substr(0, s.degraded_reason.find(" ("));
+      if (degraded != last_degraded_cause_ && !degraded.empty()) {
+        NODELET_WARN("%s: holding with avoidance: %s", drone_.c_str(), s.degraded_reason.c_str());
+      }
+      last_degraded_cause_ = degraded;
+      if (s.computed && s.safety.status == SafetyStatus::Infeasible) {
+        NODELET_WARN_THROTTLE(1.0, "%s: safety infeasible (worst %s at %.2f m, violation %.2f m/s)", drone_.c_str(),
+                              s.safety.worst_id.c_str(), s.safety.worst_distance_m, s.safety.relaxation_mps);
+      }
       cmd_pub_.publish(cmd);
       last_hold_cause_ = cause;
       publishState(s, *cmd, stamp);
@@ -200,7 +213,17 @@ class ControllerNodelet : public nodelet::Nodelet {
     m->yaw_error_rad = s.field.yaw_error_rad;
     m->v_attractive = toVector3(s.field.v_attractive_W);
     m->v_repulsive = toVector3(s.field.v_repulsive_W + s.field.v_escape_W);
+    m->v_desired = toVector3(s.v_desired_W);
     m->v_command = toVector3(s.field.v_command_W);
+    m->degraded_reason = s.degraded_reason;
+    if (s.computed) {
+      m->safety_status = toString(s.safety.status);
+      m->safety_worst = s.safety.worst_id;
+      m->safety_worst_distance_m = s.safety.worst_distance_m;
+      m->safety_min_distance_m = s.safety.min_distance_m;
+      m->safety_relaxation_mps = s.safety.relaxation_mps;
+      m->safety_measured_violation = s.safety.measured_violation;
+    }
     m->nearest_clearance_m = s.field.nearest_clearance_m;
     m->cmd_vel = cmd;
     state_pub_.publish(m);
@@ -211,7 +234,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<ControllerGainsConfig>> reconfigure_;
   std::vector<ObstacleSample> obstacles_;
-  std::string drone_, world_frame_, last_hold_cause_;
+  std::string drone_, world_frame_, last_hold_cause_, last_degraded_cause_;
   ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_, state_pub_;
   ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_;
   ros::ServiceServer mode_srv_;

@@ -17,6 +17,7 @@
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 
+#include <map>
 #include <mutex>
 #include <stdexcept>
 
@@ -34,7 +35,7 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     pnh.param("hull_radius_m", hull_radius_m_, 0.3);
     pnh.param("influence_radius_m", influence_radius_m_, 1.5);
     pnh.param("drone_body_radius_m", drone_body_radius_m_, 0.3);
-    pnh.param("avoid_targets", avoid_targets_, false);
+    pnh.param("avoid_targets", avoid_targets_, true);
     requirePositive("~hull_radius_m", hull_radius_m_);
     requirePositive("~influence_radius_m", influence_radius_m_);
     requirePositive("~drone_body_radius_m", drone_body_radius_m_);
@@ -46,8 +47,16 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     map_ = config_file.empty() ? ObstacleMap() : ObstacleMap::fromConfig(loadMapConfig(config_file));
     if (config_file.empty()) NODELET_WARN("~config_file not set: starting with an empty map");
 
-    for (const auto& d : drones) {
-      Drone drone{d, nh.advertise<ObstacleArray>(ros::names::append(d, "obstacles"), 5), {}};
+    // Each drone's own target (parallel to ~drones, "" for none): every target is an obstacle for
+    // every drone except the one tracking it (that one keeps its standoff and keep-out instead).
+    std::vector<std::string> targets;
+    pnh.getParam("drone_targets", targets);
+    if (!targets.empty() && targets.size() != drones.size()) {
+      throw std::invalid_argument("ObstacleMapNodelet: ~drone_targets must have one entry per ~drones entry");
+    }
+    for (std::size_t i = 0; i < drones.size(); ++i) {
+      Drone drone{drones[i], targets.empty() ? "" : targets[i],
+                  nh.advertise<ObstacleArray>(ros::names::append(drones[i], "obstacles"), 5), {}};
       drones_.push_back(drone);
     }
     for (std::size_t i = 0; i < drones_.size(); ++i) {
@@ -70,6 +79,7 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
 
   struct Drone {
     std::string name;
+    std::string target;  // body it tracks: not an obstacle for this drone
     ros::Publisher pub;
     ros::Subscriber odom_sub;
   };
@@ -79,8 +89,23 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     try {
       const Eigen::Isometry3d T_W_D = toIsometry(odom.pose.pose, drone.name + "/odom pose");
       std::lock_guard<std::mutex> lock(mutex_);
+      const std::string own_target = drone.target.empty() ? "" : "body:" + drone.target;
       for (const auto& o : map_.query(T_W_D, Shape::sphere(hull_radius_m_), influence_radius_m_, drone.name)) {
-        out.obstacles.push_back(toMsg(o));
+        if (!own_target.empty() && o.id == own_target) continue;
+        Obstacle m = toMsg(o);
+        if (o.source == ObstacleInfo::Source::Body) {
+          const std::string body = o.id.substr(5);  // "body:<name>"
+          const auto role = body_roles_.find(body);
+          const bool is_drone = role != body_roles_.end() && role->second == BodyState::ROLE_DRONE;
+          m.kind = is_drone ? Obstacle::DRONE : Obstacle::BODY;
+          const auto b = map_.bodies().find(body);
+          if (is_drone && b != map_.bodies().end()) toMsg(Eigen::Vector3d(b->second.T_W_B.translation()), &m.center);
+        } else if (o.source == ObstacleInfo::Source::Primitive && o.velocity_W.squaredNorm() > 0.0) {
+          m.kind = Obstacle::BODY;
+        } else {
+          m.kind = Obstacle::STATIC;
+        }
+        out.obstacles.push_back(m);
       }
     } catch (const std::invalid_argument& e) {
       ++rejected_odom_;  // nothing is published: the controller must not act on an invalid pose
@@ -100,7 +125,9 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
 
   void onBodies(const BodyArray& msg) {
     std::vector<MovingBody> bodies;
+    std::map<std::string, uint8_t> roles;
     for (const auto& b : msg.bodies) {
+      roles[b.name] = b.role;
       if (b.role == BodyState::ROLE_TARGET && !avoid_targets_) continue;
       try {
         bodies.push_back(toMovingBody(b, drone_body_radius_m_));
@@ -110,6 +137,7 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     }
     std::lock_guard<std::mutex> lock(mutex_);
     map_.setBodies(bodies);
+    body_roles_ = std::move(roles);
   }
 
   bool onAdd(AddObstacle::Request& req, AddObstacle::Response& res) {
@@ -184,7 +212,8 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
   std::vector<Drone> drones_;
   std::string world_frame_;
   double hull_radius_m_ = 0.3, influence_radius_m_ = 1.5, drone_body_radius_m_ = 0.3;
-  bool avoid_targets_ = false;
+  bool avoid_targets_ = true;
+  std::map<std::string, uint8_t> body_roles_;  // mocap body name -> BodyState role (under mutex_)
   std::size_t rejected_odom_ = 0;
   ros::Subscriber bodies_sub_;
   ros::Publisher markers_pub_;

@@ -93,6 +93,19 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "target_stale_after_s", c.target_stale_after_s);
   get(pnh, "navdata_stale_after_s", c.navdata_stale_after_s);
   get(pnh, "obstacles_stale_after_s", c.obstacles_stale_after_s);
+  get(pnh, "obstacles_hover_after_s", c.obstacles_hover_after_s);
+  SafetyConfig& s = c.safety;  // its geofence and speed limits come from the parameters above
+  get(pnh, "safety/enabled", s.enabled);
+  get(pnh, "safety/static_margin_m", s.static_margin_m);
+  get(pnh, "safety/body_margin_m", s.body_margin_m);
+  get(pnh, "safety/peer_horizontal_m", s.peer_horizontal_m);
+  get(pnh, "safety/peer_vertical_m", s.peer_vertical_m);
+  get(pnh, "safety/peer_margin_m", s.peer_margin_m);
+  get(pnh, "safety/reaction_time_s", s.reaction_time_s);
+  get(pnh, "safety/vertical_reaction_time_s", s.vertical_reaction_time_s);
+  get(pnh, "safety/horizontal_decel_mps2", s.horizontal_decel_mps2);
+  get(pnh, "safety/vertical_decel_mps2", s.vertical_decel_mps2);
+  get(pnh, "safety/max_measurement_age_s", s.max_measurement_age_s);
   get(pnh, "require_obstacles", c.require_obstacles);
   get(pnh, "target_keepout_m", c.target_keepout_m);
   get(pnh, "target_keepout_gain_per_s", c.target_keepout_gain_per_s);

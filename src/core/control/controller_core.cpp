@@ -3,7 +3,10 @@
 #include "pf_tracker/core/control/frames.hpp"
 #include "pf_tracker/core/util/validation.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <limits>
 #include <stdexcept>
 
@@ -18,6 +21,18 @@ void ControllerConfig::validate() const {
   requirePositive("target_stale_after_s", target_stale_after_s);
   requirePositive("navdata_stale_after_s", navdata_stale_after_s);
   requirePositive("obstacles_stale_after_s", obstacles_stale_after_s);
+  requirePositive("obstacles_hover_after_s", obstacles_hover_after_s);
+  if (obstacles_hover_after_s < obstacles_stale_after_s) {
+    throw std::invalid_argument("obstacles_hover_after_s (" + std::to_string(obstacles_hover_after_s) +
+                                ") must be >= obstacles_stale_after_s (" + std::to_string(obstacles_stale_after_s) + ")");
+  }
+  const SafetyConfig sc = effectiveSafetyConfig(*this);
+  sc.validate();
+  if (sc.max_measurement_age_s < obstacles_hover_after_s) {
+    throw std::invalid_argument("safety.max_measurement_age_s (" + std::to_string(sc.max_measurement_age_s) +
+                                ") must be >= obstacles_hover_after_s (" + std::to_string(obstacles_hover_after_s) +
+                                ")");
+  }
   requireNonNegative("target_keepout_m", target_keepout_m);
   requirePositive("target_keepout_gain_per_s", target_keepout_gain_per_s);
   if (target_keepout_m >= field.standoff_radius_m && field.standoff_radius_m > 0.0) {
@@ -45,6 +60,37 @@ Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, con
   return velocity_W + (closing - allowed) * away;
 }
 
+SafetyConfig effectiveSafetyConfig(const ControllerConfig& config) {
+  SafetyConfig s = config.safety;
+  s.geofence_enabled = true;
+  s.geofence_min_W = config.geofence.min_W;
+  s.geofence_max_W = config.geofence.max_W;
+  s.geofence_stop_margin_m = config.geofence.stop_margin_m;
+  s.speed_limit_mps = config.field.speed_limit_mps;
+  s.vertical_speed_limit_mps = config.mapping.limits.control_vz_max_mps;
+  return s;
+}
+
+std::vector<SafetyHazard> hazardsFrom(const std::vector<ObstacleSample>& obstacles, double age_s) {
+  std::vector<SafetyHazard> out;
+  out.reserve(obstacles.size());
+  for (const ObstacleSample& o : obstacles) {
+    SafetyHazard h;
+    h.id = o.id;
+    h.kind = o.kind == ObstacleKind::Static ? SafetyHazard::Kind::Static
+             : o.kind == ObstacleKind::Body ? SafetyHazard::Kind::Body
+                                            : SafetyHazard::Kind::Peer;
+    h.clearance_m = o.clearance_m;
+    h.normal_W = o.normal_W;
+    h.velocity_W = o.velocity_W;
+    h.peer_position_W = o.center_W;
+    h.cooperative = true;  // every drone of the fleet runs this filter on the same mocap data
+    h.age_s = std::max(0.0, age_s);
+    out.push_back(h);
+  }
+  return out;
+}
+
 namespace {
 const ControllerConfig& validated(const ControllerConfig& c) {
   c.validate();
@@ -57,7 +103,8 @@ ControllerCore::ControllerCore(const ControllerConfig& config)
       machine_(config_.mission),
       field_(std::make_unique<PotentialField>(config_.field)),
       mapper_(std::make_unique<CommandMapper>(config_.mapping)),
-      geofence_(config_.geofence) {}
+      geofence_(config_.geofence),
+      safety_(std::make_unique<SafetyFilter>(effectiveSafetyConfig(config_))) {}
 
 void ControllerCore::setOwnState(const DroneState& drone, double stamp_s) {
   own_ = drone;
@@ -126,6 +173,38 @@ bool ControllerCore::holdPoint(Eigen::Vector3d* point_W, double* yaw_rad) const 
   return true;
 }
 
+Eigen::Vector3d ControllerCore::arbitrate(const FieldOutput& f, bool tracking, double obstacle_age_s,
+                                          const std::vector<ObstacleSample>& obstacles, ControlStep* out) {
+  // 1. the field's command (goal already inside the fence)
+  Eigen::Vector3d v = f.v_command_W;
+  // 2. the target keep-out
+  if (tracking) {
+    v = limitTargetApproach(own_.position_W, v, target_.position_W, target_.velocity_W, config_.target_keepout_m,
+                            config_.target_keepout_gain_per_s, &out->keepout_limited);
+    // The drone follows its command with a lag (slowly with the `paper` mapping): when it is
+    // actually closing faster than the barrier allows, command the excess away from the target too.
+    bool measured_limited = false;
+    const Eigen::Vector3d v_measured = limitTargetApproach(own_.position_W, own_.velocity_W, target_.position_W,
+                                                           target_.velocity_W, config_.target_keepout_m,
+                                                           config_.target_keepout_gain_per_s, &measured_limited);
+    if (measured_limited) {
+      v += v_measured - own_.velocity_W;
+      out->keepout_limited = true;
+    }
+  }
+  // 3. without the filter, the geofence's own limiter; with it, the faces are rows of the QP
+  if (!config_.safety.enabled) {
+    bool limited = false;
+    v = geofence_.limitVelocity(own_.position_W, v, &limited);
+    out->geofence_limited = out->geofence_limited || limited;
+  }
+  out->v_desired_W = v;
+  // 4. the safety filter: the last word
+  out->safety = safety_->filter(own_.position_W, own_.velocity_W, v, hazardsFrom(obstacles, obstacle_age_s));
+  if (out->safety.worst_id.rfind("geofence:", 0) == 0) out->geofence_limited = true;
+  return out->safety.v_safe_W;
+}
+
 ControlStep ControllerCore::step(double now_s, bool compute) {
   ControlStep out;
   out.stamp_s = now_s;
@@ -139,13 +218,20 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   out.battery_percent = in.battery_percent;
   out.field.nearest_clearance_m = std::numeric_limits<double>::infinity();
 
-  out.hold_reason = machine_.holdReason(in);
-  if (out.hold_reason.empty() && config_.require_obstacles) {
-    if (!have_obstacles_) {
-      out.hold_reason = "obstacles never received";
-    } else if (now_s - obstacles_stamp_s_ > config_.obstacles_stale_after_s) {
-      out.hold_reason = "obstacles stale";
-    }
+  // Own hover only when the drone cannot be steered (see the safety contract in the header).
+  const bool flying_mode = out.mode == MissionMode::Hover || out.mode == MissionMode::Track;
+  const double obstacle_age_s = now_s - obstacles_stamp_s_;
+  if (!flying_mode) {
+    out.hold_reason = machine_.holdReason(in);
+  } else if (!in.own.ok) {
+    out.hold_reason = in.own.reason;
+  } else if (config_.require_obstacles && !have_obstacles_) {
+    out.hold_reason = "obstacles never received";
+  } else if (config_.require_obstacles && obstacle_age_s > config_.obstacles_hover_after_s) {
+    std::ostringstream msg;
+    msg << "obstacles stale (" << std::fixed << std::setprecision(2) << obstacle_age_s << " s > "
+        << config_.obstacles_hover_after_s << " s)";
+    out.hold_reason = msg.str();
   }
   if (out.hold_reason.empty() && out.mode == MissionMode::Hover && !hold_valid_) captureHoldPoint(in);
 
@@ -153,43 +239,51 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     was_holding_ = true;
     return out;  // all-zero command
   }
+  // Degraded but steerable: hold with avoidance.
+  const bool tracking = out.mode == MissionMode::Track && in.target.ok;
+  if (machine_.config().require_navdata && !in.navdata_ok) {
+    out.degraded_reason = "no navdata from the drone";
+  } else if (out.mode == MissionMode::Track && !in.target.ok) {
+    out.degraded_reason = in.target.reason;
+  } else if (config_.require_obstacles && obstacle_age_s > config_.obstacles_stale_after_s) {
+    std::ostringstream msg;
+    msg << "obstacles stale (" << std::fixed << std::setprecision(2) << obstacle_age_s << " s > "
+        << config_.obstacles_stale_after_s << " s)";
+    out.degraded_reason = msg.str();
+  }
   if (!compute) return out;
 
   static const std::vector<ObstacleSample> kNone;
   const std::vector<ObstacleSample>& obstacles = config_.require_obstacles ? obstacles_ : kNone;
   try {
     FieldOutput f;
-    if (out.mode == MissionMode::Track) {
-      f = field_->track(own_, target_, obstacles);
+    if (tracking && out.degraded_reason.empty()) {
+      f = field_->track(own_, target_, obstacles, &escape_latch_);
       const Eigen::Vector3d clamped = geofence_.clampGoal(f.goal_W);
+      const Eigen::Vector3d d = target_.position_W - own_.position_W;
+      const double face = std::hypot(d.x(), d.y()) > 1e-6 ? std::atan2(d.y(), d.x()) : own_.yaw_rad;
       if (!clamped.isApprox(f.goal_W, 1e-12)) {
         // The standoff goal is outside the fence: hold the nearest point inside, still facing the target.
-        const Eigen::Vector3d d = target_.position_W - own_.position_W;
-        const double face = std::hypot(d.x(), d.y()) > 1e-6 ? std::atan2(d.y(), d.x()) : own_.yaw_rad;
-        f = field_->hold(own_, clamped, face, obstacles);
+        f = field_->hold(own_, clamped, face, obstacles, &escape_latch_);
         out.geofence_limited = true;
       }
-    } else {
-      f = field_->hold(own_, hold_point_W_, hold_yaw_rad_, obstacles);
-    }
-    if (out.mode == MissionMode::Track) {
-      f.v_command_W = limitTargetApproach(own_.position_W, f.v_command_W, target_.position_W, target_.velocity_W,
-                                          config_.target_keepout_m, config_.target_keepout_gain_per_s,
-                                          &out.keepout_limited);
-      // The drone follows its command with a lag (slowly with the `paper` mapping): when it is
-      // actually closing faster than the barrier allows, command the excess away from the target too.
-      bool measured_limited = false;
-      const Eigen::Vector3d v_measured = limitTargetApproach(own_.position_W, own_.velocity_W, target_.position_W,
-                                                             target_.velocity_W, config_.target_keepout_m,
-                                                             config_.target_keepout_gain_per_s, &measured_limited);
-      if (measured_limited) {
-        f.v_command_W += v_measured - own_.velocity_W;
-        out.keepout_limited = true;
+      last_goal_W_ = clamped;
+      last_goal_yaw_rad_ = face;
+      goal_valid_ = true;
+    } else if (out.mode == MissionMode::Track) {
+      // Target stale (or navdata/obstacles degraded): hold the last goal, still avoiding.
+      if (!goal_valid_) {
+        last_goal_W_ = geofence_.clampGoal(own_.position_W);
+        last_goal_yaw_rad_ = own_.yaw_rad;
+        goal_valid_ = true;
       }
+      f = field_->hold(own_, last_goal_W_, last_goal_yaw_rad_, obstacles, &escape_latch_);
+    } else {
+      f = field_->hold(own_, hold_point_W_, hold_yaw_rad_, obstacles, &escape_latch_);
+      goal_valid_ = false;
     }
-    bool limited = false;
-    f.v_command_W = geofence_.limitVelocity(own_.position_W, f.v_command_W, &limited);
-    out.geofence_limited = out.geofence_limited || limited;
+    const bool keepout = tracking && out.degraded_reason.empty();
+    f.v_command_W = arbitrate(f, keepout, std::max(0.0, obstacle_age_s), obstacles, &out);
 
     if (was_holding_) mapper_->reset();
     MappingInput mi;
@@ -214,6 +308,11 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
 void ControllerCore::reconfigure(const FieldConfig& field, const MappingConfig& mapping) {
   auto new_field = std::make_unique<PotentialField>(field);  // throws before anything changes
   auto new_mapper = std::make_unique<CommandMapper>(mapping);
+  ControllerConfig next = config_;
+  next.field = field;
+  next.mapping = mapping;
+  auto new_safety = std::make_unique<SafetyFilter>(effectiveSafetyConfig(next));  // speed limits follow
+  safety_ = std::move(new_safety);
   field_ = std::move(new_field);
   mapper_ = std::move(new_mapper);
   config_.field = field;

@@ -163,8 +163,34 @@ Eigen::Vector3d PotentialField::repulsiveVelocityVelocity(const Eigen::Vector3d&
   return config_.eta2 * closing * normal_W;
 }
 
+int EscapeLatch::find(const std::string& id) const {
+  for (const auto& e : side) {
+    if (e.first == id) return e.second;
+  }
+  return 0;
+}
+
+void EscapeLatch::set(const std::string& id, int s) {
+  for (auto& e : side) {
+    if (e.first == id) {
+      e.second = s;
+      return;
+    }
+  }
+  side.emplace_back(id, s);
+}
+
+void EscapeLatch::clearExcept(const std::vector<std::string>& keep_ids) {
+  side.erase(std::remove_if(side.begin(), side.end(),
+                            [&](const std::pair<std::string, int>& e) {
+                              return std::find(keep_ids.begin(), keep_ids.end(), e.first) == keep_ids.end();
+                            }),
+             side.end());
+}
+
 RepulsiveTerm PotentialField::repulsion(const DroneState& drone, const ObstacleSample& obstacle,
-                                        const Eigen::Vector3d& error_W) const {
+                                        const Eigen::Vector3d& error_W, int latched_side,
+                                        double escape_limit_mps) const {
   RepulsiveTerm term;
   term.id = obstacle.id;
   term.clearance_m = obstacle.clearance_m;
@@ -198,15 +224,22 @@ RepulsiveTerm PotentialField::repulsion(const DroneState& drone, const ObstacleS
   Eigen::Vector2d tangent(-normal.y(), normal.x());
   const double along = tangent.dot(way);
   double side;
-  if (std::abs(along) < config_.collinear_tolerance) {
+  if (latched_side != 0) {
+    side = latched_side > 0 ? 1.0 : -1.0;  // chosen when this obstacle began to block: keep it
+  } else if (std::abs(along) < config_.collinear_tolerance) {
     const Eigen::Vector2d left(-way.y(), way.x());
     side = tangent.dot(left) >= 0.0 ? 1.0 : -1.0;
   } else {
     side = along > 0.0 ? 1.0 : -1.0;
   }
-  const double magnitude =
-      config_.escape_gain * blocking * (term.v_position_W + term.v_velocity_W).norm();
+  // Bounded by the attraction speed: the clamped repulsion can reach thousands of m/s near the margin,
+  // and an escape of that size would fly the drone into the next obstacle.
+  const double magnitude = std::min(escape_limit_mps,
+      config_.escape_gain * blocking * (term.v_position_W + term.v_velocity_W).norm());
   term.v_escape_W.head<2>() = side * magnitude * tangent;
+  // The side in the drone's terms: +1 when the tangent turns counter-clockwise around the obstacle.
+  const Eigen::Vector2d sense = side * tangent;
+  term.escape_side = (normal.x() * sense.y() - normal.y() * sense.x()) >= 0.0 ? 1 : -1;
   return term;
 }
 
@@ -214,7 +247,7 @@ RepulsiveTerm PotentialField::repulsion(const DroneState& drone, const ObstacleS
 
 FieldOutput PotentialField::compose(const DroneState& drone, const Eigen::Vector3d& goal_W,
                                     const Eigen::Vector3d& target_velocity_W, double yaw_reference_rad,
-                                    const std::vector<ObstacleSample>& obstacles) const {
+                                    const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch) const {
   FieldOutput out;
   out.goal_W = goal_W;
   out.error_W = goal_W - drone.position_W;
@@ -225,14 +258,25 @@ FieldOutput PotentialField::compose(const DroneState& drone, const Eigen::Vector
 
   out.nearest_clearance_m = std::numeric_limits<double>::infinity();
   out.repulsive.reserve(obstacles.size());
+  std::vector<std::string> blocking_ids;
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     const ObstacleSample o = checkedObstacle(obstacles[i], i);
     out.nearest_clearance_m = std::min(out.nearest_clearance_m, o.clearance_m);
-    RepulsiveTerm term = repulsion(drone, o, out.error_W);
+    // The latch stores the side as the turn around the obstacle (+1 counter-clockwise); repulsion()
+    // takes it as the sign on its tangent z x n, which is the same convention.
+    const int latched = latch ? latch->find(o.id) : 0;
+    RepulsiveTerm term = repulsion(drone, o, out.error_W, latched, out.v_attractive_position_W.norm());
+    if (latch) {
+      if (term.escape_side != 0) {
+        latch->set(o.id, term.escape_side);
+        blocking_ids.push_back(o.id);
+      }
+    }
     out.v_repulsive_W += term.v_position_W + term.v_velocity_W;
     out.v_escape_W += term.v_escape_W;
     out.repulsive.push_back(std::move(term));
   }
+  if (latch) latch->clearExcept(blocking_ids);  // an obstacle that stopped blocking forgets its side
   out.v_unsaturated_W = out.v_attractive_W + out.v_repulsive_W + out.v_escape_W;
   out.v_command_W = saturate(out.v_unsaturated_W, config_.speed_limit_mps);  // (C5)
   out.saturated = out.v_unsaturated_W.norm() > config_.speed_limit_mps;
@@ -244,7 +288,7 @@ FieldOutput PotentialField::compose(const DroneState& drone, const Eigen::Vector
 }
 
 FieldOutput PotentialField::track(const DroneState& drone, const TargetState& target,
-                                  const std::vector<ObstacleSample>& obstacles) const {
+                                  const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch) const {
   requireDrone(drone);
   requireFinite("target.position_W", target.position_W);
   requireFinite("target.velocity_W", target.velocity_W);
@@ -255,15 +299,15 @@ FieldOutput PotentialField::track(const DroneState& drone, const TargetState& ta
   const Eigen::Vector2d to_target = (target.position_W - drone.position_W).head<2>();
   const double yaw_ref = to_target.norm() < kOverTargetRadius_m ? drone.yaw_rad
                                                                 : std::atan2(to_target.y(), to_target.x());
-  return compose(drone, goal, target_velocity, yaw_ref, obstacles);
+  return compose(drone, goal, target_velocity, yaw_ref, obstacles, latch);
 }
 
 FieldOutput PotentialField::hold(const DroneState& drone, const Eigen::Vector3d& hold_point_W, double hold_yaw_rad,
-                                 const std::vector<ObstacleSample>& obstacles) const {
+                                 const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch) const {
   requireDrone(drone);
   requireFinite("hold_point_W", hold_point_W);
   requireFinite("hold_yaw_rad", hold_yaw_rad);
-  return compose(drone, hold_point_W, Eigen::Vector3d::Zero(), hold_yaw_rad, obstacles);
+  return compose(drone, hold_point_W, Eigen::Vector3d::Zero(), hold_yaw_rad, obstacles, latch);
 }
 
 }  // namespace pf_tracker

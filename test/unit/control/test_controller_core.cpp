@@ -142,15 +142,30 @@ TEST(ControllerCore, StaleOwnStateGivesZeroAtOnceWithReason) {
   EXPECT_EQ(l.core.mode(), MissionMode::Track);
 }
 
-TEST(ControllerCore, StaleTargetInTrackGivesZero) {
+TEST(ControllerCore, StaleTargetInTrackHoldsTheLastGoalAndStillAvoids) {
   Loop l(baseConfig(), Eigen::Vector3d(-4.2, 0.0, 1.0));
   l.takeoffToHover();
   ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  for (int k = 0; k < 6.0 / kDt; ++k) l.tick();  // settled at the standoff
+  const Eigen::Vector3d settled = l.dyn.state().position_W;
   l.target_fresh = false;
   ControlStep s;
   for (int k = 0; k < 20; ++k) s = l.tick();  // 0.4 s > 0.3 s
-  EXPECT_TRUE(s.mapping.command.isHover());
-  EXPECT_NE(s.hold_reason.find("target odom stale"), std::string::npos) << s.hold_reason;
+  EXPECT_TRUE(s.hold_reason.empty()) << s.hold_reason;
+  EXPECT_TRUE(s.computed);
+  EXPECT_NE(s.degraded_reason.find("target odom stale"), std::string::npos) << s.degraded_reason;
+  EXPECT_EQ(l.core.mode(), MissionMode::Track);
+  // An obstacle drifts onto the hold point: the drone gets out of its way (the filter is still on).
+  l.has_obstacle = true;
+  l.obstacle_W = settled + Eigen::Vector3d(1.2, 0.0, 0.0);
+  double min_clearance = 1e9;
+  for (int k = 0; k < 4.0 / kDt; ++k) {
+    l.obstacle_W.x() -= 0.5 * kDt;  // 0.5 m/s toward the drone (the test's sample has no velocity: static row)
+    s = l.tick();
+    min_clearance = std::min(min_clearance, horizontalDistance(l.dyn.state().position_W, l.obstacle_W) - 0.55);
+  }
+  EXPECT_TRUE(s.computed);
+  EXPECT_GT(min_clearance, 0.3);  // moved away: never touched
 }
 
 TEST(ControllerCore, NaNObstacleIsRejectedNotFlown) {

@@ -6,12 +6,17 @@
 // uses ROS time; the stamps of odometry are the mocap sample stamps).
 //
 // Safety contract of step():
-//  - a computed (non-zero) command is returned only in HOVER or TRACK with a fresh, finite own state,
-//    fresh navdata, fresh obstacles (when required) and, in TRACK, a fresh finite target; otherwise the
-//    command is all zero (the drone's own hover) and hold_reason says why;
-//  - the goal is clamped inside the geofence and the velocity is limited so the box is not left;
-//  - an exception from the field or the mapping (bad input) gives a zero command with the message
-//    as hold_reason, never a command computed from that input.
+//  - the drone's own hover (all-zero command, hold_reason says why) only when it cannot be steered:
+//    not HOVER/TRACK, own state stale or not finite, obstacles never received or older than
+//    obstacles_hover_after_s, or a rejected input (an exception from the field, the filter or the
+//    mapping: never a command computed from that input);
+//  - avoidance never switches off while flying: a stale target (TRACK), stale navdata or an obstacle
+//    list older than obstacles_stale_after_s give a HOLD THAT STILL AVOIDS (degraded_reason says why):
+//    the field holds the last goal (TRACK) or the hold point, and the safety filter still has the last
+//    word, with the obstacle list's age in its reaction time;
+//  - every computed command passes the one arbiter (arbitrate(), order below) whose last stage is the
+//    safety filter (core/safety): the goal clamped inside the geofence, the geofence faces, map
+//    obstacles, people and other drones decided in one QP.
 #pragma once
 
 #include "pf_tracker/core/control/command_mapping.hpp"
@@ -19,6 +24,7 @@
 #include "pf_tracker/core/control/field_config.hpp"
 #include "pf_tracker/core/control/mission_modes.hpp"
 #include "pf_tracker/core/control/potential_field.hpp"
+#include "pf_tracker/core/safety/safety_filter.hpp"
 
 #include <Eigen/Core>
 
@@ -36,13 +42,18 @@ struct ControllerConfig {
   double own_stale_after_s = 0.2;        ///< own odometry older than this -> own hover [s]
   double target_stale_after_s = 0.3;     ///< target odometry older than this -> own hover in TRACK [s]
   double navdata_stale_after_s = 0.5;    ///< navdata older than this -> link lost [s]
-  double obstacles_stale_after_s = 0.3;  ///< obstacle list older than this -> own hover [s]
+  double obstacles_stale_after_s = 0.3;  ///< obstacle list older than this -> hold that avoids [s]
+  /// Obstacle list older than this -> own hover (the last list, aged, is trusted until then) [s].
+  double obstacles_hover_after_s = 0.8;
   bool require_obstacles = true;         ///< false: fly without an obstacle map (no repulsion at all)
   /// TRACK safety: the horizontal closing speed toward the target is limited to
   /// target_keepout_gain_per_s * (distance - target_keepout_m), so the drone backs off when the target
   /// walks at it faster than the field alone reacts (a velocity barrier, like the geofence's) [m].
   double target_keepout_m = 0.7;
   double target_keepout_gain_per_s = 2.0;  ///< [1/s]
+  /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
+  /// `geofence`, `field.speed_limit_mps` and `mapping.limits` (effectiveSafetyConfig()).
+  SafetyConfig safety;
 
   /// Validates every part; throws std::invalid_argument naming the bad field.
   void validate() const;
@@ -57,10 +68,13 @@ struct ControlStep {
   bool target_ok = false;
   bool navdata_ok = false;
   std::string hold_reason;          ///< why the command is all zero ("" when computed)
+  std::string degraded_reason;      ///< computed, but holding with avoidance because of this ("" if not)
   bool computed = false;            ///< the field ran and the command below came from it
   FieldOutput field;                ///< field terms (zero when not computed)
   bool geofence_limited = false;    ///< the geofence changed the goal or the velocity
   bool keepout_limited = false;     ///< the target keep-out barrier changed the velocity
+  Eigen::Vector3d v_desired_W = Eigen::Vector3d::Zero();  ///< field + keep-out (+ geofence), before the filter
+  SafetyDecision safety;            ///< the filter's decision (status, worst row); v_safe_W is flown
   MappingOutput mapping;            ///< the command (all zero when hold_reason is set)
   double battery_percent = -1.0;
 };
@@ -72,6 +86,13 @@ Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, con
                                     const Eigen::Vector3d& target_position_W,
                                     const Eigen::Vector3d& target_velocity_W, double keepout_m, double gain_per_s,
                                     bool* limited = nullptr);
+
+/// The safety config the controller runs: config.safety with the geofence box and stop margin,
+/// the field's speed limit and the drone's vertical speed limit filled in.
+SafetyConfig effectiveSafetyConfig(const ControllerConfig& config);
+
+/// Converts the obstacle list (age_s old) into the filter's hazards.
+std::vector<SafetyHazard> hazardsFrom(const std::vector<ObstacleSample>& obstacles, double age_s);
 
 class ControllerCore {
  public:
@@ -106,12 +127,26 @@ class ControllerCore {
  private:
   MissionInputs inputs(double now_s) const;
   void captureHoldPoint(const MissionInputs& in);
+  /// The one safety arbiter: every constraint on the final command, in this order:
+  ///  1. the field (its goal already clamped inside the geofence by step()),
+  ///  2. TRACK: the target keep-out barrier (commanded and measured velocity),
+  ///  3. only when the filter is disabled: the geofence velocity limiter,
+  ///  4. the safety filter: map obstacles, people and moving bodies, other drones, the geofence faces
+  ///     and the speed polygon in one QP (the last word; its decision goes into `out`).
+  /// Returns the world velocity to fly. Throws std::invalid_argument on bad obstacle data.
+  Eigen::Vector3d arbitrate(const FieldOutput& f, bool tracking, double obstacle_age_s,
+                            const std::vector<ObstacleSample>& obstacles, ControlStep* out);
 
   ControllerConfig config_;
   MissionMachine machine_;
   std::unique_ptr<PotentialField> field_;
   std::unique_ptr<CommandMapper> mapper_;
   Geofence geofence_;
+  std::unique_ptr<SafetyFilter> safety_;
+  EscapeLatch escape_latch_;
+  bool goal_valid_ = false;          // last TRACK goal, held when the target goes stale
+  Eigen::Vector3d last_goal_W_ = Eigen::Vector3d::Zero();
+  double last_goal_yaw_rad_ = 0.0;
 
   bool have_own_ = false, have_target_ = false, have_obstacles_ = false, have_navdata_ = false;
   DroneState own_;

@@ -6,7 +6,9 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace pf_tracker {
@@ -24,9 +26,18 @@ struct TargetState {
   Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();  ///< p_t [m/s]
 };
 
+/// What an obstacle is, for the safety filter (the field treats every kind alike).
+enum class ObstacleKind {
+  Static,  ///< map: octomap, primitives
+  Body,    ///< person or moving body: non-cooperative
+  Drone,   ///< another drone of the fleet (runs the same filter): downwash ellipsoid, shared duty
+};
+
 /// One obstacle as seen from the drone's hull (pf_tracker/Obstacle message without ROS).
 struct ObstacleSample {
-  std::string id;                                             ///< stable id, for display only
+  std::string id;                                             ///< stable id (display, escape latch)
+  ObstacleKind kind = ObstacleKind::Static;
+  Eigen::Vector3d center_W = Eigen::Vector3d::Zero();         ///< Drone: the other drone's centre [m]
   double clearance_m = 0.0;                                   ///< hull-to-surface distance [m]
   Eigen::Vector3d normal_W = Eigen::Vector3d::UnitX();        ///< unit, from obstacle toward drone
   Eigen::Vector3d nearest_point_W = Eigen::Vector3d::Zero();  ///< nearest surface point [m]
@@ -42,6 +53,16 @@ struct RepulsiveTerm {
   Eigen::Vector3d v_position_W = Eigen::Vector3d::Zero();    ///< eta1 / d^3 * n [m/s]
   Eigen::Vector3d v_velocity_W = Eigen::Vector3d::Zero();    ///< eta2 * closing speed * n [m/s]
   Eigen::Vector3d v_escape_W = Eigen::Vector3d::Zero();      ///< tangential escape [m/s]
+  int escape_side = 0;  ///< +1 counter-clockwise (seen from above), -1 clockwise, 0 no escape
+};
+
+/// The escape side chosen per obstacle id, kept while that obstacle blocks the way (so the side is not
+/// chosen anew every tick: the broad-wall oscillation). Owned by the caller (one per drone).
+struct EscapeLatch {
+  std::vector<std::pair<std::string, int>> side;  ///< (obstacle id, +1/-1)
+  int find(const std::string& id) const;
+  void set(const std::string& id, int s);
+  void clearExcept(const std::vector<std::string>& keep_ids);
 };
 
 /// Everything the field computed in one call.
@@ -75,13 +96,14 @@ class PotentialField {
   const FieldConfig& config() const { return config_; }
 
   /// TRACK: follow the target at the standoff radius (horizontal), at the tracking altitude, facing it.
+  /// latch (optional): escape sides per obstacle, read and updated.
   FieldOutput track(const DroneState& drone, const TargetState& target,
-                    const std::vector<ObstacleSample>& obstacles) const;
+                    const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch = nullptr) const;
 
   /// HOVER (and any fixed point): hold hold_point_W exactly (no standoff, target velocity zero) and
   /// turn to hold_yaw_rad. Obstacles still repel.
   FieldOutput hold(const DroneState& drone, const Eigen::Vector3d& hold_point_W, double hold_yaw_rad,
-                   const std::vector<ObstacleSample>& obstacles) const;
+                   const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch = nullptr) const;
 
   // ---- the pieces, exposed so tests can check velocity == -gradient of the potential ----
 
@@ -118,14 +140,17 @@ class PotentialField {
 
   /// One obstacle's terms for a drone whose goal error is error_W (the escape side is chosen from it:
   /// the tangent that leads toward the goal; LEFT, i.e. counter-clockwise seen from above, when the
-  /// obstacle lies on the line within collinear_tolerance). Inputs are not validated here.
-  RepulsiveTerm repulsion(const DroneState& drone, const ObstacleSample& obstacle,
-                          const Eigen::Vector3d& error_W) const;
+  /// obstacle lies on the line within collinear_tolerance; latched_side != 0 forces that side).
+  /// The escape's speed is at most escape_limit_mps (compose() passes the attraction speed).
+  /// Inputs are not validated here.
+  RepulsiveTerm repulsion(const DroneState& drone, const ObstacleSample& obstacle, const Eigen::Vector3d& error_W,
+                          int latched_side = 0,
+                          double escape_limit_mps = std::numeric_limits<double>::infinity()) const;
 
  private:
   FieldOutput compose(const DroneState& drone, const Eigen::Vector3d& goal_W,
                       const Eigen::Vector3d& target_velocity_W, double yaw_reference_rad,
-                      const std::vector<ObstacleSample>& obstacles) const;
+                      const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch) const;
 
   FieldConfig config_;
 };
