@@ -11,7 +11,7 @@ export PF_REPORT_DIR ?= $(WS)/test_report
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench clean
+.PHONY: all deps workspace build test demo bench scenarios clean
 all: build
 
 deps:
@@ -39,6 +39,10 @@ test: build
 
 demo: build
 	@$(SETUP) && bash scripts/demo.sh
+
+# The safety scenario suite (core-only simulation, ground truth): report/scenarios.{json,md,png}.
+scenarios: build
+	$(SETUP) && /usr/bin/python3 scripts/run_scenarios.py --report $(CURDIR)/report
 
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker

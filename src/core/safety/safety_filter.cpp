@@ -72,6 +72,8 @@ void SafetyConfig::validate() const {
   requireInRange("SafetyConfig.headon_cos", headon_cos, 0.0, 1.0);
   requireInRange("SafetyConfig.sidestep_fraction", sidestep_fraction, 0.0, 2.0);
   requirePositive("SafetyConfig.max_measurement_age_s", max_measurement_age_s);
+  requireNonNegative("SafetyConfig.dodge_gain", dodge_gain);
+  requirePositive("SafetyConfig.dodge_range_m", dodge_range_m);
 }
 
 double maxClosingSpeed(double barrier_m, double reaction_time_s, double decel_mps2) {
@@ -220,7 +222,27 @@ SafetyDecision SafetyFilter::filter(const Eigen::Vector3d& position_W, const Eig
     }
   }
 
-  QpResult res = solveRelaxed(v_desired_W, qp);
+  // Dodge bodies sideways (see SafetyConfig::dodge_gain).
+  Eigen::Vector3d wish_W = v_desired_W;
+  for (std::size_t i = 0; i < hazards.size() && config_.dodge_gain > 0.0; ++i) {
+    const SafetyHazard& h = hazards[i];
+    const SafetyRow& r = d.rows[i];
+    const bool body = h.kind == SafetyHazard::Kind::Body || (h.kind == SafetyHazard::Kind::Peer && !h.cooperative);
+    if (!body || r.distance_m > config_.dodge_range_m) continue;
+    const Eigen::Vector2d n_h = r.row.normal.head<2>();
+    const Eigen::Vector2d v_o = h.velocity_W.head<2>();
+    const double approach = n_h.dot(v_o);  // > 0: the body moves toward the drone
+    const double speed = v_o.norm();
+    if (approach <= 0.0 || speed < 1e-6) continue;
+    const Eigen::Vector2d along = v_o / speed;
+    Eigen::Vector2d off = n_h - n_h.dot(along) * along;  // from the body's path toward the drone
+    if (off.norm() < 0.1) off = Eigen::Vector2d(along.y(), -along.x());  // on the path: its right
+    const double weight = std::min(1.0, std::max(0.0, 1.0 - r.distance_m / config_.dodge_range_m));
+    wish_W.head<2>() += config_.dodge_gain * approach * weight * off.normalized();
+    d.dodge = true;
+  }
+
+  QpResult res = solveRelaxed(wish_W, qp);
   auto worst = [&](const QpResult& q) {
     int best = -1;
     double best_mult = -1.0;
@@ -243,7 +265,7 @@ SafetyDecision SafetyFilter::filter(const Eigen::Vector3d& position_W, const Eig
       const Eigen::Vector2d toward = -n_h;  // from the drone into the hazard
       if (toward.dot(v_desired_W.head<2>() / wish) > config_.headon_cos) {
         const Eigen::Vector2d right(toward.y(), -toward.x());
-        Eigen::Vector3d biased = v_desired_W;
+        Eigen::Vector3d biased = wish_W;
         biased.head<2>() += config_.sidestep_fraction * wish * right;
         res = solveRelaxed(biased, qp);
         w = worst(res);

@@ -65,6 +65,13 @@ struct SafetyConfig {
   double stall_fraction = 0.3;
   double headon_cos = 0.9;
   double sidestep_fraction = 0.6;
+  /// Dodge: a body coming at the drone is escaped sideways, off its path, not by running ahead of it
+  /// (the least-squares answer to one row flees along the normal, i.e. in front of the body). Within
+  /// dodge_range_m of barrier value, the wish gets dodge_gain * (the body's approach speed) * the unit
+  /// direction off the body's path (right of its travel when the drone is on it); the rows still
+  /// decide. 0 disables it.
+  double dodge_gain = 1.0;
+  double dodge_range_m = 3.0;
   /// A measurement older than this is not trusted at all: filter() throws [s].
   double max_measurement_age_s = 1.0;
 
@@ -124,6 +131,7 @@ struct SafetyDecision {
   /// guaranteed to recover (SAFETY.md: publish it, brake).
   bool measured_violation = false;
   bool sidestep = false;  ///< the deadlock tie-break acted
+  bool dodge = false;     ///< a body's dodge bias was added to the wish
   std::vector<SafetyRow> rows;
 };
 

@@ -1,0 +1,100 @@
+// Core-only multi-drone scenarios for the safety layer (no ROS, no network): N drones, each with its
+// own ControllerCore (model mapping), the emulator's dynamics (DroneDynamics), a command latency and
+// a measurement age, among static boxes and cylinders, moving bodies (people) and each other. Every
+// drone sees what the obstacle map would report: the map (Static), people and bodies (Body, with
+// their velocity; the targets of the OTHER drones included) and the other drones (Drone, centre).
+// Judged on ground truth at every physics step: hull clearance to every obstacle and body, drone
+// separation in the downwash ellipsoid's metric, reached or not, time. scripts/run_scenarios.py
+// runs the suite (`make scenarios`) through the pf_scenarios tool.
+#pragma once
+
+#include "pf_tracker/core/control/controller_core.hpp"
+#include "pf_tracker/core/sim/drone_dynamics.hpp"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace pf_tracker {
+
+/// A vertical box (infinite height): horizontal rectangle [min, max] [m].
+struct ScenarioBox {
+  std::string id;
+  Eigen::Vector2d min_W = Eigen::Vector2d::Zero();
+  Eigen::Vector2d max_W = Eigen::Vector2d::Zero();
+};
+
+/// A vertical cylinder (infinite height), static or moving with a constant velocity from start_s on
+/// (a person walking through: role Body) [m, m/s, s].
+struct ScenarioCylinder {
+  std::string id;
+  Eigen::Vector2d center_W = Eigen::Vector2d::Zero();  ///< at t = 0
+  double radius_m = 0.25;
+  Eigen::Vector2d velocity_W = Eigen::Vector2d::Zero();
+  double start_s = 0.0;  ///< it stands still before this time
+  bool body = false;     ///< a person/moving body (non-cooperative), not part of the map
+};
+
+/// What a drone tracks: a person (then an obstacle for every OTHER drone) or a marker (a goal only).
+struct ScenarioTarget {
+  Eigen::Vector3d position_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();
+  bool person = false;
+  double radius_m = 0.25;  ///< a person's cylinder (as an obstacle for the others) [m]
+};
+
+struct ScenarioDrone {
+  std::string name;
+  Eigen::Vector3d start_W = Eigen::Vector3d(0, 0, 1);
+  double yaw_rad = 0.0;
+  ScenarioTarget target;
+};
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  /// Physically feasible for the guarantee (the drone can keep the margin): asserted; the others are
+  /// reported with their clearance (e.g. a body faster than the drone can flee).
+  bool feasible = true;
+  /// Reaching is expected (false e.g. for a gap too narrow with no way around) [-].
+  bool expect_reached = true;
+  double duration_s = 20.0;
+  double reach_band_m = 0.2;   ///< a drone has reached when within this of its standoff goal [m]
+  std::vector<ScenarioDrone> drones;
+  std::vector<ScenarioBox> boxes;
+  std::vector<ScenarioCylinder> cylinders;
+  ControllerConfig controller;  ///< for every drone (geofence included)
+  double command_latency_s = 0.1;
+  double measurement_age_s = 0.02;
+  double control_rate_hz = 50.0;
+  double sensing_range_m = 3.5;  ///< obstacles reported up to this hull clearance (the map's influence)
+  double hull_radius_m = 0.3;
+};
+
+struct ScenarioResult {
+  std::string name;
+  bool feasible = true;
+  bool expect_reached = true;
+  double min_static_clearance_m = 0.0;  ///< hull to map obstacle surface, over every sample; +inf if none [m]
+  double min_body_clearance_m = 0.0;    ///< hull to people/bodies (incl. other drones' targets); +inf if none
+  double min_peer_ellipsoid_m = 0.0;    ///< |S dp| - peer_horizontal_m between drones; +inf if one drone
+  double min_peer_center_m = 0.0;       ///< smallest centre-to-centre distance between drones [m]
+  bool contact = false;                 ///< any clearance < 0 (or ellipsoid metric < 0)
+  bool margin_kept = false;             ///< every clearance >= its margin (ellipsoid: >= peer margin)
+  bool reached = false;                 ///< every drone within reach_band of its goal at the end
+  double reach_time_s = -1.0;           ///< first time every drone was within the band for good [s]
+  int infeasible_steps = 0;             ///< control steps with safety status infeasible (all drones)
+  int own_hover_steps = 0;              ///< control steps with an all-zero command while flying
+  std::vector<std::vector<Eigen::Vector3d>> paths;  ///< per drone, every control step [m]
+  std::vector<std::vector<Eigen::Vector2d>> body_paths;  ///< per moving cylinder / person target [m]
+};
+
+/// Runs one scenario. Throws std::invalid_argument for a bad scenario or config.
+ScenarioResult runScenario(const Scenario& scenario);
+
+/// The suite (`make scenarios`): U-shape, broad wall, gaps, bodies crossing at 0.5-3 m/s from the
+/// front/side/behind, two drones head-on, four and eight drones swapping, a person through a fleet.
+std::vector<Scenario> scenarioSuite();
+
+}  // namespace pf_tracker

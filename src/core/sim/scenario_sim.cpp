@@ -1,0 +1,403 @@
+#include "pf_tracker/core/sim/scenario_sim.hpp"
+
+#include "pf_tracker/core/util/validation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+namespace pf_tracker {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kPhysicsDt_s = 0.002;
+constexpr double kPi = 3.14159265358979323846;
+
+/// Signed horizontal distance from p to a box (negative inside), nearest surface point and normal.
+double boxDistance(const ScenarioBox& b, const Eigen::Vector2d& p, Eigen::Vector2d* q, Eigen::Vector2d* n) {
+  const Eigen::Vector2d c = p.cwiseMax(b.min_W).cwiseMin(b.max_W);
+  const Eigen::Vector2d d = p - c;
+  if (d.norm() > 1e-12) {
+    *q = c;
+    *n = d.normalized();
+    return d.norm();
+  }
+  // inside: the nearest face
+  const double faces[4] = {p.x() - b.min_W.x(), b.max_W.x() - p.x(), p.y() - b.min_W.y(), b.max_W.y() - p.y()};
+  const Eigen::Vector2d normals[4] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+  int k = static_cast<int>(std::min_element(faces, faces + 4) - faces);
+  *n = normals[k];
+  *q = p - faces[k] * normals[k];
+  return -faces[k];
+}
+
+Eigen::Vector2d cylinderCenter(const ScenarioCylinder& c, double t) {
+  return c.center_W + c.velocity_W * std::max(0.0, t - c.start_s);
+}
+
+Eigen::Vector2d cylinderVelocity(const ScenarioCylinder& c, double t) {
+  return t >= c.start_s ? c.velocity_W : Eigen::Vector2d::Zero();
+}
+
+Eigen::Vector3d targetAt(const ScenarioTarget& tg, double t) { return tg.position_W + tg.velocity_W * t; }
+
+struct Agent {
+  std::unique_ptr<ControllerCore> core;
+  std::unique_ptr<DroneDynamics> dyn;
+  std::deque<std::pair<double, DynamicsState>> history;  // true states for the measurement age
+  std::deque<std::pair<double, CommandFractions>> in_flight;  // the command latency
+};
+
+double goalError(const Scenario& s, const ScenarioDrone& d, const Eigen::Vector3d& p, double t) {
+  const Eigen::Vector3d tg = targetAt(d.target, t);
+  const double rho = (p - tg).head<2>().norm();
+  const double standoff = s.controller.field.standoff_radius_m;
+  return std::hypot(rho - standoff, p.z() - s.controller.field.tracking_altitude_m);
+}
+
+}  // namespace
+
+ScenarioResult runScenario(const Scenario& s) {
+  s.controller.validate();
+  requirePositive("Scenario.duration_s", s.duration_s);
+  requirePositive("Scenario.control_rate_hz", s.control_rate_hz);
+  requireInRange("Scenario.command_latency_s", s.command_latency_s, 0.0, 1.0);
+  requireInRange("Scenario.measurement_age_s", s.measurement_age_s, 0.0, 0.5);
+  if (s.drones.empty()) throw std::invalid_argument("Scenario " + s.name + " has no drones");
+
+  const std::size_t n = s.drones.size();
+  std::vector<Agent> agents(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    agents[i].core = std::make_unique<ControllerCore>(s.controller);
+    agents[i].dyn = std::make_unique<DroneDynamics>(DynamicsParams(), s.controller.mapping.limits);
+    DynamicsState st;
+    st.position_W = s.drones[i].start_W;
+    st.yaw_rad = s.drones[i].yaw_rad;
+    agents[i].dyn->reset(st);
+    agents[i].dyn->setHover();
+  }
+  const SafetyConfig safety = effectiveSafetyConfig(s.controller);
+  const double ellipsoid_scale = safety.peer_horizontal_m / safety.peer_vertical_m;
+
+  ScenarioResult res;
+  res.name = s.name;
+  res.feasible = s.feasible;
+  res.expect_reached = s.expect_reached;
+  res.min_static_clearance_m = kInf;
+  res.min_body_clearance_m = kInf;
+  res.min_peer_ellipsoid_m = kInf;
+  res.min_peer_center_m = kInf;
+  res.paths.resize(n);
+  std::vector<int> movers;
+  for (std::size_t c = 0; c < s.cylinders.size(); ++c) {
+    if (s.cylinders[c].body) movers.push_back(static_cast<int>(c));
+  }
+  res.body_paths.resize(movers.size());
+
+  // What drone i's map would report at time t_seen with the drone at p (measured).
+  auto obstaclesFor = [&](std::size_t i, const Eigen::Vector3d& p, double t_seen) {
+    std::vector<ObstacleSample> out;
+    const Eigen::Vector2d p2 = p.head<2>();
+    auto add = [&](ObstacleSample o) {
+      if (o.clearance_m <= s.sensing_range_m) out.push_back(std::move(o));
+    };
+    for (const ScenarioBox& b : s.boxes) {
+      Eigen::Vector2d q, nrm;
+      const double dist = boxDistance(b, p2, &q, &nrm);
+      ObstacleSample o;
+      o.id = b.id;
+      o.kind = ObstacleKind::Static;
+      o.clearance_m = dist - s.hull_radius_m;
+      o.normal_W = Eigen::Vector3d(nrm.x(), nrm.y(), 0.0);
+      o.nearest_point_W = Eigen::Vector3d(q.x(), q.y(), p.z());
+      add(o);
+    }
+    auto cylinder = [&](const std::string& id, const Eigen::Vector2d& c, double r, const Eigen::Vector2d& v,
+                        ObstacleKind kind) {
+      const Eigen::Vector2d d = p2 - c;
+      const double dist = d.norm();
+      if (dist < 1e-9) return;
+      ObstacleSample o;
+      o.id = id;
+      o.kind = kind;
+      o.clearance_m = dist - r - s.hull_radius_m;
+      o.normal_W = Eigen::Vector3d(d.x() / dist, d.y() / dist, 0.0);
+      o.nearest_point_W = Eigen::Vector3d(c.x() + r * o.normal_W.x(), c.y() + r * o.normal_W.y(), p.z());
+      o.velocity_W = Eigen::Vector3d(v.x(), v.y(), 0.0);
+      add(o);
+    };
+    for (const ScenarioCylinder& c : s.cylinders) {
+      cylinder(c.id, cylinderCenter(c, t_seen), c.radius_m, cylinderVelocity(c, t_seen),
+               c.body ? ObstacleKind::Body : ObstacleKind::Static);
+    }
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const ScenarioTarget& tg = s.drones[j].target;
+      if (tg.person && (s.drones[i].target.position_W - tg.position_W).norm() > 1e-9) {  // not my own target
+        cylinder("body:target_of_" + s.drones[j].name, targetAt(tg, t_seen).head<2>(), tg.radius_m,
+                 tg.velocity_W.head<2>(), ObstacleKind::Body);
+      }
+      // the other drone, as mocap saw it at t_seen (a sphere for the field, its centre for the filter)
+      const DynamicsState& other = agents[j].history.front().second;
+      const Eigen::Vector3d d = p - other.position_W;
+      const double dist = d.norm();
+      if (dist < 1e-9) continue;
+      ObstacleSample o;
+      o.id = "body:" + s.drones[j].name;
+      o.kind = ObstacleKind::Drone;
+      o.clearance_m = dist - 2.0 * s.hull_radius_m;
+      o.normal_W = d / dist;
+      o.nearest_point_W = other.position_W + s.hull_radius_m * o.normal_W;
+      o.center_W = other.position_W;
+      o.velocity_W = other.velocity_W;
+      add(o);
+    }
+    return out;
+  };
+
+  const double control_period = 1.0 / s.control_rate_hz;
+  double next_control_s = 0.0;
+  double last_outside_s = 0.0;
+  bool started = false;
+  const long steps = static_cast<long>(std::ceil(s.duration_s / kPhysicsDt_s));
+  for (long k = 0; k <= steps; ++k) {
+    const double t = k * kPhysicsDt_s;
+    // ---- ground truth, every physics step ----
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d& p = agents[i].dyn->state().position_W;
+      Eigen::Vector2d q, nrm;
+      for (const ScenarioBox& b : s.boxes) {
+        res.min_static_clearance_m = std::min(res.min_static_clearance_m, boxDistance(b, p.head<2>(), &q, &nrm) - s.hull_radius_m);
+      }
+      for (const ScenarioCylinder& c : s.cylinders) {
+        const double cl = (p.head<2>() - cylinderCenter(c, t)).norm() - c.radius_m - s.hull_radius_m;
+        double& slot = c.body ? res.min_body_clearance_m : res.min_static_clearance_m;
+        slot = std::min(slot, cl);
+      }
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        const ScenarioTarget& tg = s.drones[j].target;
+        if (tg.person && (s.drones[i].target.position_W - tg.position_W).norm() > 1e-9) {
+          res.min_body_clearance_m = std::min(res.min_body_clearance_m,
+              (p - targetAt(tg, t)).head<2>().norm() - tg.radius_m - s.hull_radius_m);
+        }
+        if (j > i) {
+          Eigen::Vector3d dp = p - agents[j].dyn->state().position_W;
+          res.min_peer_center_m = std::min(res.min_peer_center_m, dp.norm());
+          dp.z() *= ellipsoid_scale;
+          res.min_peer_ellipsoid_m = std::min(res.min_peer_ellipsoid_m, dp.norm() - safety.peer_horizontal_m);
+        }
+      }
+      agents[i].history.emplace_back(t, agents[i].dyn->state());
+      while (agents[i].history.size() > 1 && agents[i].history[1].first <= t - s.measurement_age_s + 1e-12) {
+        agents[i].history.pop_front();
+      }
+    }
+    // ---- control, at the control rate ----
+    if (t + 1e-12 >= next_control_s) {
+      next_control_s += control_period;
+      const double t_seen = std::max(0.0, t - s.measurement_age_s);
+      for (std::size_t i = 0; i < n; ++i) {
+        Agent& a = agents[i];
+        const DynamicsState& m = a.history.front().second;
+        DroneState own;
+        own.position_W = m.position_W;
+        own.velocity_W = m.velocity_W;
+        own.yaw_rad = m.yaw_rad;
+        a.core->setOwnState(own, t_seen);
+        TargetState tg;
+        tg.position_W = targetAt(s.drones[i].target, t_seen);
+        tg.velocity_W = s.drones[i].target.velocity_W;
+        a.core->setTarget(tg, t_seen);
+        a.core->setObstacles(obstaclesFor(i, m.position_W, t_seen), t_seen);
+        a.core->setNavdata(90.0, FlightState::Hovering, t);
+        if (!started) {
+          if (!a.core->request(ModeRequest::Takeoff, t).accepted) throw std::logic_error("takeoff refused");
+          a.core->step(t);  // navdata says hovering: TAKING_OFF -> HOVER
+          const Transition tr = a.core->request(ModeRequest::Track, t);
+          if (!tr.accepted) throw std::logic_error("track refused: " + tr.reason);
+        }
+        const ControlStep st = a.core->step(t);
+        if (!st.computed) ++res.own_hover_steps;
+        if (st.computed && st.safety.status == SafetyStatus::Infeasible) ++res.infeasible_steps;
+        a.in_flight.emplace_back(t + s.command_latency_s, st.mapping.command);
+        res.paths[i].push_back(a.dyn->state().position_W);
+      }
+      for (std::size_t b = 0; b < movers.size(); ++b) res.body_paths[b].push_back(cylinderCenter(s.cylinders[movers[b]], t));
+      started = true;
+      bool all_in = true;
+      for (std::size_t i = 0; i < n; ++i) {
+        all_in = all_in && goalError(s, s.drones[i], agents[i].dyn->state().position_W, t) <= s.reach_band_m;
+      }
+      if (!all_in) last_outside_s = t;
+    }
+    if (k == steps) break;
+    for (std::size_t i = 0; i < n; ++i) {
+      Agent& a = agents[i];
+      while (!a.in_flight.empty() && a.in_flight.front().first <= t + 1e-12) {
+        const CommandFractions& c = a.in_flight.front().second;
+        if (c.isHover()) a.dyn->setHover(); else a.dyn->setCommand(c);
+        a.in_flight.pop_front();
+      }
+      a.dyn->step(kPhysicsDt_s);
+    }
+  }
+  bool all_in = true;
+  for (std::size_t i = 0; i < n; ++i) {
+    all_in = all_in && goalError(s, s.drones[i], agents[i].dyn->state().position_W, s.duration_s) <= s.reach_band_m;
+  }
+  res.reached = all_in;
+  res.reach_time_s = all_in ? last_outside_s : -1.0;
+  res.contact = res.min_static_clearance_m < 0.0 || res.min_body_clearance_m < 0.0 || res.min_peer_ellipsoid_m < 0.0;
+  res.margin_kept = res.min_static_clearance_m >= safety.static_margin_m &&
+                    res.min_body_clearance_m >= safety.body_margin_m && res.min_peer_ellipsoid_m >= safety.peer_margin_m;
+  return res;
+}
+
+namespace {
+
+Scenario base(const std::string& name, const std::string& description) {
+  Scenario s;
+  s.name = name;
+  s.description = description;
+  s.controller.mapping.kind = MappingKind::Model;
+  s.controller.field = recommendedFieldConfig(MappingKind::Model);
+  s.controller.geofence.min_W = Eigen::Vector3d(-6.0, -5.0, 0.0);
+  s.controller.geofence.max_W = Eigen::Vector3d(6.0, 5.0, 3.0);
+  return s;
+}
+
+ScenarioDrone drone(const std::string& name, const Eigen::Vector2d& start, const Eigen::Vector2d& marker,
+                    bool person = false) {
+  ScenarioDrone d;
+  d.name = name;
+  d.start_W = Eigen::Vector3d(start.x(), start.y(), 1.0);
+  const Eigen::Vector2d to = marker - start;
+  d.yaw_rad = std::atan2(to.y(), to.x());
+  d.target.position_W = Eigen::Vector3d(marker.x(), marker.y(), 1.0);
+  d.target.person = person;
+  return d;
+}
+
+ScenarioBox box(const std::string& id, double x0, double y0, double x1, double y1) {
+  ScenarioBox b;
+  b.id = id;
+  b.min_W = Eigen::Vector2d(x0, y0);
+  b.max_W = Eigen::Vector2d(x1, y1);
+  return b;
+}
+
+ScenarioCylinder pole(const std::string& id, double x, double y, double r) {
+  ScenarioCylinder c;
+  c.id = id;
+  c.center_W = Eigen::Vector2d(x, y);
+  c.radius_m = r;
+  return c;
+}
+
+/// n drones on a circle of radius r, each going to the opposite point (its marker 1 m beyond it).
+Scenario swap(const std::string& name, int n, double r) {
+  Scenario s = base(name, std::to_string(n) + " drones on a circle of radius " + std::to_string(r).substr(0, 3) +
+                              " m swap to the opposite side through the centre");
+  s.duration_s = 40.0;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2.0 * kPi * k / n;
+    const Eigen::Vector2d u(std::cos(a), std::sin(a));
+    s.drones.push_back(drone("drone" + std::to_string(k + 1), r * u, -(r + 1.0) * u));
+  }
+  return s;
+}
+
+}  // namespace
+
+std::vector<Scenario> scenarioSuite() {
+  std::vector<Scenario> out;
+  {
+    Scenario s = base("u_shape", "U of three boxes opening toward the drone, target behind it");
+    s.duration_s = 35.0;
+    s.boxes = {box("u_back", 0.4, -1.0, 0.6, 1.0), box("u_left", -1.0, 0.8, 0.6, 1.0),
+               box("u_right", -1.0, -1.0, 0.6, -0.8)};
+    s.drones = {drone("drone1", {-4.0, 0.0}, {3.0, 0.0})};
+    out.push_back(s);
+  }
+  {
+    Scenario s = base("broad_wall", "2.4 m wall across the line, target behind it");
+    s.duration_s = 30.0;
+    s.boxes = {box("wall", -0.1, -1.2, 0.1, 1.2)};
+    s.drones = {drone("drone1", {-4.0, 0.0}, {3.0, 0.0})};
+    out.push_back(s);
+  }
+  {
+    Scenario s = base("gap_0.4m_wall", "wall across the room with a 0.4 m gap (narrower than the 0.6 m drone)");
+    s.duration_s = 20.0;
+    s.expect_reached = false;  // no way through, none around: it must stop in front, not squeeze
+    s.boxes = {box("wall_south", -0.1, -5.0, 0.1, -0.2), box("wall_north", -0.1, 0.2, 0.1, 5.0)};
+    s.drones = {drone("drone1", {-4.0, 0.0}, {3.0, 0.0})};
+    out.push_back(s);
+  }
+  {
+    Scenario s = base("gap_1.0m_poles", "two poles 1.0 m apart on the line (too narrow for hull + margins)");
+    s.duration_s = 25.0;
+    s.cylinders = {pole("pole_a", 0.0, 0.9, 0.2), pole("pole_b", 0.0, -0.9, 0.2)};
+    s.drones = {drone("drone1", {-4.0, 0.0}, {3.0, 0.0})};
+    out.push_back(s);
+  }
+  {
+    Scenario s = base("gap_2.2m_wall", "wall across the room with a 2.2 m gap (wide enough with margins)");
+    s.duration_s = 20.0;
+    s.boxes = {box("wall_south", -0.1, -5.0, 0.1, -1.1), box("wall_north", -0.1, 1.1, 0.1, 5.0)};
+    s.drones = {drone("drone1", {-4.0, 0.0}, {3.0, 0.0})};
+    out.push_back(s);
+  }
+  const struct {
+    const char* name;
+    Eigen::Vector2d from, dir;
+  } directions[] = {{"front", {6.0, 0.0}, {-1.0, 0.0}}, {"side", {0.0, -6.0}, {0.0, 1.0}},
+                    {"behind", {-6.0, 0.0}, {1.0, 0.0}}};
+  for (double speed : {0.5, 1.0, 2.0, 3.0}) {
+    for (const auto& dir : directions) {
+      std::ostringstream name;
+      name << "body_" << dir.name << "_" << speed << "mps";
+      Scenario s = base(name.str(), std::string("a person walks through the hovering drone from the ") + dir.name);
+      s.duration_s = 1.0 + 12.0 / speed + 5.0;
+      // Beyond the guarantee: a body that closes faster than the drone can get out of its path.
+      s.feasible = speed <= 2.0;
+      ScenarioCylinder body = pole("person", dir.from.x(), dir.from.y(), 0.25);
+      body.velocity_W = speed * dir.dir;
+      body.start_s = 1.0;
+      body.body = true;
+      s.cylinders = {body};
+      s.drones = {drone("drone1", {0.0, 0.0}, {1.0, 0.0})};  // the goal is where it starts
+      out.push_back(s);
+    }
+  }
+  {
+    Scenario s = base("two_head_on", "two drones fly at each other along one line");
+    s.duration_s = 25.0;
+    s.drones = {drone("drone1", {-3.0, 0.0}, {3.0, 0.0}), drone("drone2", {3.0, 0.0}, {-3.0, 0.0})};
+    out.push_back(s);
+  }
+  out.push_back(swap("swap_4", 4, 3.0));
+  out.push_back(swap("swap_8", 8, 3.5));
+  {
+    Scenario s = base("person_through_fleet", "a person walks at 1 m/s through a row of four hovering drones");
+    s.duration_s = 18.0;
+    ScenarioCylinder body = pole("person", 0.0, -6.0, 0.25);
+    body.velocity_W = Eigen::Vector2d(0.0, 1.0);
+    body.start_s = 1.0;
+    body.body = true;
+    s.cylinders = {body};
+    for (int k = 0; k < 4; ++k) {
+      const double y = -1.95 + 1.3 * k;
+      s.drones.push_back(drone("drone" + std::to_string(k + 1), {0.0, y}, {1.0, y}));
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace pf_tracker
