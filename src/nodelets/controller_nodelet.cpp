@@ -45,7 +45,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     double watchdog_hz = 20.0;
     pnh.param("watchdog_rate_hz", watchdog_hz, watchdog_hz);
     if (!(watchdog_hz > 0.0)) throw std::invalid_argument("~watchdog_rate_hz must be > 0");
-    const ControllerConfig config = controller_params::load(pnh);  // throws on a bad parameter
+    ControllerConfig config = controller_params::load(pnh);  // throws on a bad parameter
+    config.name = drone_;  // the mocap body name of this drone: peers split the closing budget by name
     core_ = std::make_unique<ControllerCore>(config);
 
     cmd_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 10);

@@ -37,7 +37,7 @@ std::string json(const Scenario& s, const ScenarioResult& r, double wall_s) {
     << ", \"margin_kept\": " << (r.margin_kept ? "true" : "false") << ", \"reached\": " << (r.reached ? "true" : "false")
     << ", \"reach_time_s\": " << (r.reached ? num(r.reach_time_s) : "null")
     << ", \"duration_s\": " << num(s.duration_s) << ", \"infeasible_steps\": " << r.infeasible_steps
-    << ", \"own_hover_steps\": " << r.own_hover_steps << ", \"wall_time_s\": " << num(wall_s);
+    << ", \"own_hover_steps\": " << r.own_hover_steps << ", \"first_infeasible\": \"" << r.first_infeasible << "\"" << ", \"wall_time_s\": " << num(wall_s);
   // paths, every 5th control step, for the plot
   o << ", \"boxes\": [";
   for (std::size_t b = 0; b < s.boxes.size(); ++b) {

@@ -106,6 +106,8 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "safety/horizontal_decel_mps2", s.horizontal_decel_mps2);
   get(pnh, "safety/vertical_decel_mps2", s.vertical_decel_mps2);
   get(pnh, "safety/max_measurement_age_s", s.max_measurement_age_s);
+  get(pnh, "safety/peer_priority_bias", s.peer_priority_bias);
+  get(pnh, "safety/dodge_gain", s.dodge_gain);
   get(pnh, "require_obstacles", c.require_obstacles);
   get(pnh, "target_keepout_m", c.target_keepout_m);
   get(pnh, "target_keepout_gain_per_s", c.target_keepout_gain_per_s);

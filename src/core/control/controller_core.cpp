@@ -22,6 +22,7 @@ void ControllerConfig::validate() const {
   requirePositive("navdata_stale_after_s", navdata_stale_after_s);
   requirePositive("obstacles_stale_after_s", obstacles_stale_after_s);
   requirePositive("obstacles_hover_after_s", obstacles_hover_after_s);
+  requirePositive("waypoint_stale_after_s", waypoint_stale_after_s);
   if (obstacles_hover_after_s < obstacles_stale_after_s) {
     throw std::invalid_argument("obstacles_hover_after_s (" + std::to_string(obstacles_hover_after_s) +
                                 ") must be >= obstacles_stale_after_s (" + std::to_string(obstacles_stale_after_s) + ")");
@@ -71,7 +72,8 @@ SafetyConfig effectiveSafetyConfig(const ControllerConfig& config) {
   return s;
 }
 
-std::vector<SafetyHazard> hazardsFrom(const std::vector<ObstacleSample>& obstacles, double age_s) {
+std::vector<SafetyHazard> hazardsFrom(const std::vector<ObstacleSample>& obstacles, double age_s,
+                                      const std::string& own_name, double peer_priority_bias) {
   std::vector<SafetyHazard> out;
   out.reserve(obstacles.size());
   for (const ObstacleSample& o : obstacles) {
@@ -85,6 +87,10 @@ std::vector<SafetyHazard> hazardsFrom(const std::vector<ObstacleSample>& obstacl
     h.velocity_W = o.velocity_W;
     h.peer_position_W = o.center_W;
     h.cooperative = true;  // every drone of the fleet runs this filter on the same mocap data
+    if (h.kind == SafetyHazard::Kind::Peer) {
+      const std::string peer = o.id.rfind("body:", 0) == 0 ? o.id.substr(5) : o.id;
+      h.responsibility = peerResponsibility(own_name, peer, peer_priority_bias);
+    }
     h.age_s = std::max(0.0, age_s);
     out.push_back(h);
   }
@@ -122,6 +128,14 @@ void ControllerCore::setObstacles(const std::vector<ObstacleSample>& obstacles, 
   obstacles_ = obstacles;
   obstacles_stamp_s_ = stamp_s;
   have_obstacles_ = true;
+}
+
+void ControllerCore::setWaypoint(const Eigen::Vector3d& carrot_W, bool direct, double stamp_s) {
+  requireFinite("waypoint carrot_W", carrot_W);
+  waypoint_W_ = carrot_W;
+  waypoint_direct_ = direct;
+  waypoint_stamp_s_ = stamp_s;
+  have_waypoint_ = true;
 }
 
 void ControllerCore::setNavdata(double battery_percent, FlightState flight, double stamp_s) {
@@ -200,7 +214,7 @@ Eigen::Vector3d ControllerCore::arbitrate(const FieldOutput& f, bool tracking, d
   }
   out->v_desired_W = v;
   // 4. the safety filter: the last word
-  out->safety = safety_->filter(own_.position_W, own_.velocity_W, v, hazardsFrom(obstacles, obstacle_age_s));
+  out->safety = safety_->filter(own_.position_W, own_.velocity_W, v, hazardsFrom(obstacles, obstacle_age_s, config_.name, config_.safety.peer_priority_bias));
   if (out->safety.worst_id.rfind("geofence:", 0) == 0) out->geofence_limited = true;
   return out->safety.v_safe_W;
 }
@@ -262,7 +276,15 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
       const Eigen::Vector3d clamped = geofence_.clampGoal(f.goal_W);
       const Eigen::Vector3d d = target_.position_W - own_.position_W;
       const double face = std::hypot(d.x(), d.y()) > 1e-6 ? std::atan2(d.y(), d.x()) : own_.yaw_rad;
-      if (!clamped.isApprox(f.goal_W, 1e-12)) {
+      out.navigation_goal_W = clamped;
+      const bool carrot = have_waypoint_ && !waypoint_direct_ && now_s - waypoint_stamp_s_ <= config_.waypoint_stale_after_s;
+      if (carrot) {
+        // The way to the goal is blocked: the field attracts to the navigation function's carrot.
+        Eigen::Vector3d c = waypoint_W_;
+        c.z() = clamped.z();
+        f = field_->hold(own_, geofence_.clampGoal(c), face, obstacles, &escape_latch_);
+        out.following_waypoint = true;
+      } else if (!clamped.isApprox(f.goal_W, 1e-12)) {
         // The standoff goal is outside the fence: hold the nearest point inside, still facing the target.
         f = field_->hold(own_, clamped, face, obstacles, &escape_latch_);
         out.geofence_limited = true;

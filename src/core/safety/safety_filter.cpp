@@ -73,7 +73,13 @@ void SafetyConfig::validate() const {
   requireInRange("SafetyConfig.sidestep_fraction", sidestep_fraction, 0.0, 2.0);
   requirePositive("SafetyConfig.max_measurement_age_s", max_measurement_age_s);
   requireNonNegative("SafetyConfig.dodge_gain", dodge_gain);
+  requireInRange("SafetyConfig.peer_priority_bias", peer_priority_bias, 0.0, 0.45);
   requirePositive("SafetyConfig.dodge_range_m", dodge_range_m);
+}
+
+double peerResponsibility(const std::string& own_name, const std::string& peer_name, double bias) {
+  if (own_name == peer_name) return 0.5;
+  return own_name < peer_name ? 0.5 - bias : 0.5 + bias;
 }
 
 double maxClosingSpeed(double barrier_m, double reaction_time_s, double decel_mps2) {
@@ -146,11 +152,12 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
       r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
       r.row.normal = u;
       if (h.cooperative) {
-        r.row.offset = -0.5 * r.max_closing_mps;  // half of the pair's closing budget, own velocity only
+        requireInRange(name + ".responsibility", h.responsibility, 0.01, 0.99);
+        r.row.offset = -h.responsibility * r.max_closing_mps;  // own share of the pair's budget, own velocity only
       } else {
         r.row.offset = u.dot(h.velocity_W) - r.max_closing_mps;
       }
-      r.row.tier = QpRow::Tier::Soft;
+      r.row.tier = h.cooperative ? QpRow::Tier::Soft : QpRow::Tier::Body;
     } else {
       requireFinite(name + ".clearance_m", h.clearance_m);
       requireFinite(name + ".normal_W", h.normal_W);
@@ -167,7 +174,7 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
       r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
       r.row.normal = n;
       r.row.offset = n.dot(h.velocity_W) - r.max_closing_mps;
-      r.row.tier = h.kind == SafetyHazard::Kind::Static ? QpRow::Tier::Firm : QpRow::Tier::Soft;
+      r.row.tier = h.kind == SafetyHazard::Kind::Static ? QpRow::Tier::Firm : QpRow::Tier::Body;
     }
     out.push_back(r);
   }

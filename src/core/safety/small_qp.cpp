@@ -206,10 +206,8 @@ QpResult goldfarbIdnani(const Eigen::Vector3d& v_des, const UnitRows& rows) {
   return res;
 }
 
-bool isRelaxed(QpRow::Tier tier, QpRow::Tier up_to) {
-  if (tier == QpRow::Tier::Hard) return false;
-  if (up_to == QpRow::Tier::Soft) return tier == QpRow::Tier::Soft;
-  return true;  // Firm: Firm and Soft rows
+bool isRelaxed(QpRow::Tier tier, QpRow::Tier level) {
+  return tier != QpRow::Tier::Hard && static_cast<int>(tier) >= static_cast<int>(level);
 }
 
 }  // namespace
@@ -230,7 +228,7 @@ QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& ro
   QpResult full = goldfarbIdnani(v_des, unit);
   if (full.status == QpStatus::Optimal) return full;
 
-  // Which rows stay fixed: first everything but Soft; if that alone is infeasible, only Hard.
+  // Which rows stay fixed: first everything but Soft, then everything but Soft and Body, then Hard only.
   auto subset = [&](QpRow::Tier relax) {
     UnitRows fixed;
     for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -242,15 +240,14 @@ QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& ro
     return fixed;
   };
   QpRow::Tier relax = QpRow::Tier::Soft;
-  QpResult anchor = goldfarbIdnani(v_des, subset(relax));
-  if (anchor.status != QpStatus::Optimal) {
-    relax = QpRow::Tier::Firm;
-    anchor = goldfarbIdnani(v_des, subset(relax));
-    if (anchor.status != QpStatus::Optimal) {
-      anchor.status = QpStatus::Infeasible;  // the Hard rows contradict each other: a caller's bug
-      return anchor;
-    }
+  QpResult anchor;
+  anchor.status = QpStatus::Infeasible;
+  for (QpRow::Tier level : {QpRow::Tier::Soft, QpRow::Tier::Body, QpRow::Tier::Firm}) {
+    relax = level;
+    anchor = goldfarbIdnani(v_des, subset(level));
+    if (anchor.status == QpStatus::Optimal) break;
   }
+  if (anchor.status != QpStatus::Optimal) return anchor;  // the Hard rows contradict each other: a caller's bug
   // At the anchor (feasible for the fixed rows) a shift of the relaxed rows by t_hi makes all hold.
   double t_hi = 0.0;
   for (std::size_t i = 0; i < rows.size(); ++i) {

@@ -1,5 +1,6 @@
 #include "pf_tracker/core/sim/scenario_sim.hpp"
 
+#include "pf_tracker/core/map/navigation_function.hpp"
 #include "pf_tracker/core/util/validation.hpp"
 
 #include <algorithm>
@@ -36,17 +37,21 @@ double boxDistance(const ScenarioBox& b, const Eigen::Vector2d& p, Eigen::Vector
 }
 
 Eigen::Vector2d cylinderCenter(const ScenarioCylinder& c, double t) {
-  return c.center_W + c.velocity_W * std::max(0.0, t - c.start_s);
+  return c.center_W + c.velocity_W * std::max(0.0, std::min(t, c.stop_s) - c.start_s);
 }
 
 Eigen::Vector2d cylinderVelocity(const ScenarioCylinder& c, double t) {
-  return t >= c.start_s ? c.velocity_W : Eigen::Vector2d::Zero();
+  return t >= c.start_s && t < c.stop_s ? c.velocity_W : Eigen::Vector2d::Zero();
 }
 
 Eigen::Vector3d targetAt(const ScenarioTarget& tg, double t) { return tg.position_W + tg.velocity_W * t; }
 
 struct Agent {
   std::unique_ptr<ControllerCore> core;
+  std::unique_ptr<NavigationFunction> nav;
+  double last_plan_s = -1e9;
+  bool have_goal = false;
+  Eigen::Vector2d goal_W = Eigen::Vector2d::Zero();
   std::unique_ptr<DroneDynamics> dyn;
   std::deque<std::pair<double, DynamicsState>> history;  // true states for the measurement age
   std::deque<std::pair<double, CommandFractions>> in_flight;  // the command latency
@@ -72,7 +77,9 @@ ScenarioResult runScenario(const Scenario& s) {
   const std::size_t n = s.drones.size();
   std::vector<Agent> agents(n);
   for (std::size_t i = 0; i < n; ++i) {
-    agents[i].core = std::make_unique<ControllerCore>(s.controller);
+    ControllerConfig cc = s.controller;
+    cc.name = s.drones[i].name;
+    agents[i].core = std::make_unique<ControllerCore>(cc);
     agents[i].dyn = std::make_unique<DroneDynamics>(DynamicsParams(), s.controller.mapping.limits);
     DynamicsState st;
     st.position_W = s.drones[i].start_W;
@@ -81,6 +88,23 @@ ScenarioResult runScenario(const Scenario& s) {
     agents[i].dyn->setHover();
   }
   const SafetyConfig safety = effectiveSafetyConfig(s.controller);
+  // The map's clearance at flight height (static obstacles only), for the navigation function.
+  auto static_clearance = [&](const Eigen::Vector2d& p) {
+    double c = kInf;
+    Eigen::Vector2d q, nrm;
+    for (const ScenarioBox& b : s.boxes) c = std::min(c, boxDistance(b, p, &q, &nrm));
+    for (const ScenarioCylinder& cyl : s.cylinders) {
+      if (!cyl.body) c = std::min(c, (p - cyl.center_W).norm() - cyl.radius_m);
+    }
+    return c;
+  };
+  if (s.navigation && (!s.boxes.empty() || !s.cylinders.empty())) {
+    NavigationConfig nc;
+    nc.min_W = s.controller.geofence.min_W.head<2>();
+    nc.max_W = s.controller.geofence.max_W.head<2>();
+    nc.required_clearance_m = s.hull_radius_m + safety.static_margin_m;
+    for (std::size_t i = 0; i < n; ++i) agents[i].nav = std::make_unique<NavigationFunction>(nc, static_clearance);
+  }
   const double ellipsoid_scale = safety.peer_horizontal_m / safety.peer_vertical_m;
 
   ScenarioResult res;
@@ -215,6 +239,16 @@ ScenarioResult runScenario(const Scenario& s) {
         a.core->setTarget(tg, t_seen);
         a.core->setObstacles(obstaclesFor(i, m.position_W, t_seen), t_seen);
         a.core->setNavdata(90.0, FlightState::Hovering, t);
+        if (a.nav && a.have_goal) {
+          // replanned at a few Hz and when the goal moves a cell (in the stack: a background thread)
+          if (t - a.last_plan_s >= s.replan_period_s || a.nav->goalMoved(a.goal_W)) {
+            const Eigen::Vector2d from = m.position_W.head<2>();
+            a.nav->plan(a.goal_W, &from);
+            a.last_plan_s = t;
+          }
+          const NavigationWaypoint w = a.nav->waypoint(m.position_W.head<2>());
+          if (w.valid) a.core->setWaypoint(Eigen::Vector3d(w.carrot_W.x(), w.carrot_W.y(), m.position_W.z()), w.direct, t_seen);
+        }
         if (!started) {
           if (!a.core->request(ModeRequest::Takeoff, t).accepted) throw std::logic_error("takeoff refused");
           a.core->step(t);  // navdata says hovering: TAKING_OFF -> HOVER
@@ -222,8 +256,23 @@ ScenarioResult runScenario(const Scenario& s) {
           if (!tr.accepted) throw std::logic_error("track refused: " + tr.reason);
         }
         const ControlStep st = a.core->step(t);
+        if (st.computed && st.mode == MissionMode::Track) {
+          a.goal_W = st.navigation_goal_W.head<2>();
+          a.have_goal = true;
+        }
         if (!st.computed) ++res.own_hover_steps;
-        if (st.computed && st.safety.status == SafetyStatus::Infeasible) ++res.infeasible_steps;
+        if (st.computed && st.safety.status == SafetyStatus::Infeasible) {
+          if (res.infeasible_steps == 0) {
+            std::ostringstream why;
+            why << "t=" << t << " " << s.drones[i].name << " worst " << st.safety.worst_id << " relax "
+                << st.safety.relaxation_mps << " rows:";
+            for (const SafetyRow& r : st.safety.rows) {
+              if (r.id != "speed" && r.distance_m < 2.0) why << " " << r.id << "(" << r.distance_m << ")";
+            }
+            res.first_infeasible = why.str();
+          }
+          ++res.infeasible_steps;
+        }
         a.in_flight.emplace_back(t + s.command_latency_s, st.mapping.command);
         res.paths[i].push_back(a.dyn->state().position_W);
       }
@@ -374,6 +423,24 @@ std::vector<Scenario> scenarioSuite() {
       s.drones = {drone("drone1", {0.0, 0.0}, {1.0, 0.0})};  // the goal is where it starts
       out.push_back(s);
     }
+  }
+  for (double speed : {2.0, 3.0}) {
+    std::ostringstream name;
+    name << "corridor_runner_" << speed << "mps";
+    Scenario s = base(name.str(), "a person runs down a 2.4 m corridor at the drone: no way past, only ahead");
+    s.duration_s = 1.0 + 8.0 / speed + 6.0;
+    // 3 m/s is faster than the drone's 2.5 m/s speed limit: it cannot stay ahead (beyond the guarantee)
+    s.feasible = speed <= 2.5;
+    s.boxes = {box("corridor_south", -6.0, -1.4, 6.0, -1.2), box("corridor_north", -6.0, 1.2, 6.0, 1.4)};
+    ScenarioCylinder body = pole("runner", -5.5, 0.0, 0.25);
+    body.velocity_W = Eigen::Vector2d(speed, 0.0);
+    body.start_s = 1.0;
+    body.stop_s = 1.0 + 8.0 / speed;  // stops at x = 2.5
+    body.body = true;
+    s.cylinders = {body};
+    s.drones = {drone("drone1", {0.0, 0.0}, {1.0, 0.0})};
+    s.expect_reached = false;  // its goal is where the runner stops
+    out.push_back(s);
   }
   {
     Scenario s = base("two_head_on", "two drones fly at each other along one line");

@@ -78,6 +78,16 @@ TEST(SmallQp, FirmRowsStayHardWhileSoftRowsGiveWay) {
   EXPECT_LE(r.v.x(), 1e-9);
 }
 
+TEST(SmallQp, PeersGiveWayBeforePeople) {
+  // A person's row (Body) wants x >= 1, a peer's (Soft) wants x <= 0: the peer row is relaxed.
+  std::vector<QpRow> rows = {row(1, 0, 0, 1, QpRow::Tier::Body), row(-1, 0, 0, 0, QpRow::Tier::Soft)};
+  const QpResult r = solveRelaxed(Eigen::Vector3d(0, 0, 0), rows);
+  ASSERT_EQ(r.status, QpStatus::Relaxed);
+  EXPECT_EQ(r.relaxed_tier, QpRow::Tier::Soft);
+  EXPECT_NEAR(r.v.x(), 1.0, 1e-8);
+  EXPECT_NEAR(r.relaxation, 1.0, 1e-8);
+}
+
 TEST(SmallQp, FirmRowsAreRelaxedOnlyWhenTheyContradictEachOther) {
   // Two walls that leave no room (x <= -0.5 and x >= 0.5, both Firm), speed box Hard.
   std::vector<QpRow> rows = {row(-1, 0, 0, 0.5, QpRow::Tier::Firm), row(1, 0, 0, 0.5, QpRow::Tier::Firm),

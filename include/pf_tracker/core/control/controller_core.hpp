@@ -35,6 +35,9 @@
 namespace pf_tracker {
 
 struct ControllerConfig {
+  /// The drone's name (its mocap body): peers' ids are "body:<name>"; the pair's split of the closing
+  /// budget (SafetyConfig.peer_priority_bias) compares the two names.
+  std::string name;
   FieldConfig field;
   MappingConfig mapping;
   GeofenceConfig geofence;
@@ -51,6 +54,8 @@ struct ControllerConfig {
   /// walks at it faster than the field alone reacts (a velocity barrier, like the geofence's) [m].
   double target_keepout_m = 0.7;
   double target_keepout_gain_per_s = 2.0;  ///< [1/s]
+  /// A waypoint (navigation carrot) older than this is ignored: the field goes straight for the goal [s].
+  double waypoint_stale_after_s = 1.0;
   /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
   /// `geofence`, `field.speed_limit_mps` and `mapping.limits` (effectiveSafetyConfig()).
   SafetyConfig safety;
@@ -70,7 +75,10 @@ struct ControlStep {
   std::string hold_reason;          ///< why the command is all zero ("" when computed)
   std::string degraded_reason;      ///< computed, but holding with avoidance because of this ("" if not)
   bool computed = false;            ///< the field ran and the command below came from it
-  FieldOutput field;                ///< field terms (zero when not computed)
+  FieldOutput field;                ///< field terms (zero when not computed); goal_W = what it attracts to
+  /// TRACK: the standoff goal (the navigation function plans toward it) [m]; valid when computed.
+  Eigen::Vector3d navigation_goal_W = Eigen::Vector3d::Zero();
+  bool following_waypoint = false;  ///< the field attracted to the navigation carrot, not the goal
   bool geofence_limited = false;    ///< the geofence changed the goal or the velocity
   bool keepout_limited = false;     ///< the target keep-out barrier changed the velocity
   Eigen::Vector3d v_desired_W = Eigen::Vector3d::Zero();  ///< field + keep-out (+ geofence), before the filter
@@ -91,8 +99,9 @@ Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, con
 /// the field's speed limit and the drone's vertical speed limit filled in.
 SafetyConfig effectiveSafetyConfig(const ControllerConfig& config);
 
-/// Converts the obstacle list (age_s old) into the filter's hazards.
-std::vector<SafetyHazard> hazardsFrom(const std::vector<ObstacleSample>& obstacles, double age_s);
+/// Converts the obstacle list (age_s old) into the filter's hazards for the drone own_name.
+std::vector<SafetyHazard> hazardsFrom(const std::vector<ObstacleSample>& obstacles, double age_s,
+                                      const std::string& own_name = "", double peer_priority_bias = 0.0);
 
 class ControllerCore {
  public:
@@ -103,6 +112,9 @@ class ControllerCore {
   void setOwnState(const DroneState& drone, double stamp_s);
   void setTarget(const TargetState& target, double stamp_s);
   void setObstacles(const std::vector<ObstacleSample>& obstacles, double stamp_s);
+  /// The navigation function's carrot for the current goal (SAFETY.md section 4), stamped when it
+  /// was computed. direct = the straight line to the goal is clear (the field then goes for the goal).
+  void setWaypoint(const Eigen::Vector3d& carrot_W, bool direct, double stamp_s);
   /// battery_percent < 0 means unknown.
   void setNavdata(double battery_percent, FlightState flight, double stamp_s);
 
@@ -144,6 +156,9 @@ class ControllerCore {
   Geofence geofence_;
   std::unique_ptr<SafetyFilter> safety_;
   EscapeLatch escape_latch_;
+  bool have_waypoint_ = false, waypoint_direct_ = true;
+  Eigen::Vector3d waypoint_W_ = Eigen::Vector3d::Zero();
+  double waypoint_stamp_s_ = 0.0;
   bool goal_valid_ = false;          // last TRACK goal, held when the target goes stale
   Eigen::Vector3d last_goal_W_ = Eigen::Vector3d::Zero();
   double last_goal_yaw_rad_ = 0.0;

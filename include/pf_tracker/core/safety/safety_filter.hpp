@@ -43,7 +43,7 @@ struct SafetyConfig {
   double peer_margin_m = 0.2;
   /// Reaction time T of the horizontal barrier [s]: >= e * delay + 4 * tau of the closed-loop
   /// velocity response (SAFETY.md trap 1; 0.6 s on the emulator's model with 100 ms latency).
-  double reaction_time_s = 0.6;
+  double reaction_time_s = 0.7;
   /// Reaction time of the vertical barrier [s] (the AR.Drone's vertical loop: tau_z ~ 0.71 s).
   double vertical_reaction_time_s = 1.5;
   /// Deceleration the barrier plans with, horizontally [m/s^2]: a fraction of c1 c2 sin(tilt max).
@@ -72,6 +72,9 @@ struct SafetyConfig {
   /// decide. 0 disables it.
   double dodge_gain = 1.0;
   double dodge_range_m = 3.0;
+  /// Deadlock tie-break between drones (a symmetric swap of many drones stalls in a ring): the drone
+  /// whose name sorts first takes 0.5 - peer_priority_bias of a pair's budget, the other the rest.
+  double peer_priority_bias = 0.2;
   /// A measurement older than this is not trusted at all: filter() throws [s].
   double max_measurement_age_s = 1.0;
 
@@ -94,8 +97,11 @@ struct SafetyHazard {
   Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();  ///< hazard's velocity [m/s]
   /// Peer: the other drone's centre [m].
   Eigen::Vector3d peer_position_W = Eigen::Vector3d::Zero();
-  /// Peer: it runs the same filter on the same data (takes its half); false = full responsibility.
+  /// Peer: it runs the same filter on the same data (takes its share); false = full responsibility.
   bool cooperative = true;
+  /// Peer, cooperative: this drone's share of the pair's closing budget, in (0, 1); the peer takes
+  /// 1 - responsibility (both sides must compute the same split: peerResponsibility()).
+  double responsibility = 0.5;
   double age_s = 0.0;  ///< age of the measurement when the command is computed [s]
 };
 
@@ -134,6 +140,10 @@ struct SafetyDecision {
   bool dodge = false;     ///< a body's dodge bias was added to the wish
   std::vector<SafetyRow> rows;
 };
+
+/// The share of a pair's closing budget that drone own_name takes against peer_name (names compared
+/// as strings, so both drones compute the same split): 0.5 -+ bias, 0.5 when the names are equal.
+double peerResponsibility(const std::string& own_name, const std::string& peer_name, double bias);
 
 /// c_max(d) of the file comment for barrier value h = d - m [m], reaction time T [s], deceleration a
 /// [m/s^2]; h < 0 gives -h / T (open the gap). Throws std::invalid_argument for T <= 0 or a <= 0.

@@ -15,8 +15,8 @@
 //
 // Infeasible problems (a body faster than the drone can flee) are relaxed by tier (solveRelaxed):
 // rows of tier Hard are never relaxed (the speed polygon: v = 0 always satisfies it), rows of tier
-// Firm (map, geofence) only when the Firm and Hard rows alone are infeasible, rows of tier Soft (moving
-// bodies, other drones) first. The relaxation minimises the largest violation t >= 0 of the relaxed
+// Firm (map, geofence) only when the Firm and Hard rows alone are infeasible; before that, Soft rows
+// (other drones) alone, then Soft and Body rows (people, moving bodies). The relaxation minimises the largest violation t >= 0 of the relaxed
 // rows, then returns the exact projection of v_des onto {a_i . v >= b_i - t*} so the command is
 // unique and continuous.
 #pragma once
@@ -30,10 +30,12 @@ namespace pf_tracker {
 
 /// One half-space a . v >= b of the QP. The normal must be non-zero; the solver normalises rows.
 struct QpRow {
+  /// Relaxation order, last first: Soft, then Soft + Body, then everything but Hard.
   enum class Tier {
     Hard,  ///< never relaxed (speed polygon)
-    Firm,  ///< relaxed only after every Soft row could not make the problem feasible (map, geofence)
-    Soft,  ///< relaxed first (moving bodies, other drones)
+    Firm,  ///< relaxed only when the Firm and Hard rows alone are infeasible (map, geofence)
+    Body,  ///< relaxed after Soft (people and moving bodies: they do not cooperate)
+    Soft,  ///< relaxed first (other drones: both sides steer)
   };
   Eigen::Vector3d normal = Eigen::Vector3d::UnitX();  ///< a (any length > 1e-9)
   double offset = 0.0;                                ///< b [same unit as v]
@@ -56,7 +58,8 @@ struct QpResult {
   int iterations = 0;            ///< Goldfarb-Idnani steps (primal + dual)
   bool used_enumeration = false;  ///< the iteration cap was hit and the enumeration decided
   double relaxation = 0.0;        ///< t* of solveRelaxed (0 when Optimal) [same unit as b]
-  QpRow::Tier relaxed_tier = QpRow::Tier::Soft;  ///< which tiers were relaxed (Soft: Soft only; Firm: both)
+  /// The lowest tier relaxed: every row of this tier and above (in relaxation order) was relaxed.
+  QpRow::Tier relaxed_tier = QpRow::Tier::Soft;
 };
 
 /// Primal feasibility tolerance on unit rows: a row holds when a . v >= b - kQpTolerance.

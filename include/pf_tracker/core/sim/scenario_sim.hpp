@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,7 @@ struct ScenarioCylinder {
   double radius_m = 0.25;
   Eigen::Vector2d velocity_W = Eigen::Vector2d::Zero();
   double start_s = 0.0;  ///< it stands still before this time
+  double stop_s = std::numeric_limits<double>::infinity();  ///< and after this one
   bool body = false;     ///< a person/moving body (non-cooperative), not part of the map
 };
 
@@ -70,6 +72,10 @@ struct Scenario {
   double control_rate_hz = 50.0;
   double sensing_range_m = 3.5;  ///< obstacles reported up to this hull clearance (the map's influence)
   double hull_radius_m = 0.3;
+  /// Each drone follows the navigation function's carrot over the static obstacles (false: the
+  /// paper's field alone, for comparison), replanned every replan_period_s and when the goal moves.
+  bool navigation = true;
+  double replan_period_s = 0.3;
 };
 
 struct ScenarioResult {
@@ -86,6 +92,7 @@ struct ScenarioResult {
   double reach_time_s = -1.0;           ///< first time every drone was within the band for good [s]
   int infeasible_steps = 0;             ///< control steps with safety status infeasible (all drones)
   int own_hover_steps = 0;              ///< control steps with an all-zero command while flying
+  std::string first_infeasible;         ///< the first infeasible step: time, drone, rows near it
   std::vector<std::vector<Eigen::Vector3d>> paths;  ///< per drone, every control step [m]
   std::vector<std::vector<Eigen::Vector2d>> body_paths;  ///< per moving cylinder / person target [m]
 };

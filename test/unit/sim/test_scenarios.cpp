@@ -1,0 +1,68 @@
+// The safety scenario suite on the core-only simulation (ground truth, every physics step): no
+// contact and every margin kept in each physically feasible scenario, every scenario that should
+// arrive arrives; the infeasible ones are flagged by the filter itself.
+#include "pf_tracker/core/sim/scenario_sim.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace pf_tracker;
+
+namespace {
+
+const Scenario& byName(const std::vector<Scenario>& suite, const std::string& name) {
+  for (const Scenario& s : suite) {
+    if (s.name == name) return s;
+  }
+  throw std::out_of_range("no scenario " + name);
+}
+
+TEST(Scenarios, FeasibleOnesKeepEveryMarginAndArrive) {
+  const std::vector<Scenario> suite = scenarioSuite();
+  ASSERT_GE(suite.size(), 20u);
+  int feasible = 0;
+  for (const Scenario& s : suite) {
+    const ScenarioResult r = runScenario(s);
+    std::printf("%-24s map %.2f people %.2f drones %.2f contact %d margin %d reached %d t %.1f infeasible %d\n",
+                r.name.c_str(), r.min_static_clearance_m, r.min_body_clearance_m, r.min_peer_ellipsoid_m, r.contact,
+                r.margin_kept, r.reached, r.reach_time_s, r.infeasible_steps);
+    EXPECT_EQ(r.own_hover_steps, 0) << s.name << ": avoidance switched off while flying";
+    if (s.feasible) {
+      ++feasible;
+      EXPECT_FALSE(r.contact) << s.name;
+      EXPECT_TRUE(r.margin_kept) << s.name << ": map " << r.min_static_clearance_m << " people "
+                                 << r.min_body_clearance_m << " drones " << r.min_peer_ellipsoid_m;
+    }
+    if (s.expect_reached) {
+      EXPECT_TRUE(r.reached) << s.name;
+    }
+  }
+  EXPECT_GE(feasible, 15);
+}
+
+TEST(Scenarios, TheNarrowGapIsNotSqueezedThrough) {
+  const ScenarioResult r = runScenario(byName(scenarioSuite(), "gap_0.4m_wall"));
+  double max_x = -1e9;
+  for (const Eigen::Vector3d& p : r.paths[0]) max_x = std::max(max_x, p.x());
+  EXPECT_LT(max_x, -0.1 - 0.3 - 0.5 + 0.01);  // stays in front of the wall, outside the margin
+  EXPECT_FALSE(r.reached);
+}
+
+TEST(Scenarios, ARunnerFasterThanTheDroneIsReportedInfeasible) {
+  const std::vector<Scenario> suite = scenarioSuite();
+  const Scenario& s = byName(suite, "corridor_runner_3mps");
+  ASSERT_FALSE(s.feasible);
+  const ScenarioResult r = runScenario(s);
+  EXPECT_GT(r.infeasible_steps, 0);        // the filter said so while it happened
+  EXPECT_GT(r.min_static_clearance_m, 0.5);  // and kept the walls hard meanwhile
+}
+
+TEST(Scenarios, WithoutTheNavigationFunctionTheUShapeTraps) {
+  Scenario s = byName(scenarioSuite(), "u_shape");
+  s.navigation = false;
+  const ScenarioResult r = runScenario(s);
+  EXPECT_FALSE(r.reached);  // the paper's field alone: the local minimum inside the U
+  EXPECT_FALSE(r.contact);  // ... but the filter still keeps it off the walls
+  EXPECT_TRUE(r.margin_kept);
+}
+
+}  // namespace
