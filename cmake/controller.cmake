@@ -29,3 +29,9 @@ if(CATKIN_ENABLE_TESTING)
   roslaunch_add_file_check(launch/drone.launch USE_TEST_DEPENDENCIES)
   roslaunch_add_file_check(launch/sim_world.launch USE_TEST_DEPENDENCIES)
 endif()
+
+# The safety filter's cost per control step next to the field's (make bench).
+add_executable(bench_safety src/tools/bench_safety.cpp)
+target_link_libraries(bench_safety pf_tracker_core pf_tracker_warnings)
+set_target_properties(bench_safety PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -104,7 +104,7 @@ QpResult enumerate(const Eigen::Vector3d& v_des, const UnitRows& rows) {
 }
 
 // Goldfarb-Idnani with H = I (J = I, so the "QR of J^T N" is N's own Gram matrix, at most 3 x 3).
-QpResult goldfarbIdnani(const Eigen::Vector3d& v_des, const UnitRows& rows) {
+QpResult goldfarbIdnani(const Eigen::Vector3d& v_des, const UnitRows& rows, bool enumerate_on_cap = true) {
   QpResult res;
   res.v = v_des;
   const int m = static_cast<int>(rows.a.size());
@@ -137,6 +137,11 @@ QpResult goldfarbIdnani(const Eigen::Vector3d& v_des, const UnitRows& rows) {
     const Eigen::Vector3d& n = rows.a[p];
     while (true) {
       if (++res.iterations > max_iterations) {
+        if (!enumerate_on_cap) {  // a bisection probe: "infeasible" only makes t* a hair larger (conservative)
+          res.status = QpStatus::Infeasible;
+          res.used_enumeration = false;
+          return res;
+        }
         QpResult e = enumerate(v_des, rows);
         e.iterations = res.iterations;
         return e;
@@ -262,7 +267,7 @@ QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& ro
   while (t_hi - t_lo > kRelaxationTolerance) {
     const double mid = 0.5 * (t_lo + t_hi);
     shift(mid);
-    if (goldfarbIdnani(v_des, shifted).status == QpStatus::Optimal) {
+    if (goldfarbIdnani(v_des, shifted, /*enumerate_on_cap=*/false).status == QpStatus::Optimal) {
       t_hi = mid;
     } else {
       t_lo = mid;

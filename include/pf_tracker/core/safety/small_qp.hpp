@@ -75,9 +75,10 @@ QpResult solveProjectionQpByEnumeration(const Eigen::Vector3d& v_des, const std:
 
 /// solveProjectionQp, and when infeasible the tiered relaxation described at the top of this file.
 /// t* is found by bisection to kRelaxationTolerance (each probe an exact feasibility verdict of the
-/// dual active-set solver); the returned v is the exact projection at the feasible end of the bracket.
+/// dual active-set solver; a probe that hits the iteration cap counts as infeasible, which only moves
+/// t* up); the returned v is the exact projection at the feasible end of the bracket.
 QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& rows);
 
-constexpr double kRelaxationTolerance = 1e-9;
+constexpr double kRelaxationTolerance = 1e-7;  ///< [unit of b]: 0.1 um/s for velocity rows
 
 }  // namespace pf_tracker
