@@ -53,17 +53,20 @@ def verdict(r):
 def table(results):
     lines = ["| scenario | drones | feasible | min hull clearance, map [m] | min hull clearance, people [m] | "
              "min drone separation, ellipsoid [m] (centres) | contact | margin kept | reached | time [s] | "
-             "filter infeasible steps | verdict |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "filter infeasible steps | verdict | without the layer: min clearance map / people / drones [m], reached |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         p = verdict(r)
         sep = "-" if r["min_peer_ellipsoid_m"] is None else "%.2f (%.2f)" % (r["min_peer_ellipsoid_m"], r["min_peer_center_m"])
-        lines.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s |" % (
+        b = r.get("baseline")
+        base = "-" if not b else "%s / %s / %s, %s" % (fmt(b["min_static_clearance_m"]), fmt(b["min_body_clearance_m"]),
+                                                      fmt(b["min_peer_ellipsoid_m"]), "yes" if b["reached"] else "no")
+        lines.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s | %s |" % (
             r["name"], r["drones"], "yes" if r["feasible"] else "**no** (beyond the guarantee)",
             fmt(r["min_static_clearance_m"]), fmt(r["min_body_clearance_m"]), sep,
             "**yes**" if r["contact"] else "no", "yes" if r["margin_kept"] else "no",
             ("yes" if r["reached"] else "no") + ("" if r["expect_reached"] else " (expected: no)"),
-            fmt(r["reach_time_s"], 1), r["infeasible_steps"], "ok" if not p else "**" + ", ".join(p) + "**"))
+            fmt(r["reach_time_s"], 1), r["infeasible_steps"], "ok" if not p else "**" + ", ".join(p) + "**", base))
     return "\n".join(lines)
 
 
@@ -128,6 +131,13 @@ def main():
         subprocess.check_call([binary, "--run", name, "--out", out])
         with open(out) as f:
             results.append(json.load(f))
+        # the same scenario without the filter and the navigation function, for comparison
+        subprocess.check_call([binary, "--run", name, "--baseline", "--out", out])
+        with open(out) as f:
+            b = json.load(f)
+        results[-1]["baseline"] = {k: b[k] for k in ("min_static_clearance_m", "min_body_clearance_m",
+                                                    "min_peer_ellipsoid_m", "min_peer_center_m", "contact",
+                                                    "margin_kept", "reached", "reach_time_s")}
         os.remove(out)
         done = k + 1
         elapsed = time.time() - t0

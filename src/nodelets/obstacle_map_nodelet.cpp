@@ -35,10 +35,12 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     pnh.param("hull_radius_m", hull_radius_m_, 0.3);
     pnh.param("influence_radius_m", influence_radius_m_, 1.5);
     pnh.param("drone_body_radius_m", drone_body_radius_m_, 0.3);
+    pnh.param("target_body_radius_m", target_body_radius_m_, 0.25);
     pnh.param("avoid_targets", avoid_targets_, true);
     requirePositive("~hull_radius_m", hull_radius_m_);
     requirePositive("~influence_radius_m", influence_radius_m_);
     requirePositive("~drone_body_radius_m", drone_body_radius_m_);
+    requirePositive("~target_body_radius_m", target_body_radius_m_);
     std::vector<std::string> drones;
     if (!pnh.getParam("drones", drones) || drones.empty()) {
       throw std::invalid_argument("ObstacleMapNodelet: ~drones must be a non-empty list of drone names");
@@ -130,7 +132,7 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
       roles[b.name] = b.role;
       if (b.role == BodyState::ROLE_TARGET && !avoid_targets_) continue;
       try {
-        bodies.push_back(toMovingBody(b, drone_body_radius_m_));
+        bodies.push_back(toMovingBody(b, drone_body_radius_m_, target_body_radius_m_));
       } catch (const std::invalid_argument& e) {
         NODELET_WARN_THROTTLE(1.0, "mocap body ignored: %s", e.what());
       }
@@ -212,6 +214,7 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
   std::vector<Drone> drones_;
   std::string world_frame_;
   double hull_radius_m_ = 0.3, influence_radius_m_ = 1.5, drone_body_radius_m_ = 0.3;
+  double target_body_radius_m_ = 0.25;
   bool avoid_targets_ = true;
   std::map<std::string, uint8_t> body_roles_;  // mocap body name -> BodyState role (under mutex_)
   std::size_t rejected_odom_ = 0;

@@ -1,6 +1,7 @@
 // Runs one core-only safety scenario (scenario_sim.hpp) and writes its result as JSON.
 //   pf_scenarios --list                      names of the suite, one a line
 //   pf_scenarios --run NAME [--out FILE]     run it; JSON to FILE (default stdout)
+//   pf_scenarios --run NAME --baseline ...   the same without the safety filter and the navigation function
 // scripts/run_scenarios.py drives it for `make scenarios`.
 #include "pf_tracker/core/sim/scenario_sim.hpp"
 
@@ -74,13 +75,14 @@ std::string json(const Scenario& s, const ScenarioResult& r, double wall_s) {
 
 int main(int argc, char** argv) {
   std::string run, out;
-  bool list = false;
+  bool list = false, baseline = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--list")) list = true;
     else if (!std::strcmp(argv[i], "--run") && i + 1 < argc) run = argv[++i];
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+    else if (!std::strcmp(argv[i], "--baseline")) baseline = true;
     else {
-      std::cerr << "usage: pf_scenarios --list | --run NAME [--out FILE]\n";
+      std::cerr << "usage: pf_scenarios --list | --run NAME [--baseline] [--out FILE]\n";
       return 2;
     }
   }
@@ -89,8 +91,12 @@ int main(int argc, char** argv) {
     for (const Scenario& s : suite) std::cout << s.name << "\n";
     return 0;
   }
-  for (const Scenario& s : suite) {
+  for (Scenario s : suite) {
     if (s.name != run) continue;
+    if (baseline) {  // the controller without this layer: no filter (the old geofence limiter), no navigation
+      s.controller.safety.enabled = false;
+      s.navigation = false;
+    }
     const auto t0 = std::clock();
     const ScenarioResult r = runScenario(s);
     const double wall = double(std::clock() - t0) / CLOCKS_PER_SEC;

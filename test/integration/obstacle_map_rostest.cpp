@@ -182,6 +182,47 @@ TEST_F(MapNodeletTest, MocapBodiesAreObstaclesForTheOtherDronesOnly) {
   ros::Duration(0.3).sleep();
 }
 
+// Every target is an obstacle for every drone except the one tracking it (~drone_targets: drone1
+// tracks person); drones come as kind DRONE with their centre, people as BODY.
+TEST_F(MapNodeletTest, TargetsAreObstaclesForEveryDroneButTheirTracker) {
+  pf_tracker::BodyArray bodies;
+  bodies.header.stamp = ros::Time::now();
+  struct B {
+    std::string name;
+    uint8_t role;
+    double x, y;
+  };
+  for (const B& s : {B{"drone1", pf_tracker::BodyState::ROLE_DRONE, 0.0, 0.0},
+                     B{"drone2", pf_tracker::BodyState::ROLE_DRONE, 0.0, -1.5},
+                     B{"person", pf_tracker::BodyState::ROLE_TARGET, 1.0, 0.0}}) {
+    pf_tracker::BodyState b;
+    b.name = s.name;
+    b.role = s.role;
+    b.pose.position.x = s.x;
+    b.pose.position.y = s.y;
+    b.pose.position.z = 1.0;
+    b.pose.orientation.w = 1.0;
+    bodies.bodies.push_back(b);
+  }
+  bodies_.publish(bodies);
+  ros::Duration(0.3).sleep();
+  const auto a1 = obstaclesAt("drone1", 0.0, 0.0, 1.0);
+  ASSERT_TRUE(a1);
+  EXPECT_FALSE(find(*a1, "body:person")) << "the tracked person is not an obstacle for its own drone";
+  const auto* peer = find(*a1, "body:drone2");
+  ASSERT_TRUE(peer);
+  EXPECT_EQ(peer->kind, pf_tracker::Obstacle::DRONE);
+  EXPECT_NEAR(peer->center.y, -1.5, 1e-9);
+  const auto a2 = obstaclesAt("drone2", 0.0, -1.5, 1.0);
+  ASSERT_TRUE(a2);
+  const auto* person = find(*a2, "body:person");
+  ASSERT_TRUE(person) << "another drone's target is an obstacle";
+  EXPECT_EQ(person->kind, pf_tracker::Obstacle::BODY);
+  bodies.bodies.clear();
+  bodies_.publish(bodies);
+  ros::Duration(0.3).sleep();
+}
+
 TEST_F(MapNodeletTest, LoadMapAtRunTimeAndRefuseAMissingFileNamingIt) {
   pf_tracker::LoadMap::Request req;
   pf_tracker::LoadMap::Response res;

@@ -58,16 +58,24 @@ inline Obstacle toMsg(const ObstacleInfo& o) {
   return m;
 }
 
-/// A mocap body as an obstacle. Drones without a shape get a sphere of default_drone_radius_m; a stale
-/// body keeps its last pose with zero velocity (its velocity estimate is no longer current).
+/// A mocap body as an obstacle. Drones without a shape get a sphere of default_drone_radius_m, targets
+/// (people) without one a vertical cylinder of default_target_radius_m, 4 m tall around the tracked
+/// point (so the person's height and where the marker sits do not matter); a stale body keeps its last
+/// pose with zero velocity (its velocity estimate is no longer current).
 /// Throws std::invalid_argument naming the body on a bad shape or a non-finite state.
-inline MovingBody toMovingBody(const BodyState& b, double default_drone_radius_m) {
+inline MovingBody toMovingBody(const BodyState& b, double default_drone_radius_m,
+                               double default_target_radius_m = 0.25) {
   MovingBody body;
   body.name = b.name;
   const std::string f = "body '" + b.name + "'";
   if (b.shape.empty()) {
-    if (b.role != BodyState::ROLE_DRONE) throw std::invalid_argument(f + " has no shape");
-    body.shape = Shape::sphere(default_drone_radius_m);
+    if (b.role == BodyState::ROLE_DRONE) {
+      body.shape = Shape::sphere(default_drone_radius_m);
+    } else if (b.role == BodyState::ROLE_TARGET) {
+      body.shape = Shape::cylinder(default_target_radius_m, 4.0);
+    } else {
+      throw std::invalid_argument(f + " has no shape");
+    }
   } else {
     body.shape = Shape::fromName(b.shape, b.dimensions, f + ".shape");
   }

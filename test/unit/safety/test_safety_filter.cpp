@@ -8,6 +8,8 @@
 namespace pf_tracker {
 namespace {
 
+const double kT = SafetyConfig().reaction_time_s;  // the horizontal reaction time the rows use [s]
+
 SafetyHazard wall(const std::string& id, double clearance_m, const Eigen::Vector3d& normal_W) {
   SafetyHazard h;
   h.id = id;
@@ -59,7 +61,7 @@ TEST(SafetyFilter, CutsTheClosingSpeedTowardAWallAndLeavesTheRestAlone) {
   const std::vector<SafetyHazard> hz = {wall("wall", 1.0, -Eigen::Vector3d::UnitX())};
   const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(2.0, 0.5, 0), hz);
   EXPECT_EQ(d.status, SafetyStatus::Active);
-  const double c_max = maxClosingSpeed(0.5, 0.6, 1.5);
+  const double c_max = maxClosingSpeed(0.5, kT, 1.5);
   EXPECT_NEAR(d.v_safe_W.x(), c_max, 1e-9);
   EXPECT_NEAR(d.v_safe_W.y(), 0.5, 1e-9);  // least squares: the tangential part is kept
   EXPECT_EQ(d.worst_id, "wall");
@@ -75,7 +77,7 @@ TEST(SafetyFilter, InsideTheMarginItOpensTheGap) {
   const SafetyFilter f{SafetyConfig()};
   const std::vector<SafetyHazard> hz = {wall("wall", 0.3, -Eigen::Vector3d::UnitX())};
   const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), hz);
-  EXPECT_NEAR(d.v_safe_W.x(), -0.2 / 0.6, 1e-9);  // away from the wall at (m - d) / T
+  EXPECT_NEAR(d.v_safe_W.x(), -0.2 / kT, 1e-9);  // away from the wall at (m - d) / T
   EXPECT_LT(d.min_distance_m, 0.0);
 }
 
@@ -87,7 +89,7 @@ TEST(SafetyFilter, MeasurementAgeLengthensTheReactionTime) {
   h.age_s = 0.2;
   const double old =
       f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(3, 0, 0), {h}).v_safe_W.x();
-  EXPECT_NEAR(old, maxClosingSpeed(0.5, 0.8, 1.5), 1e-9);
+  EXPECT_NEAR(old, maxClosingSpeed(0.5, kT + 0.2, 1.5), 1e-9);
   EXPECT_LT(old, fresh);
   h.age_s = 5.0;  // beyond max_measurement_age_s
   EXPECT_THROW(f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(3, 0, 0), {h}),
@@ -104,7 +106,7 @@ TEST(SafetyFilter, ABodyComingAtTheDroneMakesItFlee) {
   body.velocity_W = Eigen::Vector3d(0, 1.5, 0);
   const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), {body});
   EXPECT_EQ(d.status, SafetyStatus::Active);
-  EXPECT_NEAR(d.v_safe_W.y(), 1.5 - maxClosingSpeed(0.7, 0.6, 1.5), 1e-9);
+  EXPECT_NEAR(d.v_safe_W.y(), 1.5 - maxClosingSpeed(0.7, kT, 1.5), 1e-9);
 }
 
 TEST(SafetyFilter, ABodyFasterThanTheDroneIsInfeasibleButTheWallStaysHard) {
@@ -122,9 +124,9 @@ TEST(SafetyFilter, ABodyFasterThanTheDroneIsInfeasibleButTheWallStaysHard) {
   EXPECT_EQ(d.status, SafetyStatus::Infeasible);
   EXPECT_GT(d.relaxation_mps, 0.0);
   // The wall's row holds exactly: the drone does not flee into it.
-  EXPECT_LE(d.v_safe_W.x(), maxClosingSpeed(0.3, 0.6, 1.5) + 1e-8);
+  EXPECT_LE(d.v_safe_W.x(), maxClosingSpeed(0.3, kT, 1.5) + 1e-8);
   // ... and it uses all of the room the wall leaves to get away from the body.
-  EXPECT_NEAR(d.v_safe_W.x(), maxClosingSpeed(0.3, 0.6, 1.5), 1e-6);
+  EXPECT_NEAR(d.v_safe_W.x(), maxClosingSpeed(0.3, kT, 1.5), 1e-6);
 }
 
 TEST(SafetyFilter, ReciprocalPeersTakeHalfTheBudgetEach) {
@@ -139,7 +141,7 @@ TEST(SafetyFilter, ReciprocalPeersTakeHalfTheBudgetEach) {
   peer_of_2.peer_position_W = p1;
   const SafetyDecision d1 = f.filter(p1, Eigen::Vector3d::Zero(), Eigen::Vector3d(2, 0, 0), {peer_of_1});
   const SafetyDecision d2 = f.filter(p2, Eigen::Vector3d::Zero(), Eigen::Vector3d(-2, 0, 0), {peer_of_2});
-  const double c_pair = maxClosingSpeed(2.0 - 0.6 - 0.2, 0.6, 1.5);
+  const double c_pair = maxClosingSpeed(2.0 - 0.6 - 0.2, kT, 1.5);
   EXPECT_NEAR(d1.v_safe_W.x(), 0.5 * c_pair, 1e-9);
   EXPECT_NEAR(-d2.v_safe_W.x(), 0.5 * c_pair, 1e-9);
   EXPECT_NEAR(d1.v_safe_W.x() - d2.v_safe_W.x(), c_pair, 1e-9);  // the halves add up to the pair's budget
@@ -178,10 +180,10 @@ TEST(SafetyFilter, GeofenceFacesAreRowsOfTheSameProblem) {
   c.geofence_max_W = Eigen::Vector3d(3, 3, 3);
   const SafetyFilter f{c};
   // 1.0 m from +x face, an obstacle pushing the drone toward it: both decided together.
-  SafetyHazard h = wall("pole", 0.4, Eigen::Vector3d::UnitX());  // inside the margin: wants +x at 0.1/0.6
+  SafetyHazard h = wall("pole", 0.4, Eigen::Vector3d::UnitX());  // inside the margin: wants +x at 0.1 / T
   const SafetyDecision d = f.filter(Eigen::Vector3d(2.0, 0, 1.5), Eigen::Vector3d::Zero(), Eigen::Vector3d(3, 0, 0), {h});
   EXPECT_EQ(d.status, SafetyStatus::Active);
-  EXPECT_NEAR(d.v_safe_W.x(), maxClosingSpeed(1.0 - 0.25, 0.6, 1.5), 1e-9);
+  EXPECT_NEAR(d.v_safe_W.x(), maxClosingSpeed(1.0 - 0.25, kT, 1.5), 1e-9);
   EXPECT_EQ(d.worst_id, "geofence:+x");
 }
 

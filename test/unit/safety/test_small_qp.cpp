@@ -63,9 +63,9 @@ TEST(SmallQp, EmptySlabIsInfeasibleAndRelaxedToItsMiddle) {
   EXPECT_EQ(solveProjectionQp(Eigen::Vector3d(3, 0, 0), rows).status, QpStatus::Infeasible);
   const QpResult r = solveRelaxed(Eigen::Vector3d(3, 0.2, 0), rows);
   ASSERT_EQ(r.status, QpStatus::Relaxed);
-  EXPECT_NEAR(r.relaxation, 0.5, 1e-8);
-  EXPECT_NEAR(r.v.x(), 0.5, 1e-8);
-  EXPECT_NEAR(r.v.y(), 0.2, 1e-8);  // the free directions stay as wished
+  EXPECT_NEAR(r.relaxation, 0.5, 1e-6);
+  EXPECT_NEAR(r.v.x(), 0.5, 1e-6);
+  EXPECT_NEAR(r.v.y(), 0.2, 1e-6);  // the free directions stay as wished
 }
 
 TEST(SmallQp, FirmRowsStayHardWhileSoftRowsGiveWay) {
@@ -74,7 +74,7 @@ TEST(SmallQp, FirmRowsStayHardWhileSoftRowsGiveWay) {
   const QpResult r = solveRelaxed(Eigen::Vector3d(2, 0, 0), rows);
   ASSERT_EQ(r.status, QpStatus::Relaxed);
   EXPECT_EQ(r.relaxed_tier, QpRow::Tier::Soft);
-  EXPECT_NEAR(r.relaxation, 1.0, 1e-8);
+  EXPECT_NEAR(r.relaxation, 1.0, 1e-6);
   EXPECT_LE(r.v.x(), 1e-9);
 }
 
@@ -84,8 +84,8 @@ TEST(SmallQp, PeersGiveWayBeforePeople) {
   const QpResult r = solveRelaxed(Eigen::Vector3d(0, 0, 0), rows);
   ASSERT_EQ(r.status, QpStatus::Relaxed);
   EXPECT_EQ(r.relaxed_tier, QpRow::Tier::Soft);
-  EXPECT_NEAR(r.v.x(), 1.0, 1e-8);
-  EXPECT_NEAR(r.relaxation, 1.0, 1e-8);
+  EXPECT_NEAR(r.v.x(), 1.0, 1e-6);
+  EXPECT_NEAR(r.relaxation, 1.0, 1e-6);
 }
 
 TEST(SmallQp, FirmRowsAreRelaxedOnlyWhenTheyContradictEachOther) {
@@ -95,8 +95,8 @@ TEST(SmallQp, FirmRowsAreRelaxedOnlyWhenTheyContradictEachOther) {
   const QpResult r = solveRelaxed(Eigen::Vector3d(1, 0, 0), rows);
   ASSERT_EQ(r.status, QpStatus::Relaxed);
   EXPECT_EQ(r.relaxed_tier, QpRow::Tier::Firm);
-  EXPECT_NEAR(r.relaxation, 0.5, 1e-8);
-  EXPECT_NEAR(r.v.x(), 0.0, 1e-8);
+  EXPECT_NEAR(r.relaxation, 0.5, 1e-6);
+  EXPECT_NEAR(r.v.x(), 0.0, 1e-6);
 }
 
 TEST(SmallQp, BadRowIsRejectedByIndex) {

@@ -79,6 +79,6 @@ QpResult solveProjectionQpByEnumeration(const Eigen::Vector3d& v_des, const std:
 /// t* up); the returned v is the exact projection at the feasible end of the bracket.
 QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& rows);
 
-constexpr double kRelaxationTolerance = 1e-7;  ///< [unit of b]: 0.1 um/s for velocity rows
+constexpr double kRelaxationTolerance = 1e-9;  ///< [unit of b]
 
 }  // namespace pf_tracker
