@@ -77,7 +77,7 @@ int main() {
   scenes.reserve(kScenes);
   for (int i = 0; i < kScenes; ++i) scenes.push_back(draw(rng));
 
-  std::vector<double> field_us, filter_us, infeasible_us;
+  std::vector<double> field_us, filter_us, infeasible_us, feasible_us;
   field_us.reserve(kScenes);
   filter_us.reserve(kScenes);
   int infeasible = 0, active = 0;
@@ -86,6 +86,7 @@ int main() {
     field_us.clear();
     filter_us.clear();
     infeasible_us.clear();
+    feasible_us.clear();
     infeasible = active = 0;
     for (const Scene& s : scenes) {
       const auto t0 = Clock::now();
@@ -99,7 +100,7 @@ int main() {
       active += d.status == SafetyStatus::Active ? 1 : 0;
       field_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
       filter_us.push_back(std::chrono::duration<double, std::micro>(t2 - t1).count());
-      if (d.status == SafetyStatus::Infeasible) infeasible_us.push_back(filter_us.back());
+      (d.status == SafetyStatus::Infeasible ? infeasible_us : feasible_us).push_back(filter_us.back());
     }
   }
   const Stats fs = stats(field_us), ss = stats(filter_us);
@@ -108,9 +109,12 @@ int main() {
   std::printf("potential field (baseline): p50 %.2f us  p99 %.2f us  max %.1f us\n", fs.p50, fs.p99, fs.max);
   std::printf("safety filter:              p50 %.2f us  p99 %.2f us  max %.1f us  (goal p99 <= 20 us: %s)\n", ss.p50,
               ss.p99, ss.max, ss.p99 <= 20.0 ? "met" : "NOT met");
+  const Stats feas = stats(feasible_us);
+  std::printf("  of which feasible (%zu):   p50 %.2f us  p99 %.2f us\n", feasible_us.size(), feas.p50, feas.p99);
   if (!infeasible_us.empty()) {
     const Stats is = stats(infeasible_us);
-    std::printf("  of which infeasible (relaxation by bisection): p50 %.2f us  p99 %.2f us\n", is.p50, is.p99);
+    std::printf("  of which infeasible (%zu, relaxation by bisection): p50 %.2f us  p99 %.2f us\n", infeasible_us.size(),
+                is.p50, is.p99);
   }
   std::printf("ratio filter / field:       p50 %.2f  p99 %.2f\n", ss.p50 / fs.p50, ss.p99 / fs.p99);
   std::printf("(checksum %.3f)\n", sink);

@@ -47,15 +47,16 @@ void requireDrone(const DroneState& drone) {
 }
 
 ObstacleSample checkedObstacle(const ObstacleSample& o, std::size_t index) {
-  const std::string name = "obstacles[" + std::to_string(index) + "]";
-  requireFinite(name + ".clearance_m", o.clearance_m);
-  requireFinite(name + ".normal_W", o.normal_W);
-  requireFinite(name + ".nearest_point_W", o.nearest_point_W);
-  requireFinite(name + ".velocity_W", o.velocity_W);
+  // The field names are built only when a check fails: this runs for every obstacle every step.
+  auto name = [&]() { return "obstacles[" + std::to_string(index) + "]"; };
+  if (!std::isfinite(o.clearance_m)) requireFinite(name() + ".clearance_m", o.clearance_m);
+  if (!o.normal_W.allFinite()) requireFinite(name() + ".normal_W", o.normal_W);
+  if (!o.nearest_point_W.allFinite()) requireFinite(name() + ".nearest_point_W", o.nearest_point_W);
+  if (!o.velocity_W.allFinite()) requireFinite(name() + ".velocity_W", o.velocity_W);
   const double norm = o.normal_W.norm();
   if (std::abs(norm - 1.0) > kUnitTolerance) {
     std::ostringstream msg;
-    msg << name << ".normal_W must be a unit vector, got norm " << norm;
+    msg << name() << ".normal_W must be a unit vector, got norm " << norm;
     throw std::invalid_argument(msg.str());
   }
   ObstacleSample out = o;

@@ -127,21 +127,24 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
   const SafetyConfig& c = config_;
   for (std::size_t i = 0; i < hazards.size(); ++i) {
     const SafetyHazard& h = hazards[i];
-    const std::string name = "hazards[" + std::to_string(i) + "] (" + h.id + ")";
-    requireFinite(name + ".velocity_W", h.velocity_W);
-    requireInRange(name + ".age_s", h.age_s, 0.0, c.max_measurement_age_s);
+    // The field names are built only when a check fails: this runs every control step.
+    auto name = [&]() { return "hazards[" + std::to_string(i) + "] (" + h.id + ")"; };
+    if (!h.velocity_W.allFinite()) requireFinite(name() + ".velocity_W", h.velocity_W);
+    if (!(h.age_s >= 0.0 && h.age_s <= c.max_measurement_age_s)) {
+      requireInRange(name() + ".age_s", h.age_s, 0.0, c.max_measurement_age_s);
+    }
     SafetyRow r;
     r.id = h.id;
     r.kind = h.kind;
     double T = 0.0, a = 0.0;
     if (h.kind == SafetyHazard::Kind::Peer) {
-      requireFinite(name + ".peer_position_W", h.peer_position_W);
+      if (!h.peer_position_W.allFinite()) requireFinite(name() + ".peer_position_W", h.peer_position_W);
       // Scaled space S = diag(1, 1, s): the ellipsoid becomes a sphere of radius peer_horizontal_m.
       const double s = c.peer_horizontal_m / c.peer_vertical_m;
       Eigen::Vector3d Sdp = position_W - h.peer_position_W;
       Sdp.z() *= s;
       const double L = Sdp.norm();
-      if (L < 1e-6) throw std::invalid_argument(name + " is at the drone's own centre");
+      if (L < 1e-6) throw std::invalid_argument(name() + " is at the drone's own centre");
       Eigen::Vector3d w = Sdp / L;  // n' in scaled space
       w.z() *= s;                   // S n': d(d')/dt = (S n') . (v_i - v_j)
       const double w_norm = w.norm();
@@ -152,19 +155,21 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
       r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
       r.row.normal = u;
       if (h.cooperative) {
-        requireInRange(name + ".responsibility", h.responsibility, 0.01, 0.99);
+        if (!(h.responsibility >= 0.01 && h.responsibility <= 0.99)) {
+          requireInRange(name() + ".responsibility", h.responsibility, 0.01, 0.99);
+        }
         r.row.offset = -h.responsibility * r.max_closing_mps;  // own share of the pair's budget, own velocity only
       } else {
         r.row.offset = u.dot(h.velocity_W) - r.max_closing_mps;
       }
       r.row.tier = h.cooperative ? QpRow::Tier::Soft : QpRow::Tier::Body;
     } else {
-      requireFinite(name + ".clearance_m", h.clearance_m);
-      requireFinite(name + ".normal_W", h.normal_W);
+      if (!std::isfinite(h.clearance_m)) requireFinite(name() + ".clearance_m", h.clearance_m);
+      if (!h.normal_W.allFinite()) requireFinite(name() + ".normal_W", h.normal_W);
       const double norm = h.normal_W.norm();
       if (std::abs(norm - 1.0) > kUnitTolerance) {
         std::ostringstream msg;
-        msg << name << ".normal_W must be a unit vector, got norm " << norm;
+        msg << name() << ".normal_W must be a unit vector, got norm " << norm;
         throw std::invalid_argument(msg.str());
       }
       const Eigen::Vector3d n = h.normal_W / norm;
