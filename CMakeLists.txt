@@ -49,7 +49,7 @@ endif()
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES pf_tracker_util pf_tracker_control pf_tracker_ardrone pf_tracker_mocap pf_tracker_map
-            pf_tracker_viz pf_tracker_sim
+            pf_tracker_viz pf_tracker_faults pf_tracker_sim
   CATKIN_DEPENDS message_runtime ${PF_CATKIN_COMPONENTS}
   DEPENDS EIGEN3)
 
@@ -76,8 +76,9 @@ pf_core_component(ardrone DEPENDS util)
 pf_core_component(mocap   DEPENDS util control)
 pf_core_component(map     DEPENDS util LIBS ${OCTOMAP_LIBRARIES} fcl yaml-cpp)
 pf_core_component(viz     DEPENDS util control)
+pf_core_component(faults  DEPENDS util ardrone LIBS yaml-cpp)
 pf_core_component(sim     DEPENDS util control ardrone mocap map LIBS yaml-cpp)
-set(PF_CORE_COMPONENTS util safety control ardrone mocap map viz sim)
+set(PF_CORE_COMPONENTS util safety control ardrone mocap map viz faults sim)
 # pf_tracker_core: every component at once, for the ROS-side targets and the tests.
 add_library(pf_tracker_core INTERFACE)
 foreach(c ${PF_CORE_COMPONENTS})
@@ -137,17 +138,24 @@ if(CATKIN_ENABLE_TESTING)
       target_link_libraries(${name} pf_tracker_core pf_tracker_warnings gtest_main)
       target_compile_definitions(${name} PRIVATE PF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     endforeach()
+    # plain Python tests (no ROS master) next to the gtests: test/unit/<component>/test_*.py
+    file(GLOB PF_PY_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/${c}/test_*.py)
+    foreach(t ${PF_PY_TESTS})
+      get_filename_component(name ${t} NAME_WE)
+      catkin_run_tests_target("python" ${name} "python-${name}.xml"
+        COMMAND "${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/junit_unittest.py ${t} ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/python-${name}.xml")
+    endforeach()
   endforeach()
 endif()
 
 # ---- components: each file builds one part of the system and registers its own tests ----
-foreach(component ardrone mocap map controller viz rviz tools)
+foreach(component ardrone mocap map controller viz rviz faults tools)
   include(${PROJECT_SOURCE_DIR}/cmake/${component}.cmake OPTIONAL)
 endforeach()
 
 # ---- install ----
 install(TARGETS pf_tracker_util pf_tracker_control pf_tracker_ardrone pf_tracker_mocap pf_tracker_map
-  pf_tracker_viz pf_tracker_sim
+  pf_tracker_viz pf_tracker_faults pf_tracker_sim
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/pf_tracker/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

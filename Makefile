@@ -11,7 +11,7 @@ export PF_REPORT_DIR ?= $(WS)/test_report
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench scenarios clean
+.PHONY: all deps workspace build test demo bench scenarios faults fuzz clean
 all: build
 
 deps:
@@ -29,13 +29,14 @@ build: deps workspace
 	  (echo "re-configuring: the cached test environment lacks the python path"; \
 	   cd $(WS) && catkin_make --force-cmake $(CATKIN_ARGS) -j$(JOBS))
 
-# Builds and runs every gtest and rostest, then counts the result files (never zero tests).
+# Builds and runs every gtest, Python test and rostest, then counts the result files against the floor
+# in test/expected_tests.txt (a dropped test binary or rostest fails the run).
 test: build
 	rm -rf $(WS)/build/test_results
 	cd $(WS) && catkin_make $(CATKIN_ARGS) -j$(JOBS) tests
 	cd $(WS) && $(SETUP) && catkin_make $(CATKIN_ARGS) -j1 run_tests > $(WS)/run_tests.log 2>&1 || true
 	@tail -n 40 $(WS)/run_tests.log
-	@/usr/bin/python3 scripts/summarize_tests.py $(WS)/build/test_results
+	@/usr/bin/python3 scripts/summarize_tests.py $(WS)/build/test_results --floor test/expected_tests.txt
 
 demo: build
 	@$(SETUP) && bash scripts/demo.sh
@@ -46,6 +47,15 @@ scenarios: build
 
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker
+
+# The fault campaign on the full stack (doc/readme/faults.md): report/faults.json and faults.md.
+faults: build
+	@$(SETUP) && /usr/bin/python3 scripts/fault_campaign.py --report $(CURDIR)/report
+
+# libFuzzer harnesses (test/fuzz/) with ASan/UBSan, FUZZ_BUDGET seconds each (findings in .ws/fuzz/findings/).
+FUZZ_BUDGET ?= 60
+fuzz: deps
+	@bash scripts/fuzz.sh --budget $(FUZZ_BUDGET) --work $(WS)/fuzz
 
 clean:
 	rm -rf $(WS)
