@@ -10,6 +10,7 @@ install(TARGETS pf_tracker_controller_nodelets
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(PROGRAMS scripts/fleet_manager.py scripts/fleet_launch.py scripts/demo.sh
   scripts/metrics_node.py scripts/run_experiments.py scripts/fault_check.py scripts/junit_unittest.py
+  scripts/scenario_check.py scripts/run_scenarios.py scripts/qp_oracle.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # Latency benchmark (make bench): mocap stamp -> AT*PCMD datagram leaving the driver, in the full stack.
@@ -21,7 +22,8 @@ set_target_properties(bench_latency PROPERTIES
 # ---- rostests: the paper's experiments on the full stack, the two-drone smoke test, launch checks ----
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
-  foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones)
+  foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones
+          safety_head_on safety_person_crossing)
     pf_add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
   endforeach()
   # every launch file of this component parses and resolves its includes and arguments
