@@ -41,9 +41,10 @@ test: build
 demo: build
 	@$(SETUP) && bash scripts/demo.sh
 
-# The safety scenario suite (core-only simulation, ground truth): report/scenarios.{json,md,png}.
+# The safety scenario suite, judged on ground truth: the core-only simulation (seconds), then the
+# full-stack scenarios as rostests (~40 s each): report/scenarios.{json,md,png}.
 scenarios: build
-	$(SETUP) && /usr/bin/python3 scripts/run_scenarios.py --report $(CURDIR)/report
+	$(SETUP) && /usr/bin/python3 scripts/run_scenarios.py --report $(CURDIR)/report --full-stack
 
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker

@@ -10,7 +10,11 @@
 Exit status 1 when a physically feasible scenario had a contact or entered a margin, or a scenario
 that should arrive did not (the verdict line says which). Progress: runs done of total, time left.
 
-  scripts/run_scenarios.py [--report DIR] [--only NAME[,NAME...]] [--bin PATH]
+  scripts/run_scenarios.py [--report DIR] [--only NAME[,NAME...]] [--bin PATH] [--full-stack]
+
+--full-stack also flies the full-stack scenarios (test/integration/safety_*.test: emulator over UDP,
+mocap_sim, map, controller nodelets; judged on /sim/<name>/truth by scripts/scenario_check.py), one
+at a time through scripts/rostest_isolated.py, and adds their rows to the JSON and the table.
 """
 import argparse
 import json
@@ -109,11 +113,50 @@ def plot(results, path):
     fig.savefig(path, dpi=80)
 
 
+FULL_STACK = ["safety_head_on", "safety_person_crossing"]
+
+
+def run_full_stack(report):
+    """Each full-stack scenario as its rostest (real time, ~40 s each); returns their JSON records."""
+    out = []
+    t0 = time.time()
+    env = dict(os.environ, PF_REPORT_DIR=report)
+    for k, name in enumerate(FULL_STACK):
+        rc = subprocess.call(["/usr/bin/python3", os.path.join(HERE, "rostest_isolated.py"), "pf_tracker",
+                              name + ".test"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        path = os.path.join(report, name + ".json")
+        rec = {"name": name, "layer": "full stack", "passed": rc == 0}
+        if os.path.exists(path):
+            with open(path) as f:
+                rec.update(json.load(f))
+        out.append(rec)
+        elapsed = time.time() - t0
+        print("[full stack %d/%d] %-24s %s  (elapsed %.0f s, about %.0f s left)"
+              % (k + 1, len(FULL_STACK), name, "ok" if rc == 0 else "FAILED (rc %d)" % rc, elapsed,
+                 elapsed / (k + 1) * (len(FULL_STACK) - k - 1)), flush=True)
+    return out
+
+
+def full_table(full):
+    lines = ["| scenario | min hull clearance, people [m] | min drone separation, ellipsoid [m] (centres) | contact | "
+             "margin kept | reached | rostest |", "|---|---|---|---|---|---|---|"]
+    for r in full:
+        sep = "-" if r.get("min_peer_ellipsoid_m") is None else "%.2f (%.2f)" % (r["min_peer_ellipsoid_m"],
+                                                                                r["min_peer_center_m"])
+        lines.append("| %s | %s | %s | %s | %s | %s | %s |" % (
+            r["name"], fmt(r.get("min_person_clearance_m")), sep, "**yes**" if r.get("contact") else "no",
+            "yes" if r.get("margin_kept") else "**no**",
+            ", ".join("%s %s" % (k, "yes" if v else "**no**") for k, v in sorted(r.get("reached", {}).items())),
+            "passed" if r["passed"] else "**failed**"))
+    return "\n".join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--report", default=os.path.join(ROOT, "report"))
     ap.add_argument("--only", default="")
     ap.add_argument("--bin", default="")
+    ap.add_argument("--full-stack", action="store_true")
     args = ap.parse_args()
     binary = find_binary(args.bin)
     names = subprocess.check_output([binary, "--list"], text=True).split()
@@ -146,15 +189,18 @@ def main():
         print("[%d/%d] %-24s %s  (elapsed %.0f s, about %.0f s left)"
               % (done, len(names), name, "ok" if not verdict(r) else "PROBLEM: " + ", ".join(verdict(r)),
                  elapsed, left), flush=True)
+    full = run_full_stack(args.report) if args.full_stack else []
     with open(os.path.join(args.report, "scenarios.json"), "w") as f:
         json.dump([{k: v for k, v in r.items() if k not in ("paths", "body_paths", "boxes", "poles")}
-                   for r in results], f, indent=1)
+                   for r in results] + full, f, indent=1)
     text = table(results)
+    if full:
+        text += "\n\nFull stack (ground truth):\n\n" + full_table(full)
     with open(os.path.join(args.report, "scenarios.md"), "w") as f:
         f.write("# Safety scenarios (core-only simulation, ground truth)\n\n" + text + "\n")
     plot(results, os.path.join(args.report, "scenarios.png"))
     print(text)
-    bad = [r["name"] for r in results if verdict(r)]
+    bad = [r["name"] for r in results if verdict(r)] + [r["name"] for r in full if not r.get("passed")]
     print("scenarios: %d run, %d ok, %d with a problem%s" % (len(results), len(results) - len(bad), len(bad),
                                                               (": " + ", ".join(bad)) if bad else ""))
     return 1 if bad else 0
