@@ -23,7 +23,7 @@ set_target_properties(bench_latency PROPERTIES
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones
-          safety_head_on safety_person_crossing)
+          safety_head_on safety_person_crossing safety_u_shape)
     pf_add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
   endforeach()
   # every launch file of this component parses and resolves its includes and arguments

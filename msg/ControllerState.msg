@@ -17,7 +17,8 @@ string hold_reason                   # why the drone is in its own hover right n
 string last_refusal                  # reason of the last refused mode change ("" if none)
 float32 battery_percent              # from navdata [%]; -1 if unknown
 string link_state                    # driver link: "OK", "NO_NAVDATA", "UNKNOWN"
-geometry_msgs/Point goal             # goal point q_g, world frame [m]
+geometry_msgs/Point goal             # the point the field attracts to (the goal, or the navigation carrot), world frame [m]
+geometry_msgs/Point navigation_goal  # TRACK: the standoff goal the navigation function plans toward, world frame [m]
 geometry_msgs/Vector3 position_error # q_g - q_d, world frame [m]
 float64 yaw_error_rad                # wrapped heading error toward the target [rad]
 geometry_msgs/Vector3 v_attractive   # attractive part of the field, world frame [m/s]

@@ -113,7 +113,7 @@ def plot(results, path):
     fig.savefig(path, dpi=80)
 
 
-FULL_STACK = ["safety_head_on", "safety_person_crossing"]
+FULL_STACK = ["safety_head_on", "safety_person_crossing", "safety_u_shape"]
 
 
 def run_full_stack(report):
@@ -138,13 +138,13 @@ def run_full_stack(report):
 
 
 def full_table(full):
-    lines = ["| scenario | min hull clearance, people [m] | min drone separation, ellipsoid [m] (centres) | contact | "
-             "margin kept | reached | rostest |", "|---|---|---|---|---|---|---|"]
+    lines = ["| scenario | min hull clearance, map [m] | min hull clearance, people [m] | min drone separation, ellipsoid [m] (centres) | contact | "
+             "margin kept | reached | rostest |", "|---|---|---|---|---|---|---|---|"]
     for r in full:
         sep = "-" if r.get("min_peer_ellipsoid_m") is None else "%.2f (%.2f)" % (r["min_peer_ellipsoid_m"],
                                                                                 r["min_peer_center_m"])
-        lines.append("| %s | %s | %s | %s | %s | %s | %s |" % (
-            r["name"], fmt(r.get("min_person_clearance_m")), sep, "**yes**" if r.get("contact") else "no",
+        lines.append("| %s | %s | %s | %s | %s | %s | %s | %s |" % (
+            r["name"], fmt(r.get("min_static_clearance_m")), fmt(r.get("min_person_clearance_m")), sep, "**yes**" if r.get("contact") else "no",
             "yes" if r.get("margin_kept") else "**no**",
             ", ".join("%s %s" % (k, "yes" if v else "**no**") for k, v in sorted(r.get("reached", {}).items())),
             "passed" if r["passed"] else "**failed**"))

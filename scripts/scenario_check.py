@@ -132,6 +132,16 @@ class Scenario:
                     min_person = min(min_person, math.hypot(pa[1] - pb[1], pa[2] - pb[2]) - c["person_radius_m"]
                                      - c["hull_radius_m"])
         res["min_person_clearance_m"] = min_person if math.isfinite(min_person) else None
+        # the map's boxes (vertical, [x0, y0, x1, y1]): hull clearance from every ground-truth sample
+        min_static = float("inf")
+        for (x0, y0, x1, y1) in c.get("boxes", []):
+            for d in self.drones:
+                for (_, x, y, _) in truth[d["name"]]:
+                    dx, dy = max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)
+                    inside = dx == 0.0 and dy == 0.0
+                    dist = -min(x - x0, x1 - x, y - y0, y1 - y) if inside else math.hypot(dx, dy)
+                    min_static = min(min_static, dist - c["hull_radius_m"])
+        res["min_static_clearance_m"] = min_static if math.isfinite(min_static) else None
         reached = {}
         for d in self.drones:
             tgt = truth.get(d["target"])
@@ -142,8 +152,9 @@ class Scenario:
             _, tx, ty, _ = tgt[-1]
             reached[d["name"]] = abs(math.hypot(x - tx, y - ty) - c["standoff_m"]) <= c["reach_band_m"]
         res["reached"] = reached
-        res["contact"] = (min_ell < 0.0) or (min_person < 0.0)
-        res["margin_kept"] = min_ell >= c["peer_margin_m"] and min_person >= c["body_margin_m"]
+        res["contact"] = (min_ell < 0.0) or (min_person < 0.0) or (min_static < 0.0)
+        res["margin_kept"] = (min_ell >= c["peer_margin_m"] and min_person >= c["body_margin_m"]
+                              and min_static >= c.get("static_margin_m", 0.5))
         os.makedirs(self.output_dir, exist_ok=True)
         with open(os.path.join(self.output_dir, c["name"] + ".json"), "w") as f:
             json.dump(res, f, indent=1)

@@ -107,6 +107,13 @@ class ControllerNodelet : public nodelet::Nodelet {
       obstacles_[i].center_W = toEigen(o.center);
     }
     core_->setObstacles(obstacles_, msg->header.stamp.toSec());
+    if (msg->waypoint_valid) {
+      try {
+        core_->setWaypoint(toEigen(msg->waypoint), msg->waypoint_direct, msg->header.stamp.toSec());
+      } catch (const std::invalid_argument& e) {
+        NODELET_WARN_THROTTLE(1.0, "%s: waypoint rejected: %s", drone_.c_str(), e.what());
+      }
+    }
     if (core_->config().require_obstacles) control(msg->header.stamp);
   }
 
@@ -213,6 +220,9 @@ class ControllerNodelet : public nodelet::Nodelet {
     m->battery_percent = static_cast<float>(s.battery_percent);
     m->link_state = s.navdata_ok ? "OK" : "NO_NAVDATA";
     m->goal.x = s.field.goal_W.x(); m->goal.y = s.field.goal_W.y(); m->goal.z = s.field.goal_W.z();
+    m->navigation_goal.x = s.navigation_goal_W.x();
+    m->navigation_goal.y = s.navigation_goal_W.y();
+    m->navigation_goal.z = s.navigation_goal_W.z();
     m->position_error = toVector3(s.field.error_W);
     m->yaw_error_rad = s.field.yaw_error_rad;
     m->v_attractive = toVector3(s.field.v_attractive_W);

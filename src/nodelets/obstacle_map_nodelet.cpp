@@ -5,10 +5,12 @@
 // load another octomap at run time; the map is published (latched) for rviz.
 #include "pf_tracker/AddObstacle.h"
 #include "pf_tracker/BodyArray.h"
+#include "pf_tracker/ControllerState.h"
 #include "pf_tracker/LoadMap.h"
 #include "pf_tracker/MoveObstacle.h"
 #include "pf_tracker/ObstacleArray.h"
 #include "pf_tracker/RemoveObstacle.h"
+#include "pf_tracker/core/map/navigation_planner.hpp"
 #include "pf_tracker/core/util/validation.hpp"
 #include "pf_tracker/ros/obstacle_map_conversions.hpp"
 
@@ -69,6 +71,7 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
           ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
     }
     bodies_sub_ = nh.subscribe(bodies_topic, 5, &ObstacleMapNodelet::onBodies, this);
+    startNavigation(nh, pnh);
     markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("map_markers", 1, true);
     services_ = {pnh.advertiseService("add_obstacle", &ObstacleMapNodelet::onAdd, this),
                  pnh.advertiseService("move_obstacle", &ObstacleMapNodelet::onMove, this),
@@ -85,6 +88,63 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     ros::Publisher pub;
     ros::Subscriber odom_sub;
   };
+
+  /// The navigation function (doc/readme/safety.md): planned in the planner's own thread toward each
+  /// tracking drone's goal (from its controller/state), the carrot handed out with the obstacles.
+  void startNavigation(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+    bool enabled = true;
+    pnh.param("navigation/enabled", enabled, true);
+    if (!enabled) return;
+    NavigationConfig nc;
+    std::vector<double> lo, hi;
+    if (pnh.getParam("navigation/min", lo)) {
+      if (lo.size() < 2) throw std::invalid_argument("~navigation/min must be [x, y]");
+      nc.min_W = Eigen::Vector2d(lo[0], lo[1]);
+    }
+    if (pnh.getParam("navigation/max", hi)) {
+      if (hi.size() < 2) throw std::invalid_argument("~navigation/max must be [x, y]");
+      nc.max_W = Eigen::Vector2d(hi[0], hi[1]);
+    }
+    pnh.param("navigation/resolution_m", nc.resolution_m, nc.resolution_m);
+    nc.required_clearance_m = hull_radius_m_ + 0.5;  // hull + the safety filter's map margin
+    pnh.param("navigation/required_clearance_m", nc.required_clearance_m, nc.required_clearance_m);
+    double rate_hz = 3.0;
+    pnh.param("navigation/rate_hz", rate_hz, rate_hz);
+    // Static map only (octomap layers, still primitives): bodies move, the filter handles them.
+    auto clearance = [this](const Eigen::Vector2d& p, double z) {
+      constexpr double kProbe_m = 0.05, kFar_m = 3.0;
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation() = Eigen::Vector3d(p.x(), p.y(), z);
+      double c = kFar_m;
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (const auto& o : map_.query(T, Shape::sphere(kProbe_m), kFar_m, "")) {
+        if (o.source == ObstacleInfo::Source::Body) continue;
+        if (o.source == ObstacleInfo::Source::Primitive && o.velocity_W.squaredNorm() > 0.0) continue;
+        c = std::min(c, o.clearance_m + kProbe_m);
+      }
+      return c;
+    };
+    planner_ = std::make_unique<NavigationPlanner>(nc, clearance, rate_hz);  // throws on a bad value
+    for (std::size_t i = 0; i < drones_.size(); ++i) {
+      state_subs_.push_back(nh.subscribe<ControllerState>(
+          ros::names::append(drones_[i].name, "controller/state"), 5,
+          boost::function<void(const ControllerStateConstPtr&)>([this, i](const ControllerStateConstPtr& m) {
+            const std::string& name = drones_[i].name;
+            if (m->mode == ControllerState::TRACK && m->hold_reason.empty() && m->degraded_reason.empty()) {
+              planner_->setGoal(name, Eigen::Vector3d(m->navigation_goal.x, m->navigation_goal.y, m->navigation_goal.z),
+                                lastPosition(name));
+            } else {
+              planner_->clearGoal(name);
+            }
+          })));
+    }
+  }
+
+  Eigen::Vector3d lastPosition(const std::string& drone) {
+    std::lock_guard<std::mutex> lock(position_mutex_);
+    auto it = positions_.find(drone);
+    return it == positions_.end() ? Eigen::Vector3d::Zero() : it->second;
+  }
 
   void onOdom(const Drone& drone, const nav_msgs::Odometry& odom) {
     ObstacleArray out;
@@ -122,6 +182,19 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     out.header.frame_id = world_frame_;
     out.drone = drone.name;
     out.influence_radius_m = influence_radius_m_;
+    if (planner_) {
+      const Eigen::Vector3d p(odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z);
+      {
+        std::lock_guard<std::mutex> lock(position_mutex_);
+        positions_[drone.name] = p;
+      }
+      const NavigationWaypoint w = planner_->waypoint(drone.name, p);
+      out.waypoint_valid = w.valid;
+      out.waypoint_direct = w.direct;
+      out.waypoint.x = w.carrot_W.x();
+      out.waypoint.y = w.carrot_W.y();
+      out.waypoint.z = p.z();
+    }
     drone.pub.publish(out);
   }
 
@@ -194,6 +267,7 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
         res.message = f();
       }
       res.success = true;
+      if (planner_) planner_->mapChanged();
       publishMarkers();
       NODELET_INFO("%s", res.message.c_str());
     } catch (const std::exception& e) {
@@ -217,6 +291,11 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
   double target_body_radius_m_ = 0.25;
   bool avoid_targets_ = true;
   std::map<std::string, uint8_t> body_roles_;  // mocap body name -> BodyState role (under mutex_)
+  std::vector<ros::Subscriber> state_subs_;
+  std::mutex position_mutex_;
+  std::map<std::string, Eigen::Vector3d> positions_;  // last odom position per drone (under position_mutex_)
+  // Declared last: destroyed (thread joined) first, before the map its clearance callback reads.
+  std::unique_ptr<NavigationPlanner> planner_;
   std::size_t rejected_odom_ = 0;
   ros::Subscriber bodies_sub_;
   ros::Publisher markers_pub_;
