@@ -96,6 +96,8 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     pnh.param("navigation/enabled", enabled, true);
     if (!enabled) return;
     NavigationConfig nc;
+    nc.min_W = Eigen::Vector2d(-10.0, -10.0);  // a 20 m x 20 m slab at 0.1 m unless told otherwise
+    nc.max_W = Eigen::Vector2d(10.0, 10.0);
     std::vector<double> lo, hi;
     if (pnh.getParam("navigation/min", lo)) {
       if (lo.size() < 2) throw std::invalid_argument("~navigation/min must be [x, y]");

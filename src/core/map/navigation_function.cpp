@@ -194,8 +194,9 @@ NavigationWaypoint NavigationFunction::waypoint(const Eigen::Vector2d& position_
   NavigationWaypoint w;
   if (!has_plan_) return w;
   const int radius = static_cast<int>(std::ceil(kSnapRadius_m / config_.resolution_m));
-  int ix, iy;
-  cellOf(position_W, &ix, &iy);
+  int ix, iy, gx, gy;
+  // Outside the slab there is no map to navigate by: invalid (the field goes for the goal).
+  if (!cellOf(position_W, &ix, &iy) || !cellOf(goal_W_, &gx, &gy)) return w;
   int c = free_[index(ix, iy)] ? index(ix, iy) : nearestFree(ix, iy, radius);
   if (c < 0 || !std::isfinite(cost_[c])) return w;  // not connected to the goal
   w.valid = true;

@@ -1,9 +1,13 @@
 #include "pf_tracker/core/map/navigation_function.hpp"
+#include "pf_tracker/core/map/navigation_planner.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 using namespace pf_tracker;
 
@@ -91,6 +95,14 @@ TEST(NavigationFunction, AGapTooNarrowForHullAndMarginIsNotEntered) {
   EXPECT_TRUE(nav2.waypoint(Eigen::Vector2d(-3.0, 0.0)).valid);
 }
 
+TEST(NavigationFunction, OutsideTheSlabThereIsNoWaypoint) {
+  NavigationFunction nav = make(kU);  // slab [-6, 6] x [-5, 5]
+  ASSERT_TRUE(nav.plan(Eigen::Vector2d(2.0, 0.0)));
+  EXPECT_FALSE(nav.waypoint(Eigen::Vector2d(-7.0, 0.0)).valid);
+  ASSERT_TRUE(nav.plan(Eigen::Vector2d(2.0, 5.5)));  // a goal beyond the slab (snapped plan exists)
+  EXPECT_FALSE(nav.waypoint(Eigen::Vector2d(-3.0, 4.0)).valid);
+}
+
 TEST(NavigationFunction, ClearLineGoesStraightToTheGoal) {
   NavigationFunction nav = make(kU);
   ASSERT_TRUE(nav.plan(Eigen::Vector2d(2.0, 3.0)));
@@ -123,6 +135,34 @@ TEST(NavigationFunction, HysteresisKeepsTheSideWhenTheGoalMovesALittle) {
   ASSERT_TRUE(nav.plan(Eigen::Vector2d(2.0, -0.15), &drone));  // goal nudged right
   const NavigationWaypoint second = nav.waypoint(drone);
   EXPECT_GT(second.carrot_W.y() - drone.y(), 0.0);
+}
+
+TEST(NavigationPlanner, PlansInTheBackgroundAndReplansWhenTheMapChanges) {
+  std::atomic<bool> wall_there{false};
+  const std::vector<Box> wall = {{{-0.1, -1.2}, {0.1, 1.2}}};
+  NavigationConfig c;
+  c.required_clearance_m = 0.8;
+  NavigationPlanner planner(c, [&](const Eigen::Vector2d& p, double) {
+    return wall_there ? clearanceTo(wall, p) : 3.0;
+  }, 20.0);
+  const Eigen::Vector3d drone(-2.0, 0.1, 1.0), goal(2.0, 0.0, 1.0);
+  EXPECT_FALSE(planner.waypoint("drone1", drone).valid);  // no goal yet
+  planner.setGoal("drone1", goal, drone);
+  auto waitFor = [&](auto pred) {
+    for (int k = 0; k < 300 && !pred(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return pred();
+  };
+  ASSERT_TRUE(waitFor([&] { return planner.waypoint("drone1", drone).valid; }));
+  EXPECT_TRUE(planner.waypoint("drone1", drone).direct);  // open space: straight for the goal
+  wall_there = true;
+  planner.mapChanged();
+  ASSERT_TRUE(waitFor([&] { return !planner.waypoint("drone1", drone).direct; }));  // now around the wall
+  const NavigationWaypoint w = planner.waypoint("drone1", drone);
+  EXPECT_TRUE(w.valid);
+  EXPECT_GT(std::abs(w.carrot_W.y()), 0.3);  // sideways, toward an end of the wall
+  planner.clearGoal("drone1");
+  EXPECT_FALSE(planner.waypoint("drone1", drone).valid);
+  EXPECT_GT(planner.plans(), 1);
 }
 
 TEST(NavigationConfig, ValidateNamesTheField) {

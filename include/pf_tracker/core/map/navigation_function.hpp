@@ -58,7 +58,7 @@ class NavigationFunction {
   /// True when the goal moved at least one cell since the last plan (the caller replans then).
   bool goalMoved(const Eigen::Vector2d& goal_W) const;
 
-  /// The carrot for a drone at position_W.
+  /// The carrot for a drone at position_W; invalid when the drone or the goal is outside the slab.
   NavigationWaypoint waypoint(const Eigen::Vector2d& position_W) const;
 
   /// The segment a-b keeps required_clearance_m everywhere (sampled every half cell).
