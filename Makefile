@@ -8,10 +8,12 @@ export ROS_HOME ?= $(WS)/ros_home
 export ROS_LOG_DIR ?= $(WS)/ros_home/log
 # Experiment reports of `make test` stay inside this workspace (two clones never share one).
 export PF_REPORT_DIR ?= $(WS)/test_report
+# Third-party AR.Drone clients (install_deps.sh installs them here; test_third_party_clients runs them).
+export PF_THIRD_PARTY_DIR ?= $(WS)/third_party
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench scenarios faults fuzz clean
+.PHONY: all deps workspace build test demo bench scenarios sweep faults fuzz soak clean
 all: build
 
 deps:
@@ -49,9 +51,18 @@ scenarios: build
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker
 
+# Experiments 1-4 on plants that are not the controller's model (scripts/sweep.py): report/sweep.{json,md,png}.
+sweep: build
+	@$(SETUP) && /usr/bin/python3 scripts/sweep.py --report $(CURDIR)/report
+
 # The fault campaign on the full stack (doc/readme/faults.md): report/faults.json and faults.md.
 faults: build
 	@$(SETUP) && /usr/bin/python3 scripts/fault_campaign.py --report $(CURDIR)/report
+
+# Long flight with random link and mocap faults (scripts/soak.py): RSS, CPU, latency drift; report/soak.*.
+SOAK_MINUTES ?= 30
+soak: build
+	@$(SETUP) && /usr/bin/python3 scripts/soak.py --minutes $(SOAK_MINUTES) --report $(CURDIR)/report
 
 # libFuzzer harnesses (test/fuzz/) with ASan/UBSan, FUZZ_BUDGET seconds each (findings in .ws/fuzz/findings/).
 FUZZ_BUDGET ?= 60

@@ -18,6 +18,7 @@
   <arg name="command_latency" default="0.1"/>      <!-- sim: emulated command latency [s] -->
   <arg name="mocap_latency" default="0.005"/>      <!-- sim: simulated mocap latency [s] -->
   <arg name="targets_autostart" default="true"/>   <!-- sim: false = targets wait for /target_sim/control START -->
+  <arg name="plant" default=""/>                   <!-- sim: emulated airframe/link dict, e.g. "{drag_per_s: 0.41}" (sim_world.launch) -->
   <arg name="mocap_faults" default=""/>             <!-- sim: YAML of mocap faults to inject; "" = none -->
   <arg name="mocap_faults_wait_for_start" default="false"/> <!-- sim: faults start on /mocap_fault_injector/start -->
   <arg name="output" default="log"/>
@@ -33,6 +34,7 @@
     <arg name="command_latency" value="$(arg command_latency)"/>
     <arg name="targets_autostart" value="$(arg targets_autostart)"/>
     <arg name="mocap_latency" value="$(arg mocap_latency)"/>
+    <arg name="plant" value="$(arg plant)"/>
     <arg name="mocap_faults" value="$(arg mocap_faults)"/>
     <arg name="mocap_faults_wait_for_start" value="$(arg mocap_faults_wait_for_start)"/>
     <arg name="output" value="$(arg output)"/>

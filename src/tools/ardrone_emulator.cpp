@@ -4,11 +4,17 @@
 // state as /sim/<name>/status (pf_tracker/ArdroneEmulatorStatus).
 //
 // Parameters (private):
-//   drones: list of {name, ip, x, y, z, yaw}   [m, rad]; default one drone "drone1" at 127.0.0.2
+//   drones: list of {name, ip, x, y, z, yaw [, firmware_profile, existing_session]}   [m, rad];
+//           default one drone "drone1" at 127.0.0.2
 //   command_latency [s] 0.1, takeoff_altitude [m] 0.8, battery_start [%] 100,
 //   battery_flight_minutes 12, world_frame "world", publish_rate [Hz] 100,
 //   euler_angle_max [rad] 0.21, control_vz_max [m/s] 0.7, control_yaw [rad/s] 1.75 (initial limits),
 //   wind_gust [m/s^2] 0 (off), wind_gust_time_constant [s] 2, wind_seed 1 (drone i uses seed + i)
+//   plant: dict of airframe/link parameters for every drone (emulator_plant_params.hpp; the fleet YAML's
+//   top-level `plant`), drones[i].plant: the same for one drone, plant_override: applied last (launch
+//   argument `plant` of full_stack.launch / sim_world.launch). Defaults: the identified model, perfect link.
+//   firmware_profile "2.4.8", existing_session false (+ session_id/profile_id/application_id),
+//   ftp_port_alt 21, video_port 5555, client_navdata_port 0 (doc/readme/ardrone.md)
 // Environment: PF_LOOPBACK_NET=a.b.c moves every 127.0.0.N address to a.b.c.N (scripts/rostest_isolated.py
 // sets it so that concurrent test runs use disjoint addresses; fleet_launch.py moves the drivers too).
 #include <nav_msgs/Odometry.h>
@@ -23,6 +29,7 @@
 
 #include "pf_tracker/ArdroneEmulatorStatus.h"
 #include "pf_tracker/core/sim/ardrone_emulator_core.hpp"
+#include "emulator_plant_params.hpp"
 
 namespace {
 
@@ -48,6 +55,8 @@ std::vector<EmulatedDroneConfig> readDrones(ros::NodeHandle& pnh, const Emulated
   if (!pnh.getParam("drones", list)) {
     EmulatedDroneConfig only = base;
     only.ip = inLoopbackNet(only.ip);
+    XmlRpc::XmlRpcValue override_plant;
+    if (pnh.getParam("plant_override", override_plant)) pf_tracker::applyPlant(override_plant, only, "plant_override");
     return {only};
   }
   if (list.getType() != XmlRpc::XmlRpcValue::TypeArray || list.size() == 0) {
@@ -66,6 +75,14 @@ std::vector<EmulatedDroneConfig> readDrones(ros::NodeHandle& pnh, const Emulated
       if (d.hasMember(k)) c.start_position_W[k[0] - 'x'] = number(d[k], k);
     }
     if (d.hasMember("yaw")) c.start_yaw_rad = number(d["yaw"], "yaw");
+    if (d.hasMember("firmware_profile")) c.firmware_profile = static_cast<std::string>(d["firmware_profile"]);
+    if (d.hasMember("existing_session") && static_cast<bool>(d["existing_session"])) {
+      c.existing_session = {"d2e081a3", "be27e2e4", "b0a9ddb3"};  // as FreeFlight would leave one open
+    }
+    c.link.seed += static_cast<std::uint32_t>(i);  // one link stream per drone
+    if (d.hasMember("plant")) pf_tracker::applyPlant(d["plant"], c, "drones[" + std::to_string(i) + "].plant");
+    XmlRpc::XmlRpcValue override_plant;
+    if (pnh.getParam("plant_override", override_plant)) pf_tracker::applyPlant(override_plant, c, "plant_override");
     c.validate();
     out.push_back(c);
   }
@@ -95,6 +112,18 @@ int main(int argc, char** argv) {
   pnh.param("wind_gust_time_constant", base.wind_gust_time_constant_s, base.wind_gust_time_constant_s);
   int wind_seed = 1;
   pnh.param("wind_seed", wind_seed, wind_seed);
+  // Protocol behaviour (issue 16): firmware profile, a multiconfig session left open by another app,
+  // the FTP copy on port 21, the video port, and the mode for clients that bind 5554 themselves.
+  pnh.param("firmware_profile", base.firmware_profile, base.firmware_profile);
+  if (pnh.param("existing_session", false)) {
+    base.existing_session.session = pnh.param<std::string>("session_id", "d2e081a3");
+    base.existing_session.profile = pnh.param<std::string>("profile_id", "be27e2e4");
+    base.existing_session.application = pnh.param<std::string>("application_id", "b0a9ddb3");
+  }
+  base.ftp_port_alt = static_cast<std::uint16_t>(pnh.param("ftp_port_alt", static_cast<int>(base.ftp_port_alt)));
+  base.video_port = static_cast<std::uint16_t>(pnh.param("video_port", static_cast<int>(base.video_port)));
+  base.client_navdata_port =
+      static_cast<std::uint16_t>(pnh.param("client_navdata_port", static_cast<int>(base.client_navdata_port)));
   const std::string world_frame = pnh.param<std::string>("world_frame", "world");
   const double publish_rate_hz = pnh.param("publish_rate", 100.0);
 
@@ -103,6 +132,8 @@ int main(int argc, char** argv) {
     if (!(publish_rate_hz > 0.0 && publish_rate_hz <= 1000.0)) {
       throw std::invalid_argument("publish_rate must be in (0, 1000] Hz, got " + std::to_string(publish_rate_hz));
     }
+    XmlRpc::XmlRpcValue plant;
+    if (pnh.getParam("plant", plant)) pf_tracker::applyPlant(plant, base, "plant");
     auto drones = readDrones(pnh, base);
     for (std::size_t i = 0; i < drones.size(); ++i) {
       drones[i].wind_seed = static_cast<unsigned>(wind_seed) + static_cast<unsigned>(i);  // one stream per drone
@@ -115,6 +146,7 @@ int main(int argc, char** argv) {
       h.truth = drone_nh.advertise<nav_msgs::Odometry>("truth", 10);
       h.status = drone_nh.advertise<pf_tracker::ArdroneEmulatorStatus>("status", 10);
       h.drone->start();
+      for (const auto& w : h.drone->warnings()) ROS_WARN("ardrone_emulator: '%s': %s", cfg.name.c_str(), w.c_str());
       ROS_INFO("ardrone_emulator: '%s' on %s (5554/5556 UDP, 5559 TCP) at (%.2f, %.2f, %.2f) yaw %.2f rad",
                cfg.name.c_str(), cfg.ip.c_str(), cfg.start_position_W.x(), cfg.start_position_W.y(),
                cfg.start_position_W.z(), cfg.start_yaw_rad);
@@ -168,6 +200,12 @@ int main(int argc, char** argv) {
       st.at_accepted = s.at_accepted;
       st.at_rejected = s.at_rejected;
       st.navdata_sent = s.navdata_sent;
+      st.firmware_profile = h.drone->config().firmware_profile;
+      st.configs_ignored = s.configs_ignored;
+      st.euler_angle_max = static_cast<float>(s.limits.euler_angle_max_rad);
+      st.control_vz_max = static_cast<float>(s.limits.control_vz_max_mps);
+      st.control_yaw = static_cast<float>(s.limits.control_yaw_radps);
+      st.altitude_max = static_cast<float>(s.altitude_max_m);
       h.status.publish(st);
     }
     ros::spinOnce();

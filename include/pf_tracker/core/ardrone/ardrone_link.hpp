@@ -1,7 +1,11 @@
 // The client side of the AR.Drone 2.0 protocol (what ardrone_autonomy's ARDroneTool does), no ROS:
-// navdata subscription and re-subscription, leaving bootstrap, CONFIG + ACK handshakes, REF + PCMD
-// every command period from its own I/O thread, a new velocity command sent at once, hover when the
-// command is stale or invalid, emergency toggling, COMWDG answers, link state and counters.
+// navdata subscription and re-subscription, leaving bootstrap, the multiconfig ids read from the TCP
+// 5559 dump and sent as AT*CONFIG_IDS before every CONFIG, CAT_COMMON keys before the limits, CONFIG
+// + ACK handshakes (a CONFIG only under a clear ACK bit, CTRL 5 repeated until it clears), the dump
+// read back and compared, REF + PCMD every command period from its own I/O thread, a new velocity
+// command sent at once, hover when the command is stale or invalid, emergency toggling, COMWDG
+// answers (and the navdata sequence reset on the com-watchdog bit), START dropped when the drone
+// reboots, link state and counters.
 #pragma once
 
 #include <atomic>
@@ -9,6 +13,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -27,6 +32,8 @@ struct ArdroneLinkConfig {
   std::string drone_ip = "192.168.1.1";
   std::uint16_t navdata_port = kNavdataPort;
   std::uint16_t at_port = kAtPort;
+  std::uint16_t control_port = kControlPort;  ///< TCP configuration dump (multiconfig ids, read-back)
+  double config_dump_timeout_s = 1.5;  ///< give up reading the dump after this long [s]
   double command_period_s = 0.02;     ///< REF + PCMD at least this often [s], (0, 0.03]
   double cmd_vel_timeout_s = 0.3;     ///< an older command is replaced by hover [s], > 0
   double navdata_timeout_s = 0.5;     ///< silent navdata this long: link lost, re-subscribe [s]
@@ -51,6 +58,12 @@ enum class LinkState : std::uint8_t {
   kLost,         ///< navdata silent for navdata_timeout_s; re-subscribing
 };
 const char* linkStateName(LinkState s);
+
+/// Parses the 5559 configuration dump (`section:key = value` lines, NUL-terminated) into a map.
+std::map<std::string, std::string> parseConfigDump(const std::string& dump);
+/// True when the drone's `actual` value is what `asked` requested (numbers compared to 1e-4
+/// relative, booleans case-insensitively, anything else exactly).
+bool configValueMatches(const std::string& asked, const std::string& actual);
 
 /// geometry_msgs/Twist content, ardrone_autonomy semantics (fractions of the firmware limits).
 struct VelocityCommand {
@@ -82,6 +95,12 @@ struct LinkStats {
   std::string last_command_error;
   bool command_stale = true;             ///< hover because cmd_vel is older than the timeout
   std::size_t configs_pending = 0;
+  std::uint64_t ack_clears_sent = 0;     ///< AT*CTRL=..,5,0 sent (repeated until the ACK bit clears)
+  std::string multiconfig_ids;           ///< "session/profile/application" read from the dump, or ""
+  std::string config_dump_error;         ///< why the dump could not be read (then: no ids, no check)
+  bool config_verified = false;          ///< the dump was read back after the push
+  std::vector<std::string> config_mismatches;  ///< "key: asked X, drone has Y"
+  std::uint64_t drone_reboots = 0;       ///< bootstrap seen again after configuration
 };
 
 /// Diagnostics summary of a link: level 0 OK, 1 WARN, 2 ERROR (diagnostic_msgs levels), a one-line
@@ -121,6 +140,7 @@ class ArdroneLink {
   void flatTrim();
   /// Throws std::invalid_argument for an id/frequency/duration out of range.
   void ledAnimation(int animation, float freq_hz, int duration_s);
+  /// Flight animation 0..19 via CONFIG control:flight_anim; duration 0 = the SDK default.
   void flightAnimation(int animation, int duration_ms);
 
   LinkStats stats() const;
@@ -133,6 +153,11 @@ class ArdroneLink {
   void housekeeping(Clock::time_point now);
   void sendControl(Clock::time_point now);
   void queueConfiguration();
+  void queueRemainingConfiguration();
+  void startDumpRead(Clock::time_point now);
+  void serviceDumpRead(Clock::time_point now);
+  void finishDumpRead(bool ok, Clock::time_point now);
+  void restartConfiguration();
   void subscribe(Clock::time_point now);
 
   ArdroneLinkConfig config_;
@@ -157,9 +182,19 @@ class ArdroneLink {
   AtEncoder encoder_;
   struct ConfigItem { std::string key, value; };
   std::deque<ConfigItem> configs_;
+  std::vector<ConfigItem> pushed_;  // what was asked, for the read-back
+  // Configuration phases: navdata_demo (leaves bootstrap), read the dump (multiconfig ids), push the
+  // rest with AT*CONFIG_IDS before each CONFIG, read the dump back and compare.
+  enum class ConfigPhase { kDemo, kReadIds, kPush, kVerify, kDone } phase_ = ConfigPhase::kDemo;
+  std::unique_ptr<TcpStream> dump_stream_;
+  std::string dump_text_;
+  bool dump_ctrl_pending_ = false;
+  Clock::time_point dump_deadline_{}, dump_ctrl_sent_{};
+  bool have_ids_ = false;
+  std::string session_id_, profile_id_, application_id_;
   enum class AckPhase { kIdle, kWaitAckSet, kWaitAckClear } ack_phase_ = AckPhase::kIdle;
   Clock::time_point ack_deadline_{};
-  bool send_config_now_ = false, send_ack_now_ = false;
+  bool send_config_now_ = false, send_ack_now_ = false, ack_wanted_ = false;
   bool configured_once_ = false;
   bool reset_active_ = false, reset_start_emergency_ = false;
   Clock::time_point reset_deadline_{};
