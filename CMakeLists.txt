@@ -48,8 +48,8 @@ endif()
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES pf_tracker_util pf_tracker_control pf_tracker_ardrone pf_tracker_mocap pf_tracker_map
-            pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_sim
+  LIBRARIES pf_tracker_util pf_tracker_safety pf_tracker_control pf_tracker_ardrone pf_tracker_mocap
+            pf_tracker_map pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_sim
   CATKIN_DEPENDS message_runtime ${PF_CATKIN_COMPONENTS}
   DEPENDS EIGEN3)
 
@@ -70,7 +70,8 @@ function(pf_core_component name)
   set_target_properties(pf_tracker_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 pf_core_component(util)
-pf_core_component(control DEPENDS util)
+pf_core_component(safety  DEPENDS util)
+pf_core_component(control DEPENDS util safety)
 pf_core_component(ardrone DEPENDS util)
 pf_core_component(mocap   DEPENDS util control)
 pf_core_component(map     DEPENDS util LIBS ${OCTOMAP_LIBRARIES} fcl yaml-cpp)
@@ -80,7 +81,7 @@ pf_core_component(ident   DEPENDS util)
 set_source_files_properties(src/core/ident/plant_identifier.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 pf_core_component(faults  DEPENDS util ardrone LIBS yaml-cpp)
 pf_core_component(sim     DEPENDS util control ardrone mocap map LIBS yaml-cpp)
-set(PF_CORE_COMPONENTS util control ardrone mocap map viz ident faults sim)
+set(PF_CORE_COMPONENTS util safety control ardrone mocap map viz ident faults sim)
 # pf_tracker_core: every component at once, for the ROS-side targets and the tests.
 add_library(pf_tracker_core INTERFACE)
 foreach(c ${PF_CORE_COMPONENTS})
@@ -156,8 +157,8 @@ foreach(component ardrone mocap map controller viz rviz faults tools)
 endforeach()
 
 # ---- install ----
-install(TARGETS pf_tracker_util pf_tracker_control pf_tracker_ardrone pf_tracker_mocap pf_tracker_map
-  pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_sim
+install(TARGETS pf_tracker_util pf_tracker_safety pf_tracker_control pf_tracker_ardrone pf_tracker_mocap
+  pf_tracker_map pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_sim
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/pf_tracker/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

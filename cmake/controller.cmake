@@ -10,6 +10,7 @@ install(TARGETS pf_tracker_controller_nodelets
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(PROGRAMS scripts/fleet_manager.py scripts/fleet_launch.py scripts/demo.sh
   scripts/metrics_node.py scripts/run_experiments.py scripts/fault_check.py scripts/junit_unittest.py
+  scripts/scenario_check.py scripts/run_scenarios.py scripts/qp_oracle.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # Latency benchmark (make bench): mocap stamp -> AT*PCMD datagram leaving the driver, in the full stack.
@@ -23,7 +24,8 @@ if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones
             experiment_1_drag_minus30 experiment_3_drag_minus30  # sweep corners (make sweep)
-            fleet_transaction)
+            fleet_transaction
+            safety_head_on safety_person_crossing safety_u_shape)  # safety scenarios (make scenarios)
     pf_add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
   endforeach()
   # every launch file of this component parses and resolves its includes and arguments
@@ -31,3 +33,9 @@ if(CATKIN_ENABLE_TESTING)
   roslaunch_add_file_check(launch/drone.launch USE_TEST_DEPENDENCIES)
   roslaunch_add_file_check(launch/sim_world.launch USE_TEST_DEPENDENCIES)
 endif()
+
+# The safety filter's cost per control step next to the field's (make bench).
+add_executable(bench_safety src/tools/bench_safety.cpp)
+target_link_libraries(bench_safety pf_tracker_core pf_tracker_warnings)
+set_target_properties(bench_safety PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
