@@ -13,7 +13,7 @@ export PF_THIRD_PARTY_DIR ?= $(WS)/third_party
 CATKIN_ARGS = -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON
 SETUP   = . $(WS)/devel/setup.sh
 
-.PHONY: all deps workspace build test demo bench sweep faults fuzz soak clean
+.PHONY: all deps workspace build test demo bench scenarios sweep faults fuzz soak clean
 all: build
 
 deps:
@@ -42,6 +42,11 @@ test: build
 
 demo: build
 	@$(SETUP) && bash scripts/demo.sh
+
+# The safety scenario suite, judged on ground truth: the core-only simulation (seconds), then the
+# full-stack scenarios as rostests (~40 s each): report/scenarios.{json,md,png}.
+scenarios: build
+	$(SETUP) && /usr/bin/python3 scripts/run_scenarios.py --report $(CURDIR)/report --full-stack
 
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker

@@ -15,8 +15,8 @@ fleet-wide mode service.
   controller's own rules, nothing changes); if any refuses, none is changed and the answer lists each
   drone's reason; otherwise all are changed at once. Should one still refuse at that moment (its state
   changed in between), the drones that did change are put back (TRACK -> HOVER, TAKEOFF -> LAND).
-- /fleet/state (pf_tracker/FleetState, 2 Hz): who is in the fleet, each drone's mode, link, battery and
-  hold reason. A drone whose controller reports no live navdata link within ~start_timeout_s (10 s)
+- /fleet/state (pf_tracker/FleetState, 2 Hz): who is in the fleet, each drone's mode, link, battery,
+  hold reason and safety-filter status. A drone whose controller reports no live navdata link within ~start_timeout_s (10 s)
   is reported absent and left out of TAKEOFF/TRACK/RESET; it joins when its link comes up.
 """
 import os
@@ -91,6 +91,7 @@ class Fleet:
                 msg, stamp = entry
                 m.mode, m.mode_name, m.link_state = msg.mode, msg.mode_name, msg.link_state
                 m.battery_percent, m.hold_reason, m.state_age_s = msg.battery_percent, msg.hold_reason, time.time() - stamp
+                m.safety_status = msg.safety_status
             out.drones.append(m)
         self.state_pub.publish(out)
 
@@ -174,7 +175,7 @@ def main():
         xml = fleet_launch.generate(drones, sim=rospy.get_param("~sim", True),
                                     manager=rospy.get_param("~manager", ""),
                                     map_config=rospy.get_param("~map", ""),
-                                    map_influence_m=rospy.get_param("~map_influence_m", 2.0))
+                                    map_influence_m=rospy.get_param("~map_influence_m", 3.5))
         fd, path = tempfile.mkstemp(prefix="pf_fleet_", suffix=".launch")
         with os.fdopen(fd, "w") as f:
             f.write(xml)

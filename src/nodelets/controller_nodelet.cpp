@@ -48,7 +48,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     if (!(watchdog_hz > 0.0)) throw std::invalid_argument("~watchdog_rate_hz must be > 0");
     // With a known mocap rate the watchdog must see a 3-frame gap within a frame or so.
     watchdog_hz = std::max(watchdog_hz, 2.0 * controller_params::mocapRateHz(pnh));
-    const ControllerConfig config = controller_params::load(pnh);  // throws on a bad parameter
+    ControllerConfig config = controller_params::load(pnh);  // throws on a bad parameter
+    config.name = drone_;  // the mocap body name of this drone: peers split the closing budget by name
     core_ = std::make_unique<ControllerCore>(config);
 
     cmd_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 10);
@@ -102,8 +103,19 @@ class ControllerNodelet : public nodelet::Nodelet {
       obstacles_[i].normal_W = toEigen(o.normal);
       obstacles_[i].nearest_point_W = toEigen(o.nearest_point);
       obstacles_[i].velocity_W = toEigen(o.velocity);
+      obstacles_[i].kind = o.kind == Obstacle::DRONE  ? ObstacleKind::Drone
+                           : o.kind == Obstacle::BODY ? ObstacleKind::Body
+                                                      : ObstacleKind::Static;
+      obstacles_[i].center_W = toEigen(o.center);
     }
     core_->setObstacles(obstacles_, msg->header.stamp.toSec());
+    if (msg->waypoint_valid) {
+      try {
+        core_->setWaypoint(toEigen(msg->waypoint), msg->waypoint_direct, msg->header.stamp.toSec());
+      } catch (const std::invalid_argument& e) {
+        NODELET_WARN_THROTTLE(1.0, "%s: waypoint rejected: %s", drone_.c_str(), e.what());
+      }
+    }
     if (core_->config().require_obstacles) control(msg->header.stamp);
   }
 
@@ -185,6 +197,15 @@ class ControllerNodelet : public nodelet::Nodelet {
       if (cause != last_hold_cause_ && !cause.empty() && flying) {
         NODELET_WARN("%s: own hover: %s", drone_.c_str(), s.hold_reason.c_str());
       }
+      const std::string degraded = s.degraded_reason.substr(0, s.degraded_reason.find(" ("));
+      if (degraded != last_degraded_cause_ && !degraded.empty()) {
+        NODELET_WARN("%s: holding with avoidance: %s", drone_.c_str(), s.degraded_reason.c_str());
+      }
+      last_degraded_cause_ = degraded;
+      if (s.computed && s.safety.status == SafetyStatus::Infeasible) {
+        NODELET_WARN_THROTTLE(1.0, "%s: safety infeasible (worst %s at %.2f m, violation %.2f m/s)", drone_.c_str(),
+                              s.safety.worst_id.c_str(), s.safety.worst_distance_m, s.safety.relaxation_mps);
+      }
       cmd_pub_.publish(cmd);
       last_hold_cause_ = cause;
       publishState(s, *cmd, stamp);
@@ -215,11 +236,24 @@ class ControllerNodelet : public nodelet::Nodelet {
     m->battery_percent = static_cast<float>(s.battery_percent);
     m->link_state = s.navdata_ok ? "OK" : "NO_NAVDATA";
     m->goal.x = s.field.goal_W.x(); m->goal.y = s.field.goal_W.y(); m->goal.z = s.field.goal_W.z();
+    m->navigation_goal.x = s.navigation_goal_W.x();
+    m->navigation_goal.y = s.navigation_goal_W.y();
+    m->navigation_goal.z = s.navigation_goal_W.z();
     m->position_error = toVector3(s.field.error_W);
     m->yaw_error_rad = s.field.yaw_error_rad;
     m->v_attractive = toVector3(s.field.v_attractive_W);
     m->v_repulsive = toVector3(s.field.v_repulsive_W + s.field.v_escape_W);
+    m->v_desired = toVector3(s.v_desired_W);
     m->v_command = toVector3(s.field.v_command_W);
+    m->degraded_reason = s.degraded_reason;
+    if (s.computed) {
+      m->safety_status = toString(s.safety.status);
+      m->safety_worst = s.safety.worst_id;
+      m->safety_worst_distance_m = s.safety.worst_distance_m;
+      m->safety_min_distance_m = s.safety.min_distance_m;
+      m->safety_relaxation_mps = s.safety.relaxation_mps;
+      m->safety_measured_violation = s.safety.measured_violation;
+    }
     m->nearest_clearance_m = s.field.nearest_clearance_m;
     m->cmd_vel = cmd;
     state_pub_.publish(m);
@@ -230,7 +264,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<ControllerGainsConfig>> reconfigure_;
   std::vector<ObstacleSample> obstacles_;
-  std::string drone_, world_frame_, last_hold_cause_;
+  std::string drone_, world_frame_, last_hold_cause_, last_degraded_cause_;
   ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_, state_pub_;
   ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_;
   ros::ServiceServer mode_srv_, check_srv_;
