@@ -3,6 +3,7 @@
 // the ACK handshake against a scripted drone (stale ACK, CTRL 5 repeated), the com-watchdog
 // sequence reset, takeoff not latched across a reboot, and the emulator's protocol behaviour
 // (navdata stop, AT sequence reset, CONFIG not delayed, altitude_max, FTRIM "n,", PaVE video, FTP 21).
+#include "../emulator_test_support.hpp"
 #include "pf_tracker/core/ardrone/ardrone_link.hpp"
 #include "pf_tracker/core/sim/ardrone_emulator_core.hpp"
 
@@ -22,17 +23,10 @@ using namespace pf_tracker::ardrone;
 
 namespace {
 
-bool waitFor(const std::function<bool()>& done, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return done();
-}
+using pf_tracker::test_support::waitFor;
 
-// Per-process ports (the protocol does not care) so concurrent runs never collide.
-std::uint16_t portBase() { return static_cast<std::uint16_t>(20000 + (::getpid() % 1200) * 8); }
+
+std::uint16_t portBase() { return pf_tracker::test_support::processPortBase(0); }
 
 EmulatedDroneConfig emulatorAt(const std::string& ip) {
   EmulatedDroneConfig c;

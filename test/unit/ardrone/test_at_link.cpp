@@ -1,6 +1,7 @@
 // ArdroneLink (client) and EmulatedDrone (emulator) over real UDP on loopback 127.0.0.6-9, no ROS:
 // the handshake, command mapping, invalid/stale command handling, and third-party client forms
 // (node-ar-drone's 1-byte subscription, LF terminators, bare REF values, TCP config dump).
+#include "../emulator_test_support.hpp"
 #include "pf_tracker/core/sim/ardrone_emulator_core.hpp"
 #include "pf_tracker/core/ardrone/ardrone_link.hpp"
 
@@ -21,18 +22,11 @@ using namespace pf_tracker::ardrone;
 
 namespace {
 
-bool waitFor(const std::function<bool()>& done, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return done();
-}
+using pf_tracker::test_support::waitFor;
 
-// Ports for this process: the protocol does not care, and it keeps two concurrent runs of this
-// test on one machine (several engineers' `make test`) from colliding on 127.0.0.6-9.
-std::uint16_t portBase() { return static_cast<std::uint16_t>(30000 + (::getpid() % 4000) * 8); }
+
+// Ports for this process: two concurrent runs of this test on one machine never collide on 127.0.0.6-9.
+std::uint16_t portBase() { return pf_tracker::test_support::processPortBase(3); }
 std::uint16_t navPort() { return portBase(); }
 std::uint16_t atPort() { return static_cast<std::uint16_t>(portBase() + 1); }
 std::uint16_t controlPort() { return static_cast<std::uint16_t>(portBase() + 2); }

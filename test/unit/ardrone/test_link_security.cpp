@@ -10,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "../emulator_test_support.hpp"
 #include "pf_tracker/core/ardrone/ardrone_link.hpp"
 #include "pf_tracker/core/sim/ardrone_emulator_core.hpp"
 
@@ -17,17 +18,10 @@ using namespace pf_tracker::ardrone;
 
 namespace {
 
-bool waitFor(const std::function<bool()>& done, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return done();
-}
+using pf_tracker::test_support::waitFor;
 
-// Per-process ports: concurrent runs on one machine never share a socket.
-std::uint16_t portBase() { return static_cast<std::uint16_t>(20000 + (::getpid() % 2500) * 4); }
+
+std::uint16_t portBase() { return pf_tracker::test_support::processPortBase(1); }
 
 EmulatedDroneConfig drone(const std::string& ip) {
   EmulatedDroneConfig c;

@@ -1,6 +1,7 @@
 // LinkFaultProxy on real UDP between our ArdroneLink and an EmulatedDrone: a clean proxy is
 // transparent (handshake, takeoff), a lossy and jittery link still flies, and a navdata blackout
 // makes the link report it lost and come back once the blackout ends.
+#include "../emulator_test_support.hpp"
 #include "pf_tracker/core/faults/link_fault_proxy.hpp"
 
 #include <gtest/gtest.h>
@@ -18,17 +19,10 @@ using namespace pf_tracker::faults;
 
 namespace {
 
-bool waitFor(const std::function<bool()>& done, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return done();
-}
+using pf_tracker::test_support::waitFor;
 
-// Per-process ports (as in test_at_link): concurrent runs on one machine never share a socket.
-std::uint16_t portBase() { return static_cast<std::uint16_t>(40000 + (::getpid() % 5000) * 4); }
+
+std::uint16_t portBase() { return pf_tracker::test_support::processPortBase(2); }
 
 struct Rig {
   Rig(const std::string& proxy_ip, const std::string& drone_ip, const LinkFaultProxyConfig& faults) {
