@@ -35,11 +35,13 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     pnh.param<std::string>("world_frame", world_frame_, "world");
     pnh.param<std::string>("bodies_topic", bodies_topic, "bodies");
     pnh.param("hull_radius_m", hull_radius_m_, 0.3);
+    pnh.param("max_obstacle_extent_m", max_obstacle_extent_m_, 30.0);  // add/move refuse larger obstacles
     pnh.param("influence_radius_m", influence_radius_m_, 1.5);
     pnh.param("drone_body_radius_m", drone_body_radius_m_, 0.3);
     pnh.param("target_body_radius_m", target_body_radius_m_, 0.25);
     pnh.param("avoid_targets", avoid_targets_, true);
     requirePositive("~hull_radius_m", hull_radius_m_);
+    requirePositive("~max_obstacle_extent_m", max_obstacle_extent_m_);
     requirePositive("~influence_radius_m", influence_radius_m_);
     requirePositive("~drone_body_radius_m", drone_body_radius_m_);
     requirePositive("~target_body_radius_m", target_body_radius_m_);
@@ -184,12 +186,12 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     out.header.frame_id = world_frame_;
     out.drone = drone.name;
     out.influence_radius_m = influence_radius_m_;
+    const Eigen::Vector3d p(odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z);
+    {
+      std::lock_guard<std::mutex> lock(position_mutex_);  // also for the add/move plausibility check
+      positions_[drone.name] = p;
+    }
     if (planner_) {
-      const Eigen::Vector3d p(odom.pose.pose.position.x, odom.pose.pose.position.y, odom.pose.pose.position.z);
-      {
-        std::lock_guard<std::mutex> lock(position_mutex_);
-        positions_[drone.name] = p;
-      }
       const NavigationWaypoint w = planner_->waypoint(drone.name, p);
       out.waypoint_valid = w.valid;
       out.waypoint_direct = w.direct;
@@ -217,6 +219,11 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
     body_roles_ = std::move(roles);
   }
 
+  std::map<std::string, Eigen::Vector3d> dronePositions() {
+    std::lock_guard<std::mutex> lock(position_mutex_);
+    return positions_;
+  }
+
   bool onAdd(AddObstacle::Request& req, AddObstacle::Response& res) {
     return change(res, [&] {
       PrimitiveObstacle p;
@@ -224,6 +231,7 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
       p.shape = Shape::fromName(req.shape, req.dimensions, "shape");
       p.T_W_O = toIsometry(req.pose, "pose");
       p.velocity_W = Eigen::Vector3d(req.velocity.x, req.velocity.y, req.velocity.z);
+      checkPrimitivePlausible(p, dronePositions(), hull_radius_m_, max_obstacle_extent_m_);
       map_.addPrimitive(p);
       return "added " + p.id;
     });
@@ -231,6 +239,12 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
 
   bool onMove(MoveObstacle::Request& req, MoveObstacle::Response& res) {
     return change(res, [&] {
+      const auto it = map_.primitives().find(req.id);
+      if (it != map_.primitives().end()) {  // an unknown id is movePrimitive's error to name
+        PrimitiveObstacle moved = it->second;
+        moved.T_W_O = toIsometry(req.pose, "pose");
+        checkPrimitivePlausible(moved, dronePositions(), hull_radius_m_, max_obstacle_extent_m_);
+      }
       map_.movePrimitive(req.id, toIsometry(req.pose, "pose"),
                          Eigen::Vector3d(req.velocity.x, req.velocity.y, req.velocity.z));
       return "moved " + req.id;
@@ -289,7 +303,7 @@ class ObstacleMapNodelet : public nodelet::Nodelet {
   ObstacleMap map_;
   std::vector<Drone> drones_;
   std::string world_frame_;
-  double hull_radius_m_ = 0.3, influence_radius_m_ = 1.5, drone_body_radius_m_ = 0.3;
+  double hull_radius_m_ = 0.3, influence_radius_m_ = 1.5, drone_body_radius_m_ = 0.3, max_obstacle_extent_m_ = 30.0;
   double target_body_radius_m_ = 0.25;
   bool avoid_targets_ = true;
   std::map<std::string, uint8_t> body_roles_;  // mocap body name -> BodyState role (under mutex_)

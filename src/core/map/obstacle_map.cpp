@@ -588,4 +588,24 @@ void ObstacleMap::occupiedVoxels(std::vector<Eigen::Vector3d>* centers_W, std::v
   }
 }
 
+void checkPrimitivePlausible(const PrimitiveObstacle& p, const std::map<std::string, Eigen::Vector3d>& drones_W,
+                             double hull_radius_m, double max_extent_m) {
+  p.validate();
+  const double extent = 2.0 * p.shape.boundingRadius();
+  if (extent > max_extent_m) {
+    throw std::invalid_argument("obstacle '" + p.id + "' is " + std::to_string(extent) +
+                                " m across, more than the map allows (" + std::to_string(max_extent_m) + " m)");
+  }
+  ObstacleMap alone;
+  alone.addPrimitive(p);
+  for (const auto& [name, position_W] : drones_W) {
+    const auto hits = alone.query(Eigen::Isometry3d(Eigen::Translation3d(position_W)), Shape::sphere(hull_radius_m),
+                                  0.0);
+    if (!hits.empty() && hits.front().clearance_m < 0.0) {
+      throw std::invalid_argument("obstacle '" + p.id + "' would contain drone '" + name + "' (hull clearance " +
+                                  std::to_string(hits.front().clearance_m) + " m): not added");
+    }
+  }
+}
+
 }  // namespace pf_tracker

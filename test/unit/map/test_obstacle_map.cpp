@@ -513,3 +513,30 @@ TEST(MapConfig, ScalarsWhereMappingsBelongAreClearErrors) {
     }
   }
 }
+
+// The add/move services refuse what no lab would mean: a 10^9 m box, an obstacle placed on a drone.
+TEST(ObstacleMapPlausibility, HugeObstaclesAndObstaclesOnADroneAreRefusedWithTheReason) {
+  PrimitiveObstacle huge;
+  huge.id = "huge";
+  huge.shape = Shape::box(1e9, 1e9, 1e9);
+  const std::map<std::string, Eigen::Vector3d> drones = {{"drone1", Eigen::Vector3d(0, 0, 1)},
+                                                         {"drone2", Eigen::Vector3d(5, 0, 1)}};
+  try {
+    checkPrimitivePlausible(huge, drones, 0.3, 30.0);
+    FAIL() << "a 10^9 m box was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("more than the map allows"), std::string::npos) << e.what();
+  }
+  PrimitiveObstacle on_drone;
+  on_drone.id = "pillar";
+  on_drone.shape = Shape::cylinder(0.2, 2.0);
+  on_drone.T_W_O.translation() = Eigen::Vector3d(5.3, 0.0, 1.0);  // 0.3 m from drone2: hull touches it
+  try {
+    checkPrimitivePlausible(on_drone, drones, 0.3, 30.0);
+    FAIL() << "an obstacle on drone2 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("would contain drone 'drone2'"), std::string::npos) << e.what();
+  }
+  on_drone.T_W_O.translation() = Eigen::Vector3d(2.5, 0.0, 1.0);  // clear of both
+  EXPECT_NO_THROW(checkPrimitivePlausible(on_drone, drones, 0.3, 30.0));
+}

@@ -133,4 +133,11 @@ class ObstacleMap {
   std::map<std::string, MovingBody> bodies_;
 };
 
+/// Refuses, with the reason (std::invalid_argument), a primitive no lab would mean to add: one larger
+/// than max_extent_m across (e.g. a 10^9 m box), or one that would contain or touch a drone hull
+/// (radius hull_radius_m) at its last known position in drones_W. Run before addPrimitive() by the
+/// map nodelet's add/move services, so nothing is half-added.
+void checkPrimitivePlausible(const PrimitiveObstacle& primitive, const std::map<std::string, Eigen::Vector3d>& drones_W,
+                             double hull_radius_m, double max_extent_m);
+
 }  // namespace pf_tracker
