@@ -49,7 +49,7 @@ endif()
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES pf_tracker_util pf_tracker_safety pf_tracker_control pf_tracker_ardrone pf_tracker_mocap
-            pf_tracker_map pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_sim
+            pf_tracker_map pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_fleet pf_tracker_sim
   CATKIN_DEPENDS message_runtime ${PF_CATKIN_COMPONENTS}
   DEPENDS EIGEN3)
 
@@ -80,8 +80,9 @@ pf_core_component(ident   DEPENDS util)
 # gcc 12 warns falsely ("maybe-uninitialized") inside Eigen 3.4's SelfAdjointEigenSolver at -O2.
 set_source_files_properties(src/core/ident/plant_identifier.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 pf_core_component(faults  DEPENDS util ardrone LIBS yaml-cpp)
-pf_core_component(sim     DEPENDS util control ardrone mocap map LIBS yaml-cpp)
-set(PF_CORE_COMPONENTS util safety control ardrone mocap map viz ident faults sim)
+pf_core_component(fleet   DEPENDS util control)
+pf_core_component(sim     DEPENDS util control ardrone mocap map fleet LIBS yaml-cpp)
+set(PF_CORE_COMPONENTS util safety control ardrone mocap map viz ident faults fleet sim)
 # pf_tracker_core: every component at once, for the ROS-side targets and the tests.
 add_library(pf_tracker_core INTERFACE)
 foreach(c ${PF_CORE_COMPONENTS})
@@ -152,13 +153,13 @@ if(CATKIN_ENABLE_TESTING)
 endif()
 
 # ---- components: each file builds one part of the system and registers its own tests ----
-foreach(component ardrone mocap map controller viz rviz faults tools)
+foreach(component ardrone mocap map controller fleet viz rviz faults tools)
   include(${PROJECT_SOURCE_DIR}/cmake/${component}.cmake OPTIONAL)
 endforeach()
 
 # ---- install ----
 install(TARGETS pf_tracker_util pf_tracker_safety pf_tracker_control pf_tracker_ardrone pf_tracker_mocap
-  pf_tracker_map pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_sim
+  pf_tracker_map pf_tracker_viz pf_tracker_ident pf_tracker_faults pf_tracker_fleet pf_tracker_sim
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/pf_tracker/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

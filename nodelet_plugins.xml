@@ -19,6 +19,11 @@
     <description>Potential-field controller and mission modes for one drone.</description>
   </class>
 </library>
+<library path="lib/libpf_tracker_fleet_nodelets">
+  <class name="pf_tracker/FormationNodelet" type="pf_tracker::FormationNodelet" base_class_type="nodelet::Nodelet">
+    <description>Formations around moving targets: slot assignment, per-drone slot references, slot markers, join/leave services.</description>
+  </class>
+</library>
 <library path="lib/libpf_tracker_viz_nodelets">
   <class name="pf_tracker/VisualizationNodelet" type="pf_tracker::VisualizationNodelet" base_class_type="nodelet::Nodelet">
     <description>rviz scene: drones (hull, heading, label), targets, standoff circles, obstacle shapes, field vectors, trails.</description>

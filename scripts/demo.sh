@@ -6,6 +6,8 @@
 #   scripts/demo.sh            full stack (default)
 #   scripts/demo.sh --core     only the core closed loop (no ROS), the former demo
 #   scripts/demo.sh --screenshot   only the GUI screenshot of the two-drone scene
+#   scripts/demo.sh --formation    only the formation: 3 drones at 120 deg around the walking person
+#                                  (report/formation.png from ground truth, report/formation_rviz.png)
 # If the full stack cannot start at all, the core-only demo runs as a fallback.
 set -uo pipefail
 export PATH=/usr/bin:/bin:$PATH   # Debian's python3 with rospy first, not a pyenv one
@@ -52,6 +54,47 @@ else
   echo "demo.sh: no display: headless run, plots and a screenshot go to ${report}"
 fi
 
+# The formation of three around the walking person (config/fleet_formation.yaml): formation_demo.py
+# flies it and plots it from ground truth; an rviz screenshot (slots, which drone holds which) is taken
+# while the ring follows the person.
+formation_demo() {
+  local port stack demo ok
+  port=$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+  export ROS_MASTER_URI="http://127.0.0.1:${port}"
+  roslaunch -p "${port}" pf_tracker full_stack.launch headless:=true fleet:="${root}/config/fleet_formation.yaml" \
+    map:="${root}/config/scenarios/map_open.yaml" > "${report}/formation_stack.log" 2>&1 &
+  stack=$!
+  ok=0
+  for _ in $(seq 1 60); do
+    if rosservice list 2>/dev/null | grep -q "^/fleet/leave$"; then ok=1; break; fi
+    sleep 1
+  done
+  if [[ ${ok} != 1 ]]; then
+    echo "demo.sh: formation scene did not start (${report}/formation_stack.log)" >&2
+    kill -INT "${stack}" 2>/dev/null; wait "${stack}" 2>/dev/null
+    return 1
+  fi
+  sleep 5
+  /usr/bin/python3 "${root}/scripts/formation_demo.py" --report "${report}" --duration 60 --settle 12 &
+  demo=$!
+  sleep 28   # takeoff, TRACK, the ring settled around the person
+  if [[ -x "${root}/test/render/screenshot.sh" ]]; then
+    bash "${root}/test/render/screenshot.sh" "${report}/formation_rviz.png" --wait 40 --settle 3 --width 1280 \
+      && echo "demo.sh: formation rviz screenshot: ${report}/formation_rviz.png" \
+      || echo "demo.sh: formation screenshot failed (see above)" >&2
+  fi
+  wait "${demo}"
+  local rc=$?
+  kill -INT "${stack}" 2>/dev/null
+  wait "${stack}" 2>/dev/null
+  return ${rc}
+}
+
+if [[ "${1:-}" == "--formation" ]]; then
+  formation_demo
+  exit $?
+fi
+
 status=0
 if [[ "${1:-}" != "--screenshot" ]]; then
   /usr/bin/python3 "${root}/scripts/run_experiments.py" --report "${report}" "${rviz_flag[@]}"
@@ -95,5 +138,9 @@ if [[ -x "${screenshot}" ]]; then
   wait "${stack}" 2>/dev/null
 fi
 
-echo "demo.sh: report in ${report} (summary.md, exp*.json, exp*.png)"
+if [[ "${1:-}" != "--screenshot" ]]; then
+  formation_demo || status=1
+fi
+
+echo "demo.sh: report in ${report} (summary.md, exp*.json, exp*.png, formation.png, formation_rviz.png)"
 exit ${status}

@@ -17,6 +17,15 @@ Fleet YAML (top-level keys; the same file configures the simulated world, see do
         mapping: model          # paper | model
         controller: {...}       # optional ControllerNodelet parameters (gains, geofence, ...)
     controller: {...}           # optional parameters common to every drone (per-drone ones win)
+    formations:                 # optional: drones around one target, each in its own slot
+      - name: ring              # (FormationNodelet /formation; keys: doc/readme/controller.md)
+        target: person          # every member's `target` must be this body
+        drones: [drone1, drone2, drone3]
+        even_spacing: true      # one slot per member, 360/N deg apart (re-spaced on join/leave)
+        slots: [{bearing_deg: 180}]   # or explicit slots {bearing_deg, radius_m, height_m}
+        radius_m: 1.5
+        height_m: 1.2
+        frame: heading          # heading: turns with the target's walking direction; world: fixed
     machines:                   # optional: other ground PCs (roslaunch <machine>); a drone with
       - {name: ground2, address: 192.168.1.20, env_loader: /opt/pf_tracker/env.sh, user: lab}
                                 # `machine: ground2` runs its driver and controller there, in a
@@ -127,11 +136,73 @@ def parse_fleet(doc, where="fleet"):
     return drones
 
 
-def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_influence_m=3.5):
-    """roslaunch XML text including drone.launch for each drone and, when map_config is set, the
-    obstacle map for exactly these drones."""
+FORMATION_KEYS = {"name", "target", "drones", "even_spacing", "slots", "radius_m", "height_m", "frame",
+                  "heading_min_speed_mps", "heading_rate_limit_radps", "min_slot_spacing_m"}
+SLOT_KEYS = {"bearing_deg", "radius_m", "height_m"}
+
+
+def parse_formations(doc, drones, where="fleet"):
+    """The optional top-level `formations` list, checked against the drones (the FormationNodelet
+    validates the geometry: radii, spacing). Returns the list (possibly empty)."""
+    formations = doc.get("formations", []) or []
+    if not isinstance(formations, list):
+        raise FleetError("%s: formations must be a list" % where)
+    by_name = {d["name"]: d for d in drones}
+    names, taken = set(), {}
+    for i, f in enumerate(formations):
+        field = "%s: formations[%d]" % (where, i)
+        if not isinstance(f, dict):
+            raise FleetError("%s must be a mapping" % field)
+        unknown = set(f) - FORMATION_KEYS
+        if unknown:
+            raise FleetError("%s has unknown keys %s" % (field, sorted(unknown)))
+        for key in ("name", "target"):
+            if not isinstance(f.get(key), str) or not f[key]:
+                raise FleetError("%s.%s must be a non-empty string" % (field, key))
+        if f["name"] in names:
+            raise FleetError("%s.name '%s' is used twice" % (field, f["name"]))
+        names.add(f["name"])
+        members = f.get("drones", [])
+        if not isinstance(members, list) or not all(isinstance(m, str) for m in members):
+            raise FleetError("%s.drones must be a list of drone names" % field)
+        for m in members:
+            if m not in by_name:
+                raise FleetError("%s.drones: '%s' is not a drone of the fleet %s" % (field, m, sorted(by_name)))
+            if m in taken:
+                raise FleetError("%s.drones: '%s' is already in formation '%s'" % (field, m, taken[m]))
+            taken[m] = f["name"]
+            if by_name[m]["target"] != f["target"]:
+                raise FleetError("%s.drones: '%s' tracks '%s', not the formation's target '%s'"
+                                 % (field, m, by_name[m]["target"], f["target"]))
+        for j, slot in enumerate(f.get("slots", []) or []):
+            if not isinstance(slot, dict) or set(slot) - SLOT_KEYS:
+                raise FleetError("%s.slots[%d] must be a mapping of %s" % (field, j, sorted(SLOT_KEYS)))
+            for k, v in slot.items():
+                if not isinstance(v, (int, float)) or isinstance(v, bool):
+                    raise FleetError("%s.slots[%d].%s must be a number, got %r" % (field, j, k, v))
+        if f.get("frame", "heading") not in ("heading", "world"):
+            raise FleetError("%s.frame must be 'heading' or 'world', got '%s'" % (field, f.get("frame")))
+        if "even_spacing" in f and not isinstance(f["even_spacing"], bool):
+            raise FleetError("%s.even_spacing must be true or false" % field)
+    return formations
+
+
+def load_formations(path, drones):
+    with open(path) as f:
+        return parse_formations(yaml.safe_load(f), drones, path)
+
+
+def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_influence_m=3.5, formations=None):
+    """roslaunch XML text including drone.launch for each drone, when map_config is set the obstacle
+    map for exactly these drones, and when formations are given the FormationNodelet (/formation)."""
     q = su.quoteattr
     lines = ["<launch>", "  <!-- generated by fleet_launch.py: do not edit -->"]
+    if formations:
+        params = yaml.safe_dump({"formations": formations, "drones": [d["name"] for d in drones]},
+                                default_flow_style=True).strip()
+        lines.append("  <rosparam ns=\"/formation\">%s</rosparam>" % su.escape(params))
+        how = ("load pf_tracker/FormationNodelet %s" % manager) if manager else "standalone pf_tracker/FormationNodelet"
+        lines.append("  <node pkg=\"nodelet\" type=\"nodelet\" name=\"formation\" args=%s/>" % q(how))
     if map_config and map_config != "none":
         lines.append("  <include file=\"$(find pf_tracker)/launch/obstacle_map.launch\">")
         lines.append("    <arg name=\"drones\" value=%s/>" % q("[%s]" % ", ".join(d["name"] for d in drones)))
@@ -185,11 +256,12 @@ def main(argv):
     opts = dict(a.split(":=", 1) for a in argv[2:] if ":=" in a)
     try:
         drones = load_fleet(argv[1])
+        formations = load_formations(argv[1], drones)
     except FleetError as e:
         sys.stderr.write("fleet_launch: %s\n" % e)
         return 1
     sys.stdout.write(generate(drones, sim=opts.get("sim", "true") == "true", manager=opts.get("manager", ""),
-                              map_config=opts.get("map", "")))
+                              map_config=opts.get("map", ""), formations=formations))
     return 0
 
 

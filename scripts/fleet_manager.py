@@ -18,6 +18,12 @@ fleet-wide mode service.
 - /fleet/state (pf_tracker/FleetState, 2 Hz): who is in the fleet, each drone's mode, link, battery,
   hold reason and safety-filter status. A drone whose controller reports no live navdata link within ~start_timeout_s (10 s)
   is reported absent and left out of TAKEOFF/TRACK/RESET; it joins when its link comes up.
+- Formations (the fleet YAML's `formations:`): the FormationNodelet /formation gives every member its
+  slot. /fleet/leave (pf_tracker/FleetMembership) takes a drone out while the others fly: its slot is
+  given up (the others are re-assigned, /formation/leave) and it holds where it is (HOVER); it is left
+  out of TAKEOFF/TRACK/RESET but still gets HOVER/LAND/EMERGENCY, and stays an obstacle for the others
+  as long as mocap sees it. /fleet/join puts it back: a slot (/formation/join, re-assignment), then
+  TRACK (if TRACK is refused the join is undone and the answer says why).
 """
 import os
 import signal
@@ -31,7 +37,7 @@ import rospy
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import fleet_launch  # noqa: E402
 from pf_tracker.msg import ControllerState, FleetMember, FleetState  # noqa: E402
-from pf_tracker.srv import SetMode, SetModeResponse  # noqa: E402
+from pf_tracker.srv import FleetMembership, FleetMembershipResponse, SetMode, SetModeResponse  # noqa: E402
 
 
 # Requests that must reach every drone at once, whatever the others answer (safety first).
@@ -50,6 +56,10 @@ class Fleet:
                             for d in drones}
         self.check_proxies = {d["name"]: rospy.ServiceProxy("/%s/controller/check_mode" % d["name"], SetMode)
                               for d in drones}
+        self.formations = []  # the fleet YAML's formations (main() sets them)
+        self.left = set()  # drones taken out by /fleet/leave (still flying, HOVER)
+        self.formation_join = rospy.ServiceProxy("/formation/join", FleetMembership)
+        self.formation_leave = rospy.ServiceProxy("/formation/leave", FleetMembership)
         self.states = {}  # name -> (ControllerState, receive time)
         self.state_lock = threading.Lock()
         self.lock = threading.Lock()  # one fleet request at a time: every drone sees them in one order
@@ -64,6 +74,8 @@ class Fleet:
 
     def presence(self, name):
         """(present, reason): a drone is present while its controller reports a live link."""
+        if name in self.left:
+            return False, "left the fleet (/fleet/leave)"
         with self.state_lock:
             entry = self.states.get(name)
         if entry is None:
@@ -142,6 +154,47 @@ class Fleet:
                 parts.append("undone with %s on %s" % (UNDO[mode], ", ".join(sorted(undone)) or "none"))
             return self.answer(mode, not failed, "; ".join(parts + absent))
 
+    def membership(self, req, joining):
+        name = req.drone.strip()
+        verb = "join" if joining else "leave"
+        with self.lock:
+            if name not in self.set_proxies:
+                return self.member_answer(False, "%s: '%s' is not a drone of this fleet" % (verb, name))
+            if not joining and name in self.left:
+                return self.member_answer(False, "leave: %s already left" % name)
+            parts = []
+            if self.formations:
+                proxy = self.formation_join if joining else self.formation_leave
+                try:
+                    proxy.wait_for_service(timeout=self.call_timeout_s)
+                    r = proxy(name, req.formation)
+                except (rospy.ServiceException, rospy.ROSException) as e:
+                    return self.member_answer(False, "%s: formation unreachable (%s)" % (verb, e))
+                if not r.success and (joining or "is in no formation" not in r.message):
+                    return self.member_answer(False, r.message)
+                parts.append(r.message)
+            if joining:
+                self.left.discard(name)
+                r = self.call_all(self.set_proxies, [name], "TRACK")[name]
+                if not r[0]:
+                    self.left.add(name)
+                    if self.formations:
+                        try:
+                            self.formation_leave(name, req.formation)
+                        except (rospy.ServiceException, rospy.ROSException):
+                            pass
+                    return self.member_answer(False, "join undone: %s: TRACK refused: %s" % (name, r[1]))
+                parts.append("%s: TRACK" % name)
+            else:
+                self.left.add(name)
+                r = self.call_all(self.set_proxies, [name], "HOVER")[name]
+                parts.append("%s: %s%s" % (name, "HOVER" if r[0] else "HOVER REFUSED ", "" if r[0] else r[1]))
+            return self.member_answer(True, "; ".join(parts))
+
+    def member_answer(self, ok, msg):
+        (rospy.loginfo if ok else rospy.logwarn)("fleet membership: %s", msg)
+        return FleetMembershipResponse(success=ok, message=msg)
+
     def answer(self, mode, ok, msg):
         (rospy.loginfo if ok else rospy.logwarn)("fleet %s: %s", mode, msg)
         return SetModeResponse(success=ok, message=msg)
@@ -166,8 +219,16 @@ def main():
             d["controller"].setdefault("require_obstacles", bool(rospy.get_param("~require_obstacles")))
     rospy.set_param("/fleet/drones", [{"name": d["name"], "target": d["target"], "mapping": d["mapping"]}
                                       for d in drones])
+    try:
+        formations = fleet_launch.load_formations(fleet_file, drones)
+    except fleet_launch.FleetError as e:
+        rospy.logfatal("fleet: %s", e)
+        sys.exit(1)
     fleet = Fleet(drones, rospy.get_param("~call_timeout_s", 2.0), rospy.get_param("~start_timeout_s", 10.0))
+    fleet.formations = formations
     rospy.Service("/fleet/set_mode", SetMode, fleet.set_mode)
+    rospy.Service("/fleet/join", FleetMembership, lambda r: fleet.membership(r, True))
+    rospy.Service("/fleet/leave", FleetMembership, lambda r: fleet.membership(r, False))
 
     parent = None
     if rospy.get_param("~spawn", True):
@@ -175,7 +236,8 @@ def main():
         xml = fleet_launch.generate(drones, sim=rospy.get_param("~sim", True),
                                     manager=rospy.get_param("~manager", ""),
                                     map_config=rospy.get_param("~map", ""),
-                                    map_influence_m=rospy.get_param("~map_influence_m", 3.5))
+                                    map_influence_m=rospy.get_param("~map_influence_m", 3.5),
+                                    formations=formations)
         fd, path = tempfile.mkstemp(prefix="pf_fleet_", suffix=".launch")
         with os.fdopen(fd, "w") as f:
             f.write(xml)

@@ -61,6 +61,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     own_sub_ = nh.subscribe("odom", 5, &ControllerNodelet::onOwnOdom, this, hints);
     target_sub_ = nh.subscribe("target/odom", 5, &ControllerNodelet::onTargetOdom, this, hints);
     obstacles_sub_ = nh.subscribe("obstacles", 5, &ControllerNodelet::onObstacles, this, hints);
+    // the fleet's FormationNodelet: this drone's slot (absent when the drone is in no formation)
+    slot_sub_ = nh.subscribe("formation/slot", 5, &ControllerNodelet::onSlot, this, hints);
     // navdata_extra: ardrone_autonomy's Navdata has no state bits (emergency); the driver publishes them here.
     navdata_sub_ = nh.subscribe("ardrone/navdata_extra", 5, &ControllerNodelet::onNavdata, this, hints);
     mode_srv_ = pnh.advertiseService("set_mode", &ControllerNodelet::onSetMode, this);
@@ -92,6 +94,21 @@ class ControllerNodelet : public nodelet::Nodelet {
     t.position_W = toEigen(msg->pose.pose.position);
     t.velocity_W = toEigen(msg->twist.twist.linear);
     core_->setTarget(t, msg->header.stamp.toSec());
+  }
+
+  /// The formation slot: pose = slot position, twist = slot velocity; child_frame_id "left" = the drone
+  /// left its formation (back to the standoff point).
+  void onSlot(const nav_msgs::OdometryConstPtr& msg) {
+    if (msg->child_frame_id == "left") {
+      core_->clearSlot();
+      NODELET_INFO("%s: left its formation (standoff point again)", drone_.c_str());
+      return;
+    }
+    SlotReference slot;
+    slot.position_W = toEigen(msg->pose.pose.position);
+    slot.velocity_W = toEigen(msg->twist.twist.linear);
+    if (!core_->hasSlot()) NODELET_INFO("%s: following formation slot %s", drone_.c_str(), msg->child_frame_id.c_str());
+    core_->setSlot(slot, msg->header.stamp.toSec());
   }
 
   void onObstacles(const ObstacleArrayConstPtr& msg) {
@@ -266,7 +283,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   std::vector<ObstacleSample> obstacles_;
   std::string drone_, world_frame_, last_hold_cause_, last_degraded_cause_;
   ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_, state_pub_;
-  ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_;
+  ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_, slot_sub_;
   ros::ServiceServer mode_srv_, check_srv_;
   ros::Timer watchdog_;
   ros::Time last_step_, last_state_;

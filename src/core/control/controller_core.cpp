@@ -23,6 +23,7 @@ void ControllerConfig::validate() const {
   requirePositive("obstacles_stale_after_s", obstacles_stale_after_s);
   requirePositive("obstacles_hover_after_s", obstacles_hover_after_s);
   requirePositive("waypoint_stale_after_s", waypoint_stale_after_s);
+  requirePositive("slot_stale_after_s", slot_stale_after_s);
   if (obstacles_hover_after_s < obstacles_stale_after_s) {
     throw std::invalid_argument("obstacles_hover_after_s (" + std::to_string(obstacles_hover_after_s) +
                                 ") must be >= obstacles_stale_after_s (" + std::to_string(obstacles_stale_after_s) + ")");
@@ -136,6 +137,12 @@ void ControllerCore::setWaypoint(const Eigen::Vector3d& carrot_W, bool direct, d
   waypoint_direct_ = direct;
   waypoint_stamp_s_ = stamp_s;
   have_waypoint_ = true;
+}
+
+void ControllerCore::setSlot(const SlotReference& slot, double stamp_s) {
+  slot_ = slot;  // validated at use (the field names a non-finite slot)
+  slot_stamp_s_ = stamp_s;
+  have_slot_ = true;
 }
 
 void ControllerCore::setNavdata(double battery_percent, FlightState flight, double stamp_s) {
@@ -264,6 +271,11 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     out.degraded_reason = "no navdata from the drone";
   } else if (out.mode == MissionMode::Track && !in.target.ok) {
     out.degraded_reason = in.target.reason;
+  } else if (out.mode == MissionMode::Track && have_slot_ && now_s - slot_stamp_s_ > config_.slot_stale_after_s) {
+    std::ostringstream msg;
+    msg << "formation slot stale (" << std::fixed << std::setprecision(2) << now_s - slot_stamp_s_ << " s > "
+        << config_.slot_stale_after_s << " s)";
+    out.degraded_reason = msg.str();
   } else if (config_.require_obstacles && obstacle_age_s > config_.obstacles_stale_after_s) {
     std::ostringstream msg;
     msg << "obstacles stale (" << std::fixed << std::setprecision(2) << obstacle_age_s << " s > "
@@ -277,7 +289,12 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   try {
     FieldOutput f;
     if (tracking && out.degraded_reason.empty()) {
-      f = field_->track(own_, target_, obstacles, &escape_latch_);
+      if (have_slot_) {
+        f = field_->follow(own_, slot_.position_W, slot_.velocity_W, target_.position_W, obstacles, &escape_latch_);
+        out.following_slot = true;
+      } else {
+        f = field_->track(own_, target_, obstacles, &escape_latch_);
+      }
       const Eigen::Vector3d clamped = geofence_.clampGoal(f.goal_W);
       const Eigen::Vector3d d = target_.position_W - own_.position_W;
       const double face = std::hypot(d.x(), d.y()) > 1e-6 ? std::atan2(d.y(), d.x()) : own_.yaw_rad;

@@ -303,6 +303,20 @@ FieldOutput PotentialField::track(const DroneState& drone, const TargetState& ta
   return compose(drone, goal, target_velocity, yaw_ref, obstacles, latch);
 }
 
+FieldOutput PotentialField::follow(const DroneState& drone, const Eigen::Vector3d& reference_position_W,
+                                   const Eigen::Vector3d& reference_velocity_W, const Eigen::Vector3d& face_point_W,
+                                   const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch) const {
+  requireDrone(drone);
+  requireFinite("slot position_W", reference_position_W);
+  requireFinite("slot velocity_W", reference_velocity_W);
+  requireFinite("face_point_W", face_point_W);
+  Eigen::Vector3d reference_velocity = reference_velocity_W;
+  reference_velocity.z() = 0.0;  // like track(): the height is held, only horizontal motion is followed
+  const Eigen::Vector2d to_face = (face_point_W - drone.position_W).head<2>();
+  const double yaw_ref = to_face.norm() < kOverTargetRadius_m ? drone.yaw_rad : std::atan2(to_face.y(), to_face.x());
+  return compose(drone, reference_position_W, reference_velocity, yaw_ref, obstacles, latch);
+}
+
 FieldOutput PotentialField::hold(const DroneState& drone, const Eigen::Vector3d& hold_point_W, double hold_yaw_rad,
                                  const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch) const {
   requireDrone(drone);

@@ -4,10 +4,12 @@
 #include "pf_tracker/core/util/validation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <deque>
 #include <limits>
 #include <memory>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -46,6 +48,19 @@ Eigen::Vector2d cylinderVelocity(const ScenarioCylinder& c, double t) {
 
 Eigen::Vector3d targetAt(const ScenarioTarget& tg, double t) { return tg.position_W + tg.velocity_W * t; }
 
+TargetState formationTarget(const ScenarioFormation& f, double t) {
+  TargetState out;
+  if (f.trajectory) {
+    const TrajectorySample ts = f.trajectory->sample(t);
+    out.position_W = ts.position_W;
+    out.velocity_W = ts.velocity_W;
+  } else {
+    out.position_W = targetAt(f.target, t);
+    out.velocity_W = f.target.velocity_W;
+  }
+  return out;
+}
+
 struct Agent {
   std::unique_ptr<ControllerCore> core;
   std::unique_ptr<NavigationFunction> nav;
@@ -75,6 +90,39 @@ ScenarioResult runScenario(const Scenario& s) {
   if (s.drones.empty()) throw std::invalid_argument("Scenario " + s.name + " has no drones");
 
   const std::size_t n = s.drones.size();
+  // ---- formations: which drone belongs to which (members now or by a later join) ----
+  std::vector<int> formation_of(n, -1);
+  std::vector<Formation> forms;
+  std::vector<std::size_t> next_event(s.formations.size(), 0);
+  std::vector<bool> starts_tracking(n, true);
+  auto indexOf = [&](const std::string& name) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (s.drones[i].name == name) return i;
+    }
+    throw std::invalid_argument("Scenario " + s.name + ": formation names unknown drone '" + name + "'");
+  };
+  for (std::size_t f = 0; f < s.formations.size(); ++f) {
+    forms.emplace_back(s.formations[f].config);
+    auto claim = [&](const std::string& name) {
+      const std::size_t i = indexOf(name);
+      if (formation_of[i] >= 0 && formation_of[i] != static_cast<int>(f)) {
+        throw std::invalid_argument("Scenario " + s.name + ": drone " + name + " in two formations");
+      }
+      formation_of[i] = static_cast<int>(f);
+    };
+    for (const std::string& d : s.formations[f].config.drones) claim(d);
+    for (const ScenarioFormationEvent& e : s.formations[f].events) {
+      claim(e.drone);
+      // a drone whose first event is a join waits in HOVER until then
+      if (e.join && !forms.back().isMember(e.drone)) starts_tracking[indexOf(e.drone)] = false;
+    }
+    for (std::size_t k = 1; k < s.formations[f].events.size(); ++k) {
+      if (s.formations[f].events[k].t_s < s.formations[f].events[k - 1].t_s) {
+        throw std::invalid_argument("Scenario " + s.name + ": formation events must be in time order");
+      }
+    }
+  }
+  double last_event_s = 0.0;
   std::vector<Agent> agents(n);
   for (std::size_t i = 0; i < n; ++i) {
     ControllerConfig cc = s.controller;
@@ -106,6 +154,13 @@ ScenarioResult runScenario(const Scenario& s) {
     for (std::size_t i = 0; i < n; ++i) agents[i].nav = std::make_unique<NavigationFunction>(nc, static_clearance);
   }
   const double ellipsoid_scale = safety.peer_horizontal_m / safety.peer_vertical_m;
+  auto targetOf = [&](std::size_t i, double t) {
+    if (formation_of[i] >= 0) return formationTarget(s.formations[formation_of[i]], t);
+    TargetState tg;
+    tg.position_W = targetAt(s.drones[i].target, t);
+    tg.velocity_W = s.drones[i].target.velocity_W;
+    return tg;
+  };
 
   ScenarioResult res;
   res.name = s.name;
@@ -116,6 +171,11 @@ ScenarioResult runScenario(const Scenario& s) {
   res.min_peer_ellipsoid_m = kInf;
   res.min_peer_center_m = kInf;
   res.paths.resize(n);
+  res.target_paths.resize(s.formations.size());
+  res.slot_paths.resize(s.formations.size());
+  bool last_step_all_in = false;
+  double slot_error_sq = 0.0;
+  long slot_error_n = 0;
   std::vector<int> movers;
   for (std::size_t c = 0; c < s.cylinders.size(); ++c) {
     if (s.cylinders[c].body) movers.push_back(static_cast<int>(c));
@@ -158,10 +218,17 @@ ScenarioResult runScenario(const Scenario& s) {
       cylinder(c.id, cylinderCenter(c, t_seen), c.radius_m, cylinderVelocity(c, t_seen),
                c.body ? ObstacleKind::Body : ObstacleKind::Static);
     }
+    for (std::size_t f = 0; f < s.formations.size(); ++f) {
+      if (formation_of[i] == static_cast<int>(f)) continue;  // my own target: the keep-out, not an obstacle
+      const TargetState tg = formationTarget(s.formations[f], t_seen);
+      cylinder("body:" + s.formations[f].config.target, tg.position_W.head<2>(), s.formations[f].target.radius_m,
+               tg.velocity_W.head<2>(), ObstacleKind::Body);
+    }
     for (std::size_t j = 0; j < n; ++j) {
       if (j == i) continue;
       const ScenarioTarget& tg = s.drones[j].target;
-      if (tg.person && (s.drones[i].target.position_W - tg.position_W).norm() > 1e-9) {  // not my own target
+      if (formation_of[j] < 0 && tg.person && formation_of[i] < 0 &&
+          (s.drones[i].target.position_W - tg.position_W).norm() > 1e-9) {  // not my own target
         cylinder("body:target_of_" + s.drones[j].name, targetAt(tg, t_seen).head<2>(), tg.radius_m,
                  tg.velocity_W.head<2>(), ObstacleKind::Body);
       }
@@ -202,10 +269,17 @@ ScenarioResult runScenario(const Scenario& s) {
         double& slot = c.body ? res.min_body_clearance_m : res.min_static_clearance_m;
         slot = std::min(slot, cl);
       }
+      for (std::size_t f = 0; f < s.formations.size(); ++f) {
+        if (formation_of[i] == static_cast<int>(f)) continue;
+        res.min_body_clearance_m = std::min(res.min_body_clearance_m,
+            (p - formationTarget(s.formations[f], t).position_W).head<2>().norm() - s.formations[f].target.radius_m -
+                s.hull_radius_m);
+      }
       for (std::size_t j = 0; j < n; ++j) {
         if (j == i) continue;
         const ScenarioTarget& tg = s.drones[j].target;
-        if (tg.person && (s.drones[i].target.position_W - tg.position_W).norm() > 1e-9) {
+        if (formation_of[j] < 0 && formation_of[i] < 0 && tg.person &&
+            (s.drones[i].target.position_W - tg.position_W).norm() > 1e-9) {
           res.min_body_clearance_m = std::min(res.min_body_clearance_m,
               (p - targetAt(tg, t)).head<2>().norm() - tg.radius_m - s.hull_radius_m);
         }
@@ -225,6 +299,45 @@ ScenarioResult runScenario(const Scenario& s) {
     if (t + 1e-12 >= next_control_s) {
       next_control_s += control_period;
       const double t_seen = std::max(0.0, t - s.measurement_age_s);
+      // ---- the fleet: join/leave events, then every formation's slots from what mocap saw ----
+      std::vector<bool> has_slot(n, false);
+      std::vector<SlotState> slot_of(n);
+      for (std::size_t f = 0; f < forms.size(); ++f) {
+        const ScenarioFormation& sf = s.formations[f];
+        while (started && next_event[f] < sf.events.size() && sf.events[next_event[f]].t_s <= t + 1e-12) {
+          const ScenarioFormationEvent& e = sf.events[next_event[f]++];
+          const std::size_t i = indexOf(e.drone);
+          if (e.join) {
+            forms[f].join(e.drone);
+            const Transition tr = agents[i].core->request(ModeRequest::Track, t);
+            if (!tr.accepted) throw std::logic_error("join: track refused: " + tr.reason);
+          } else {
+            forms[f].leave(e.drone);
+            agents[i].core->clearSlot();
+            agents[i].core->request(ModeRequest::Hover, t);  // holds where it is, still an obstacle
+          }
+          last_event_s = t;
+        }
+        std::vector<Eigen::Vector3d> seen;
+        for (const std::string& m : forms[f].members()) seen.push_back(agents[indexOf(m)].history.front().second.position_W);
+        const TargetState tg = formationTarget(sf, t_seen);
+        if (forms[f].update(tg.position_W, tg.velocity_W, t_seen, seen)) ++res.slot_assignments;
+        std::vector<std::pair<std::string, Eigen::Vector3d>> slots_now;
+        if (forms[f].assigned()) {
+          for (std::size_t k = 0; k < forms[f].members().size(); ++k) {
+            const std::size_t i = indexOf(forms[f].members()[k]);
+            slot_of[i] = forms[f].slotOf(k);
+            has_slot[i] = true;
+            SlotReference ref;
+            ref.position_W = slot_of[i].position_W;
+            ref.velocity_W = slot_of[i].velocity_W;
+            agents[i].core->setSlot(ref, t_seen);
+            slots_now.emplace_back(forms[f].members()[k], slot_of[i].position_W);
+          }
+        }
+        res.target_paths[f].push_back(formationTarget(sf, t).position_W);
+        res.slot_paths[f].push_back(std::move(slots_now));
+      }
       for (std::size_t i = 0; i < n; ++i) {
         Agent& a = agents[i];
         const DynamicsState& m = a.history.front().second;
@@ -233,10 +346,7 @@ ScenarioResult runScenario(const Scenario& s) {
         own.velocity_W = m.velocity_W;
         own.yaw_rad = m.yaw_rad;
         a.core->setOwnState(own, t_seen);
-        TargetState tg;
-        tg.position_W = targetAt(s.drones[i].target, t_seen);
-        tg.velocity_W = s.drones[i].target.velocity_W;
-        a.core->setTarget(tg, t_seen);
+        a.core->setTarget(targetOf(i, t_seen), t_seen);
         a.core->setObstacles(obstaclesFor(i, m.position_W, t_seen), t_seen);
         a.core->setNavdata(90.0, FlightState::Hovering, t);
         if (a.nav && a.have_goal) {
@@ -252,10 +362,15 @@ ScenarioResult runScenario(const Scenario& s) {
         if (!started) {
           if (!a.core->request(ModeRequest::Takeoff, t).accepted) throw std::logic_error("takeoff refused");
           a.core->step(t);  // navdata says hovering: TAKING_OFF -> HOVER
-          const Transition tr = a.core->request(ModeRequest::Track, t);
-          if (!tr.accepted) throw std::logic_error("track refused: " + tr.reason);
+          if (starts_tracking[i]) {
+            const Transition tr = a.core->request(ModeRequest::Track, t);
+            if (!tr.accepted) throw std::logic_error("track refused: " + tr.reason);
+          }
         }
+        const auto cpu_start = std::chrono::steady_clock::now();
         const ControlStep st = a.core->step(t);
+        res.controller_cpu_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - cpu_start).count();
+        if (st.computed) ++res.controller_steps;
         if (st.computed && st.mode == MissionMode::Track) {
           a.goal_W = st.navigation_goal_W.head<2>();
           a.have_goal = true;
@@ -279,10 +394,43 @@ ScenarioResult runScenario(const Scenario& s) {
       for (std::size_t b = 0; b < movers.size(); ++b) res.body_paths[b].push_back(cylinderCenter(s.cylinders[movers[b]], t));
       started = true;
       bool all_in = true;
+      double min_center = kInf;
       for (std::size_t i = 0; i < n; ++i) {
-        all_in = all_in && goalError(s, s.drones[i], agents[i].dyn->state().position_W, t) <= s.reach_band_m;
+        const Eigen::Vector3d& p = agents[i].dyn->state().position_W;
+        for (std::size_t j = i + 1; j < n; ++j) min_center = std::min(min_center, (p - agents[j].dyn->state().position_W).norm());
+        if (formation_of[i] >= 0) {
+          if (!has_slot[i]) continue;  // left its formation: holds, nothing to reach
+          const double e = (p - slot_of[i].position_W).norm();
+          all_in = all_in && e <= s.reach_band_m;
+          if (t >= s.formation_settle_s && t >= last_event_s + s.formation_settle_s) {
+            slot_error_sq += e * e;
+            ++slot_error_n;
+            res.slot_error_max_m = std::max(res.slot_error_max_m, e);
+          }
+        } else {
+          all_in = all_in && goalError(s, s.drones[i], p, t) <= s.reach_band_m;
+        }
+      }
+      res.min_peer_center_per_step_m.push_back(min_center);
+      if (t >= s.formation_settle_s && t >= last_event_s + s.formation_settle_s) {
+        for (std::size_t f = 0; f < forms.size(); ++f) {
+          if (!forms[f].config().even_spacing || forms[f].members().size() < 2) continue;
+          const Eigen::Vector3d tg = formationTarget(s.formations[f], t).position_W;
+          std::vector<double> bearings;
+          for (const std::string& m : forms[f].members()) {
+            const Eigen::Vector3d d = agents[indexOf(m)].dyn->state().position_W - tg;
+            bearings.push_back(std::atan2(d.y(), d.x()) * 180.0 / kPi);
+          }
+          std::sort(bearings.begin(), bearings.end());
+          const double ideal = 360.0 / static_cast<double>(bearings.size());
+          for (std::size_t k = 0; k < bearings.size(); ++k) {
+            const double gap = k + 1 < bearings.size() ? bearings[k + 1] - bearings[k] : bearings[0] + 360.0 - bearings[k];
+            res.spacing_error_max_deg = std::max(res.spacing_error_max_deg, std::abs(gap - ideal));
+          }
+        }
       }
       if (!all_in) last_outside_s = t;
+      last_step_all_in = all_in;
     }
     if (k == steps) break;
     for (std::size_t i = 0; i < n; ++i) {
@@ -297,8 +445,11 @@ ScenarioResult runScenario(const Scenario& s) {
   }
   bool all_in = true;
   for (std::size_t i = 0; i < n; ++i) {
+    if (formation_of[i] >= 0) continue;  // judged on its slot at the last control step
     all_in = all_in && goalError(s, s.drones[i], agents[i].dyn->state().position_W, s.duration_s) <= s.reach_band_m;
   }
+  all_in = all_in && (forms.empty() || last_step_all_in);  // formation members: at the last control step
+  res.slot_error_rms_m = slot_error_n > 0 ? std::sqrt(slot_error_sq / static_cast<double>(slot_error_n)) : 0.0;
   res.reached = all_in;
   res.reach_time_s = all_in ? last_outside_s : -1.0;
   res.contact = res.min_static_clearance_m < 0.0 || res.min_body_clearance_m < 0.0 || res.min_peer_ellipsoid_m < 0.0;
@@ -465,6 +616,93 @@ std::vector<Scenario> scenarioSuite() {
     out.push_back(s);
   }
   return out;
+}
+
+Scenario formationPersonScenario(bool with_leave_join) {
+  Scenario s = base(with_leave_join ? "formation_person_leave_join" : "formation_person",
+                    "three drones at 120 deg around a walking person, the ring turning with the person");
+  s.duration_s = with_leave_join ? 60.0 : 30.0;
+  s.navigation = false;  // open room: no static obstacles to plan around
+  s.controller.geofence.min_W = Eigen::Vector3d(-5.0, -4.5, 0.0);
+  s.controller.geofence.max_W = Eigen::Vector3d(5.0, 4.5, 3.0);
+  ScenarioFormation f;
+  f.config.name = "ring";
+  f.config.target = "person";
+  f.config.even_spacing = true;
+  f.config.radius_m = 1.5;
+  f.config.height_m = 1.2;
+  FormationSlotSpec behind;
+  behind.bearing_rad = kPi;  // the first slot behind the walker
+  f.config.slots = {behind};
+  f.config.drones = {"drone1", "drone2", "drone3"};
+  f.target.person = true;
+  WalkingPersonConfig w;
+  w.start_W = Eigen::Vector3d(0.0, 0.0, 1.2);
+  w.area_min_W = Eigen::Vector2d(-2.0, -1.5);
+  w.area_max_W = Eigen::Vector2d(2.0, 1.5);
+  w.speed_max_mps = 0.8;  // as config/fleet_formation.yaml (the demo and the rostest)
+  w.turn_rate_max_radps = 1.0;
+  w.seed = 3;
+  f.trajectory = std::make_shared<WalkingPersonTrajectory>(w);
+  if (with_leave_join) f.events = {{25.0, "drone3", false}, {40.0, "drone3", true}};
+  s.formations.push_back(f);
+  s.drones = {drone("drone1", {-3.0, 0.0}, {0.0, 0.0}), drone("drone2", {2.0, 2.5}, {0.0, 0.0}),
+              drone("drone3", {2.0, -2.5}, {0.0, 0.0})};
+  for (ScenarioDrone& d : s.drones) d.start_W.z() = 1.2;
+  return s;
+}
+
+Scenario fleetScaleScenario(int n, unsigned seed) {
+  if (n < 5 || n % 5 != 0) {
+    throw std::invalid_argument("fleetScaleScenario: n must be a positive multiple of 5, got " + std::to_string(n));
+  }
+  const int groups = n / 5;
+  // cells of 9 m, an even number of columns: cell 2k and 2k+1 are neighbours in a row and swap drones
+  int cols = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(groups))));
+  cols += cols % 2;
+  if (groups == 1) cols = 1;
+  const int rows = (groups + cols - 1) / cols;
+  const double cell_m = 9.0;  // target circle 1 m + ring 1.5 m + hull: neighbouring formations stay ~3 m apart
+  Scenario s = base("fleet_scale_" + std::to_string(n),
+                    std::to_string(n) + " drones: the five of each cell swap with the neighbouring cell's five "
+                    "through each other into formations around walking targets, then follow them");
+  s.duration_s = 45.0;
+  s.navigation = false;
+  s.formation_settle_s = 30.0;
+  const Eigen::Vector2d origin(-0.5 * cols * cell_m, -0.5 * rows * cell_m);
+  s.controller.geofence.min_W = Eigen::Vector3d(origin.x() - 1.0, origin.y() - 1.0, 0.0);
+  s.controller.geofence.max_W = Eigen::Vector3d(-origin.x() + 1.0, -origin.y() + 1.0, 3.0);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> jitter(-0.15, 0.15);
+  auto centre = [&](int g) {
+    return Eigen::Vector2d(origin.x() + (g % cols + 0.5) * cell_m, origin.y() + (g / cols + 0.5) * cell_m);
+  };
+  for (int g = 0; g < groups; ++g) {
+    // five drones in a row 3.5 m north of the cell's centre (1 m apart, jittered), outside its ring
+    for (int m = 0; m < 5; ++m) {
+      ScenarioDrone d;
+      d.name = "drone" + std::to_string(5 * g + m + 1);
+      const Eigen::Vector2d c = centre(g);
+      d.start_W = Eigen::Vector3d(c.x() + (m - 2) * 1.0 + jitter(rng), c.y() + 3.5 + jitter(rng), 1.2);
+      s.drones.push_back(d);
+    }
+  }
+  for (int g = 0; g < groups; ++g) {
+    const int partner = (g ^ 1) < groups ? (g ^ 1) : g;  // a lone last cell keeps its own drones
+    ScenarioFormation f;
+    f.config.name = "ring" + std::to_string(g + 1);
+    f.config.target = "walker" + std::to_string(g + 1);
+    f.config.even_spacing = true;
+    f.config.radius_m = 1.5;
+    f.config.height_m = 1.2;
+    for (int m = 0; m < 5; ++m) f.config.drones.push_back(s.drones[5 * partner + m].name);
+    const Eigen::Vector2d c = centre(g);
+    f.target.person = true;
+    f.trajectory = std::make_shared<CircleTrajectory>(Eigen::Vector3d(c.x(), c.y(), 1.2), 1.0, 0.4, g % 2 == 1,
+                                                      2.0 * kPi * std::uniform_real_distribution<double>(0, 1)(rng));
+    s.formations.push_back(f);
+  }
+  return s;
 }
 
 }  // namespace pf_tracker

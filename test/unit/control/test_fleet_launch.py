@@ -44,5 +44,47 @@ class FleetLaunchTest(unittest.TestCase):
                                       "drones": FLEET["drones"][:1]})
 
 
+    def test_formation_starts_the_formation_nodelet_with_its_parameters(self):
+        doc = {"drones": [{"name": n, "ip": "127.0.0.2%d" % i, "target": "person"} for i, n in enumerate("abc")],
+               "formations": [{"name": "ring", "target": "person", "drones": ["a", "b", "c"], "even_spacing": True,
+                               "slots": [{"bearing_deg": 180}], "frame": "world"}]}
+        drones = fleet_launch.parse_fleet(doc)
+        formations = fleet_launch.parse_formations(doc, drones)
+        root = ET.fromstring(fleet_launch.generate(drones, manager="/pf_manager", formations=formations))
+        node = root.find("node[@name='formation']")
+        self.assertIsNotNone(node)
+        self.assertEqual(node.get("args"), "load pf_tracker/FormationNodelet /pf_manager")
+        params = [r for r in root.findall("rosparam") if r.get("ns") == "/formation"]
+        self.assertEqual(len(params), 1)
+        import yaml
+        loaded = yaml.safe_load(params[0].text)
+        self.assertEqual(loaded["drones"], ["a", "b", "c"])
+        self.assertEqual(loaded["formations"][0]["slots"], [{"bearing_deg": 180}])
+        # without formations: no formation node
+        self.assertIsNone(ET.fromstring(fleet_launch.generate(drones)).find("node[@name='formation']"))
+        # with its own manager per drone it runs standalone
+        root = ET.fromstring(fleet_launch.generate(drones, manager="", formations=formations))
+        self.assertEqual(root.find("node[@name='formation']").get("args"), "standalone pf_tracker/FormationNodelet")
+
+    def test_bad_formations_are_named(self):
+        drones = fleet_launch.parse_fleet({"drones": [{"name": "a", "ip": "127.0.0.20", "target": "person"},
+                                                      {"name": "b", "ip": "127.0.0.21", "target": "box"}]})
+        cases = [
+            ({"name": "r", "target": "person", "drones": ["zz"]}, "'zz' is not a drone of the fleet"),
+            ({"name": "r", "target": "person", "drones": ["b"]}, "'b' tracks 'box', not the formation's target"),
+            ({"name": "r", "target": "person", "slots": [{"bearing": 1}]}, r"slots\[0\] must be a mapping of"),
+            ({"name": "r", "target": "person", "slots": [{"bearing_deg": "x"}]}, r"slots\[0\].bearing_deg must be a number"),
+            ({"name": "r", "target": "person", "frame": "body"}, "frame must be 'heading' or 'world'"),
+            ({"name": "r", "target": "person", "spacing": 1}, "unknown keys"),
+            ({"target": "person"}, r"formations\[0\].name must be a non-empty string"),
+        ]
+        for f, pattern in cases:
+            with self.assertRaisesRegex(fleet_launch.FleetError, pattern):
+                fleet_launch.parse_formations({"formations": [f]}, drones)
+        with self.assertRaisesRegex(fleet_launch.FleetError, "already in formation 'r'"):
+            fleet_launch.parse_formations({"formations": [{"name": "r", "target": "person", "drones": ["a"]},
+                                                          {"name": "s", "target": "person", "drones": ["a"]}]}, drones)
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -54,6 +54,8 @@ struct ControllerConfig {
   /// walks at it faster than the field alone reacts (a velocity barrier, like the geofence's) [m].
   double target_keepout_m = 0.7;
   double target_keepout_gain_per_s = 2.0;  ///< [1/s]
+  /// A formation slot (setSlot) older than this in TRACK -> hold that avoids at the last goal [s].
+  double slot_stale_after_s = 0.3;
   /// A waypoint (navigation carrot) older than this is ignored: the field goes straight for the goal [s].
   double waypoint_stale_after_s = 1.0;
   /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
@@ -62,6 +64,14 @@ struct ControllerConfig {
 
   /// Validates every part; throws std::invalid_argument naming the bad field.
   void validate() const;
+};
+
+/// A formation slot as the controller's reference (core/fleet computes it): in TRACK the field
+/// attracts to the slot and matches its velocity, instead of the standoff point; the drone still faces
+/// the target, the keep-out and the safety filter still act.
+struct SlotReference {
+  Eigen::Vector3d position_W = Eigen::Vector3d::Zero();  ///< [m]
+  Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();  ///< [m/s]
 };
 
 /// Everything one control step produced (the content of pf_tracker/ControllerState).
@@ -79,6 +89,7 @@ struct ControlStep {
   /// TRACK: the standoff goal (the navigation function plans toward it) [m]; valid when computed.
   Eigen::Vector3d navigation_goal_W = Eigen::Vector3d::Zero();
   bool following_waypoint = false;  ///< the field attracted to the navigation carrot, not the goal
+  bool following_slot = false;      ///< TRACK: the goal was the formation slot (setSlot), not the standoff point
   bool geofence_limited = false;    ///< the geofence changed the goal or the velocity
   bool keepout_limited = false;     ///< the target keep-out barrier changed the velocity
   Eigen::Vector3d v_desired_W = Eigen::Vector3d::Zero();  ///< field + keep-out (+ geofence), before the filter
@@ -115,6 +126,12 @@ class ControllerCore {
   /// The navigation function's carrot for the current goal (SAFETY.md section 4), stamped when it
   /// was computed. direct = the straight line to the goal is clear (the field then goes for the goal).
   void setWaypoint(const Eigen::Vector3d& carrot_W, bool direct, double stamp_s);
+  /// The formation slot to follow in TRACK (stamped when computed). Once set, TRACK follows the slot;
+  /// a slot older than slot_stale_after_s gives a hold that avoids ("formation slot stale ...").
+  void setSlot(const SlotReference& slot, double stamp_s);
+  /// Back to the standoff point (the drone left its formation).
+  void clearSlot() { have_slot_ = false; }
+  bool hasSlot() const { return have_slot_; }
   /// battery_percent < 0 means unknown.
   void setNavdata(double battery_percent, FlightState flight, double stamp_s);
 
@@ -162,6 +179,9 @@ class ControllerCore {
   bool have_waypoint_ = false, waypoint_direct_ = true;
   Eigen::Vector3d waypoint_W_ = Eigen::Vector3d::Zero();
   double waypoint_stamp_s_ = 0.0;
+  bool have_slot_ = false;
+  SlotReference slot_;
+  double slot_stamp_s_ = 0.0;
   bool goal_valid_ = false;          // last TRACK goal, held when the target goes stale
   Eigen::Vector3d last_goal_W_ = Eigen::Vector3d::Zero();
   double last_goal_yaw_rad_ = 0.0;

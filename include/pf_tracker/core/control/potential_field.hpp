@@ -100,6 +100,14 @@ class PotentialField {
   FieldOutput track(const DroneState& drone, const TargetState& target,
                     const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch = nullptr) const;
 
+  /// FORMATION: follow a moving reference (a formation slot) instead of the standoff point: the
+  /// attraction pulls to reference_position_W, the velocity term and the feed-forward use the
+  /// reference's velocity (its z ignored: the slot height is held), and the drone faces face_point_W
+  /// (the target). Throws std::invalid_argument on non-finite input.
+  FieldOutput follow(const DroneState& drone, const Eigen::Vector3d& reference_position_W,
+                     const Eigen::Vector3d& reference_velocity_W, const Eigen::Vector3d& face_point_W,
+                     const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch = nullptr) const;
+
   /// HOVER (and any fixed point): hold hold_point_W exactly (no standoff, target velocity zero) and
   /// turn to hold_yaw_rad. Obstacles still repel.
   FieldOutput hold(const DroneState& drone, const Eigen::Vector3d& hold_point_W, double hold_yaw_rad,

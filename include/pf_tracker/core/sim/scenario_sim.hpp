@@ -9,11 +9,14 @@
 #pragma once
 
 #include "pf_tracker/core/control/controller_core.hpp"
+#include "pf_tracker/core/fleet/formation.hpp"
 #include "pf_tracker/core/sim/drone_dynamics.hpp"
+#include "pf_tracker/core/sim/trajectory.hpp"
 
 #include <Eigen/Core>
 
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -53,6 +56,25 @@ struct ScenarioDrone {
   ScenarioTarget target;
 };
 
+/// A drone leaves (join = false) or joins a formation at t_s while the others fly; the leaver holds
+/// where it is (HOVER) and stays an obstacle, a joiner is switched to TRACK and gets a slot.
+struct ScenarioFormationEvent {
+  double t_s = 0.0;
+  std::string drone;
+  bool join = false;
+};
+
+/// Several drones around one target in the slots of a Formation (core/fleet), as the fleet's
+/// FormationNodelet runs it. The target is a person (an obstacle for every drone outside this
+/// formation). Members are config.drones (names of Scenario.drones); their ScenarioDrone.target is
+/// ignored.
+struct ScenarioFormation {
+  FormationConfig config;
+  ScenarioTarget target;                  ///< constant-velocity target unless trajectory is set
+  std::shared_ptr<Trajectory> trajectory; ///< the target's path (e.g. a walking person); stateful: one per run
+  std::vector<ScenarioFormationEvent> events;
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -76,6 +98,9 @@ struct Scenario {
   /// paper's field alone, for comparison), replanned every replan_period_s and when the goal moves.
   bool navigation = true;
   double replan_period_s = 0.3;
+  std::vector<ScenarioFormation> formations;
+  /// Slot errors are judged from this time on, and again this long after every join/leave [s].
+  double formation_settle_s = 8.0;
 };
 
 struct ScenarioResult {
@@ -95,6 +120,19 @@ struct ScenarioResult {
   std::string first_infeasible;         ///< the first infeasible step: time, drone, rows near it
   std::vector<std::vector<Eigen::Vector3d>> paths;  ///< per drone, every control step [m]
   std::vector<std::vector<Eigen::Vector2d>> body_paths;  ///< per moving cylinder / person target [m]
+  /// Per control step: the smallest drone centre distance at that instant (ground truth) [m].
+  std::vector<double> min_peer_center_per_step_m;
+  /// Formations: every member's distance to its slot, RMS and max over the judged window [m].
+  double slot_error_rms_m = 0.0;
+  double slot_error_max_m = 0.0;
+  /// Formations: the largest |bearing spacing - 360/N| between ring neighbours over the judged window [deg].
+  double spacing_error_max_deg = 0.0;
+  int slot_assignments = 0;               ///< assignments made (start + one per join/leave)
+  double controller_cpu_s = 0.0;          ///< CPU time in ControllerCore::step over the run [s]
+  long controller_steps = 0;              ///< ControllerCore::step calls with a computed command
+  std::vector<std::vector<Eigen::Vector3d>> target_paths;  ///< per formation, every control step [m]
+  /// Per formation, every control step: the members' names and slot positions (for plots).
+  std::vector<std::vector<std::vector<std::pair<std::string, Eigen::Vector3d>>>> slot_paths;
 };
 
 /// Runs one scenario. Throws std::invalid_argument for a bad scenario or config.
@@ -103,5 +141,15 @@ ScenarioResult runScenario(const Scenario& scenario);
 /// The suite (`make scenarios`): U-shape, broad wall, gaps, bodies crossing at 0.5-3 m/s from the
 /// front/side/behind, two drones head-on, four and eight drones swapping, a person through a fleet.
 std::vector<Scenario> scenarioSuite();
+
+/// Three drones in a formation at 120 deg around a walking person (the demo's and the rostest's scene
+/// in the core): even spacing, the ring turning with the person's heading; `with_leave_join` adds
+/// drone3 leaving at 25 s and joining again at 40 s (then duration 60 s, else 30 s).
+Scenario formationPersonScenario(bool with_leave_join);
+
+/// The scale scene: n drones (a multiple of 5) start on a grid and fly to formations of five around
+/// n/5 targets that walk circles in a large room; every drone's formation is across the room from its
+/// start (they swap through the fleet), then they follow. Deterministic for a given seed.
+Scenario fleetScaleScenario(int n, unsigned seed = 1);
 
 }  // namespace pf_tracker

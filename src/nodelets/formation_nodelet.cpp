@@ -1,0 +1,284 @@
+// FormationNodelet (/formation, one per fleet, in the fleet's manager): the fleet's formations.
+// Glue only: the target's and the drones' odometry -> core Formation (slot geometry, minimum-travel
+// assignment, re-assignment on join/leave) -> each member's slot on /<drone>/formation/slot and the
+// rviz markers /formation/markers. Services /formation/join and /formation/leave change membership
+// while the others fly (scripts/fleet_manager.py's /fleet/join and /fleet/leave call them).
+//
+// /<drone>/formation/slot (nav_msgs/Odometry, frame world_frame): pose = the slot (orientation facing
+// the target), twist = the slot's velocity; child_frame_id "<formation>/slot<k>". A drone that left
+// gets one message with child_frame_id "left" (its controller then drops the slot).
+#include "pf_tracker/core/viz/viz_geometry.hpp"
+#include "pf_tracker/ros/formation_params.hpp"
+
+#include "pf_tracker/FleetMembership.h"
+
+#include <nav_msgs/Odometry.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <tf2/LinearMath/Quaternion.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+
+namespace pf_tracker {
+
+namespace {
+constexpr double kMarkerPeriod_s = 0.1;   // rviz does not need the mocap rate
+constexpr double kSlotDiameter_m = 0.35;  // cosmetic
+constexpr double kLabelLift_m = 0.45;
+constexpr int kRingPoints = 72;
+}  // namespace
+
+class FormationNodelet : public nodelet::Nodelet {
+ private:
+  struct Entry {
+    std::unique_ptr<Formation> formation;
+    ros::Subscriber target_sub;
+    std::map<std::string, ros::Publisher> slot_pubs;
+  };
+
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    pnh.param<std::string>("world_frame", world_frame_, "world");
+    std::vector<std::string> drones;
+    pnh.getParam("drones", drones);  // every fleet drone (any may join)
+    XmlRpc::XmlRpcValue list;
+    if (!pnh.getParam("formations", list) || list.getType() != XmlRpc::XmlRpcValue::TypeArray || list.size() == 0) {
+      throw std::invalid_argument("~formations must be a non-empty list (the fleet YAML's formations:)");
+    }
+    for (const std::string& d : drones) {
+      odom_subs_.push_back(nh.subscribe<nav_msgs::Odometry>(
+          "/" + d + "/odom", 5, [this, d](const nav_msgs::OdometryConstPtr& m) { onDroneOdom(d, m); }));
+      slot_pubs_[d] = nh.advertise<nav_msgs::Odometry>("/" + d + "/formation/slot", 5);
+    }
+    for (int i = 0; i < list.size(); ++i) {
+      const FormationConfig c = formation_params::load(list[i], "formations[" + std::to_string(i) + "]");
+      for (const std::string& d : c.drones) {
+        if (!slot_pubs_.count(d)) throw std::invalid_argument("formation " + c.name + " lists '" + d + "', not in ~drones");
+      }
+      auto e = std::make_unique<Entry>();
+      e->formation = std::make_unique<Formation>(c);
+      const std::size_t index = entries_.size();
+      e->target_sub = nh.subscribe<nav_msgs::Odometry>(
+          "/" + c.target + "/odom", 5, [this, index](const nav_msgs::OdometryConstPtr& m) { onTargetOdom(index, m); },
+          ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+      entries_.push_back(std::move(e));
+      NODELET_INFO("formation %s around %s: %zu drones, frame %s, %s", c.name.c_str(), c.target.c_str(),
+                   c.drones.size(), toString(c.frame), c.even_spacing ? "evenly spaced" : "explicit slots");
+    }
+    marker_pub_ = nh.advertise<visualization_msgs::MarkerArray>("/formation/markers", 2);
+    join_srv_ = nh.advertiseService("/formation/join", &FormationNodelet::onJoin, this);
+    leave_srv_ = nh.advertiseService("/formation/leave", &FormationNodelet::onLeave, this);
+  }
+
+  void onDroneOdom(const std::string& drone, const nav_msgs::OdometryConstPtr& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    positions_[drone] = Eigen::Vector3d(m->pose.pose.position.x, m->pose.pose.position.y, m->pose.pose.position.z);
+  }
+
+  void onTargetOdom(std::size_t index, const nav_msgs::OdometryConstPtr& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Formation& f = *entries_[index]->formation;
+    const Eigen::Vector3d p(m->pose.pose.position.x, m->pose.pose.position.y, m->pose.pose.position.z);
+    const Eigen::Vector3d v(m->twist.twist.linear.x, m->twist.twist.linear.y, m->twist.twist.linear.z);
+    std::vector<Eigen::Vector3d> members;
+    for (const std::string& d : f.members()) {
+      const auto it = positions_.find(d);
+      members.push_back(it != positions_.end() ? it->second : Eigen::Vector3d::Constant(std::nan("")));
+    }
+    try {
+      if (f.update(p, v, m->header.stamp.toSec(), members)) {
+        std::string who;
+        for (std::size_t k = 0; k < f.members().size(); ++k) {
+          who += (k ? ", " : "") + f.members()[k] + "->slot" + std::to_string(f.assignment()[k]);
+        }
+        NODELET_INFO("formation %s assigned (#%d): %s", f.config().name.c_str(), f.assignmentCount(), who.c_str());
+      }
+    } catch (const std::invalid_argument& e) {
+      NODELET_WARN_THROTTLE(1.0, "formation %s: target odom rejected: %s", f.config().name.c_str(), e.what());
+      return;  // no slot from bad data: the controllers' slots go stale and they hold with avoidance
+    }
+    if (!f.assigned()) return;
+    for (std::size_t k = 0; k < f.members().size(); ++k) {
+      const SlotState s = f.slotOf(k);
+      nav_msgs::Odometry out;
+      out.header.stamp = m->header.stamp;
+      out.header.frame_id = world_frame_;
+      out.child_frame_id = f.config().name + "/slot" + std::to_string(s.index);
+      out.pose.pose.position.x = s.position_W.x();
+      out.pose.pose.position.y = s.position_W.y();
+      out.pose.pose.position.z = s.position_W.z();
+      tf2::Quaternion q;
+      q.setRPY(0.0, 0.0, s.bearing_W_rad + M_PI);  // facing the target
+      out.pose.pose.orientation.x = q.x();
+      out.pose.pose.orientation.y = q.y();
+      out.pose.pose.orientation.z = q.z();
+      out.pose.pose.orientation.w = q.w();
+      out.twist.twist.linear.x = s.velocity_W.x();
+      out.twist.twist.linear.y = s.velocity_W.y();
+      slot_pubs_[f.members()[k]].publish(out);
+    }
+    if ((m->header.stamp - last_markers_).toSec() >= kMarkerPeriod_s) {
+      last_markers_ = m->header.stamp;
+      publishMarkers(m->header.stamp);
+    }
+  }
+
+  /// Every formation: its ring, each slot (filled in its drone's colour when held, grey when empty), the
+  /// holder's name, and a line from the drone to its slot.
+  void publishMarkers(const ros::Time& stamp) {
+    visualization_msgs::MarkerArray array;
+    int id = 0;
+    auto marker = [&](const std::string& ns, int type) {
+      visualization_msgs::Marker mk;
+      mk.header.frame_id = world_frame_;
+      mk.header.stamp = stamp;
+      mk.ns = ns;
+      mk.id = id++;
+      mk.type = type;
+      mk.pose.orientation.w = 1.0;
+      mk.lifetime = ros::Duration(1.0);
+      return mk;
+    };
+    auto pt = [](const Eigen::Vector3d& p) {
+      geometry_msgs::Point g;
+      g.x = p.x(); g.y = p.y(); g.z = p.z();
+      return g;
+    };
+    for (const auto& e : entries_) {
+      const Formation& f = *e->formation;
+      if (!f.geometry().valid()) continue;
+      const std::vector<SlotState> slots = f.allSlots();
+      std::vector<int> holder(slots.size(), -1);
+      if (f.assigned()) {
+        for (std::size_t k = 0; k < f.assignment().size(); ++k) holder[f.assignment()[k]] = static_cast<int>(k);
+      }
+      for (std::size_t j = 0; j < slots.size(); ++j) {
+        const std::string& name = holder[j] >= 0 ? f.members()[holder[j]] : "";
+        const viz::Rgba c = holder[j] >= 0 ? viz::droneColour(droneIndex(name)) : viz::Rgba{0.6F, 0.6F, 0.6F, 0.8F};
+        visualization_msgs::Marker s = marker("formation_slots", visualization_msgs::Marker::SPHERE);
+        s.pose.position = pt(slots[j].position_W);
+        s.scale.x = s.scale.y = s.scale.z = kSlotDiameter_m;
+        s.color.r = c.r; s.color.g = c.g; s.color.b = c.b; s.color.a = 0.45F;
+        array.markers.push_back(s);
+        visualization_msgs::Marker t = marker("formation_labels", visualization_msgs::Marker::TEXT_VIEW_FACING);
+        t.pose.position = pt(slots[j].position_W + Eigen::Vector3d(0, 0, kLabelLift_m));
+        t.scale.z = 0.18;
+        t.color.r = t.color.g = t.color.b = t.color.a = 1.0F;
+        t.text = f.config().name + "/" + std::to_string(j) + (name.empty() ? " (empty)" : ": " + name);
+        array.markers.push_back(t);
+        const auto pos = positions_.find(name);
+        if (!name.empty() && pos != positions_.end()) {
+          visualization_msgs::Marker l = marker("formation_links", visualization_msgs::Marker::LINE_LIST);
+          l.scale.x = 0.02;
+          l.color.r = c.r; l.color.g = c.g; l.color.b = c.b; l.color.a = 0.9F;
+          l.points = {pt(pos->second), pt(slots[j].position_W)};
+          array.markers.push_back(l);
+        }
+      }
+      if (!slots.empty()) {  // the ring through the slots' mean radius, at the slots' height
+        const Eigen::Vector3d centre = slots[0].position_W - Eigen::Vector3d(
+            std::cos(slots[0].bearing_W_rad), std::sin(slots[0].bearing_W_rad), 0.0) * f.config().radius_m;
+        visualization_msgs::Marker r = marker("formation_ring", visualization_msgs::Marker::LINE_STRIP);
+        r.scale.x = 0.015;
+        r.color.r = r.color.g = r.color.b = 0.8F; r.color.a = 0.6F;
+        for (int k = 0; k <= kRingPoints; ++k) {
+          const double a = 2.0 * M_PI * k / kRingPoints;
+          r.points.push_back(pt(centre + f.config().radius_m * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0)));
+        }
+        array.markers.push_back(r);
+      }
+    }
+    marker_pub_.publish(array);
+  }
+
+  std::size_t droneIndex(const std::string& name) const {
+    std::size_t i = 0;
+    for (const auto& kv : slot_pubs_) {  // same order as the fleet's sorted names
+      if (kv.first == name) return i;
+      ++i;
+    }
+    return 0;
+  }
+
+  /// The formation a request means: by name; else (join) the only one or the one listing the drone in
+  /// the fleet YAML, (leave) the one the drone is in.
+  Entry* find(const std::string& formation, const std::string& drone, bool leaving, std::string* why) {
+    for (auto& e : entries_) {
+      const FormationConfig& c = e->formation->config();
+      const bool listed = std::find(c.drones.begin(), c.drones.end(), drone) != c.drones.end();
+      if (!formation.empty() ? c.name == formation
+                             : leaving ? e->formation->isMember(drone) : (entries_.size() == 1 || listed)) {
+        return e.get();
+      }
+    }
+    *why = !formation.empty() ? "no formation named '" + formation + "'"
+                              : leaving ? drone + " is in no formation" : "no formation for " + drone + " (name one)";
+    return nullptr;
+  }
+
+  bool onJoin(FleetMembership::Request& req, FleetMembership::Response& res) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!slot_pubs_.count(req.drone)) {
+      res.success = false;
+      res.message = "join: '" + req.drone + "' is not a drone of this fleet";
+      return true;
+    }
+    Entry* e = find(req.formation, req.drone, false, &res.message);
+    if (!e) return true;
+    try {
+      e->formation->join(req.drone);
+      res.success = true;
+      res.message = req.drone + " joined " + e->formation->config().name + " (" +
+                    std::to_string(e->formation->members().size()) + " drones; slots re-assigned)";
+    } catch (const std::invalid_argument& ex) {
+      res.success = false;
+      res.message = ex.what();
+    }
+    NODELET_INFO("formation: %s", res.message.c_str());
+    return true;
+  }
+
+  bool onLeave(FleetMembership::Request& req, FleetMembership::Response& res) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Entry* e = find(req.formation, req.drone, true, &res.message);
+    if (!e) return true;
+    try {
+      e->formation->leave(req.drone);
+      nav_msgs::Odometry left;
+      left.header.stamp = ros::Time::now();
+      left.header.frame_id = world_frame_;
+      left.child_frame_id = "left";
+      slot_pubs_[req.drone].publish(left);
+      res.success = true;
+      res.message = req.drone + " left " + e->formation->config().name + " (" +
+                    std::to_string(e->formation->members().size()) + " drones; slots re-assigned)";
+    } catch (const std::invalid_argument& ex) {
+      res.success = false;
+      res.message = ex.what();
+    }
+    NODELET_INFO("formation: %s", res.message.c_str());
+    return true;
+  }
+
+  std::string world_frame_;
+  std::mutex mutex_;  // the callbacks of a multi-threaded manager
+  std::vector<std::unique_ptr<Entry>> entries_;
+  std::map<std::string, ros::Publisher> slot_pubs_;
+  std::vector<ros::Subscriber> odom_subs_;
+  std::map<std::string, Eigen::Vector3d> positions_;
+  ros::Publisher marker_pub_;
+  ros::ServiceServer join_srv_, leave_srv_;
+  ros::Time last_markers_;
+};
+
+}  // namespace pf_tracker
+
+PLUGINLIB_EXPORT_CLASS(pf_tracker::FormationNodelet, nodelet::Nodelet)
