@@ -75,6 +75,7 @@ void FormationConfig::validate() const {
   requirePositive("heading_rate_limit_radps", heading_rate_limit_radps);
   requireNonNegative("min_slot_spacing_m", min_slot_spacing_m);
   requireNonNegative("reassign_period_s", reassign_period_s);
+  requireInRange("max_arc_step_rad", max_arc_step_rad, 0.05, kPi);
   requireNonNegative("reassign_saving_m2", reassign_saving_m2);
   if (!even_spacing && slots.empty()) {
     throw std::invalid_argument("slots must not be empty unless even_spacing is true (formation '" + name + "')");
@@ -239,6 +240,26 @@ SlotState Formation::slotOf(std::size_t member) const {
     throw std::logic_error("Formation::slotOf: member " + std::to_string(member) + " has no slot");
   }
   return geometry_.slots(members_.size()).at(static_cast<std::size_t>(assignment_[member]));
+}
+
+SlotState Formation::referenceFor(std::size_t member, const Eigen::Vector3d& drone_position_W) const {
+  const SlotState slot = slotOf(member);
+  const Eigen::Vector3d& target = geometry_.targetPositionW();
+  const Eigen::Vector2d d = (drone_position_W - target).head<2>();
+  if (!drone_position_W.allFinite() || d.norm() < 0.3) return slot;  // no bearing to speak of
+  const double own_bearing = std::atan2(d.y(), d.x());
+  const double to_slot = wrapAngle(slot.bearing_W_rad - own_bearing);
+  if (std::abs(to_slot) <= config_.max_arc_step_rad) return slot;
+  // the ring point max_arc_step round from the drone, the short way, at the slot's radius and height
+  SlotState ref = slot;
+  const double radius = (slot.position_W - target).head<2>().norm();
+  const double b = own_bearing + (to_slot > 0.0 ? 1.0 : -1.0) * config_.max_arc_step_rad;
+  const Eigen::Vector3d r(radius * std::cos(b), radius * std::sin(b), 0.0);
+  ref.position_W = Eigen::Vector3d(target.x() + r.x(), target.y() + r.y(), slot.position_W.z());
+  const double w = geometry_.headingRateRadps();
+  ref.velocity_W = Eigen::Vector3d(geometry_.targetVelocityW().x() - w * r.y(), geometry_.targetVelocityW().y() + w * r.x(), 0.0);
+  ref.bearing_W_rad = wrapAngle(b);
+  return ref;
 }
 
 std::vector<SlotState> Formation::allSlots() const { return geometry_.slots(members_.size()); }

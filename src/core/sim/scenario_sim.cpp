@@ -70,6 +70,7 @@ struct Agent {
   std::unique_ptr<DroneDynamics> dyn;
   std::deque<std::pair<double, DynamicsState>> history;  // true states for the measurement age
   std::deque<std::pair<double, CommandFractions>> in_flight;  // the command latency
+  int phase = 0;  // 0 flying; a drone that left its formation: 1 descending (LAND), 2 on the ground
 };
 
 double goalError(const Scenario& s, const ScenarioDrone& d, const Eigen::Vector3d& p, double t) {
@@ -307,14 +308,27 @@ ScenarioResult runScenario(const Scenario& s) {
         while (started && next_event[f] < sf.events.size() && sf.events[next_event[f]].t_s <= t + 1e-12) {
           const ScenarioFormationEvent& e = sf.events[next_event[f]++];
           const std::size_t i = indexOf(e.drone);
+          Agent& a = agents[i];
           if (e.join) {
+            if (a.phase != 0 || a.core->mode() == MissionMode::Landed) {  // on the ground: take off first
+              a.phase = 0;
+              a.core->setNavdata(90.0, FlightState::Landed, t);
+              const Transition to = a.core->request(ModeRequest::Takeoff, t);
+              if (!to.accepted) throw std::logic_error("join: takeoff refused: " + to.reason);
+              a.core->setNavdata(90.0, FlightState::Hovering, t);
+              a.core->step(t);
+            }
             forms[f].join(e.drone);
-            const Transition tr = agents[i].core->request(ModeRequest::Track, t);
+            const Transition tr = a.core->request(ModeRequest::Track, t);
             if (!tr.accepted) throw std::logic_error("join: track refused: " + tr.reason);
           } else {
+            // as /fleet/leave: the slot is given up and the drone lands (an obstacle until it is down
+            // and, on the floor, still one: ground truth keeps judging the separation to it)
             forms[f].leave(e.drone);
-            agents[i].core->clearSlot();
-            agents[i].core->request(ModeRequest::Hover, t);  // holds where it is, still an obstacle
+            a.core->clearSlot();
+            a.core->request(ModeRequest::Land, t);
+            a.phase = 1;
+            a.in_flight.clear();
           }
           last_event_s = t;
         }
@@ -328,9 +342,10 @@ ScenarioResult runScenario(const Scenario& s) {
             const std::size_t i = indexOf(forms[f].members()[k]);
             slot_of[i] = forms[f].slotOf(k);
             has_slot[i] = true;
+            const SlotState go = forms[f].referenceFor(k, seen[k]);  // around the ring, never across
             SlotReference ref;
-            ref.position_W = slot_of[i].position_W;
-            ref.velocity_W = slot_of[i].velocity_W;
+            ref.position_W = go.position_W;
+            ref.velocity_W = go.velocity_W;
             agents[i].core->setSlot(ref, t_seen);
             slots_now.emplace_back(forms[f].members()[k], slot_of[i].position_W);
           }
@@ -348,7 +363,8 @@ ScenarioResult runScenario(const Scenario& s) {
         a.core->setOwnState(own, t_seen);
         a.core->setTarget(targetOf(i, t_seen), t_seen);
         a.core->setObstacles(obstaclesFor(i, m.position_W, t_seen), t_seen);
-        a.core->setNavdata(90.0, FlightState::Hovering, t);
+        a.core->setNavdata(90.0, a.phase == 0 ? FlightState::Hovering : a.phase == 1 ? FlightState::Landing
+                                                                                       : FlightState::Landed, t);
         if (a.nav && a.have_goal) {
           // replanned at a few Hz and when the goal moves a cell (in the stack: a background thread)
           if (t - a.last_plan_s >= s.replan_period_s || a.nav->goalMoved(a.goal_W)) {
@@ -375,7 +391,7 @@ ScenarioResult runScenario(const Scenario& s) {
           a.goal_W = st.navigation_goal_W.head<2>();
           a.have_goal = true;
         }
-        if (!st.computed) ++res.own_hover_steps;
+        if (!st.computed && (st.mode == MissionMode::Hover || st.mode == MissionMode::Track)) ++res.own_hover_steps;
         if (st.computed && st.safety.status == SafetyStatus::Infeasible) {
           if (res.infeasible_steps == 0) {
             std::ostringstream why;
@@ -435,6 +451,21 @@ ScenarioResult runScenario(const Scenario& s) {
     if (k == steps) break;
     for (std::size_t i = 0; i < n; ++i) {
       Agent& a = agents[i];
+      if (a.phase == 1) {  // landing: the firmware descends on its own (the controller sends zero)
+        CommandFractions down;
+        down.linear_z = -1.0;
+        a.dyn->setCommand(down);
+        a.in_flight.clear();
+        if (a.dyn->state().position_W.z() <= 0.05) a.phase = 2;
+      }
+      if (a.phase == 2) {  // on the floor: motors off
+        DynamicsState ground = a.dyn->state();
+        ground.position_W.z() = 0.0;
+        ground.velocity_W.setZero();
+        a.dyn->reset(ground);
+        a.in_flight.clear();
+        continue;
+      }
       while (!a.in_flight.empty() && a.in_flight.front().first <= t + 1e-12) {
         const CommandFractions& c = a.in_flight.front().second;
         if (c.isHover()) a.dyn->setHover(); else a.dyn->setCommand(c);
@@ -620,7 +651,7 @@ std::vector<Scenario> scenarioSuite() {
 
 Scenario formationPersonScenario(bool with_leave_join) {
   Scenario s = base(with_leave_join ? "formation_person_leave_join" : "formation_person",
-                    "three drones at 120 deg around a walking person, the ring turning with the person");
+                    "three drones at 120 deg around a walking person, the ring fixed in the world");
   s.duration_s = with_leave_join ? 60.0 : 30.0;
   s.navigation = false;  // open room: no static obstacles to plan around
   s.controller.geofence.min_W = Eigen::Vector3d(-5.0, -4.5, 0.0);
@@ -631,6 +662,7 @@ Scenario formationPersonScenario(bool with_leave_join) {
   f.config.even_spacing = true;
   f.config.radius_m = 1.5;
   f.config.height_m = 1.2;
+  f.config.frame = FormationFrame::World;  // as config/fleet_formation.yaml
   FormationSlotSpec behind;
   behind.bearing_rad = kPi;  // the first slot behind the walker
   f.config.slots = {behind};
@@ -664,8 +696,8 @@ Scenario fleetScaleScenario(int n, unsigned seed) {
   const int rows = (groups + cols - 1) / cols;
   const double cell_m = 9.0;  // target circle 1 m + ring 1.5 m + hull: neighbouring formations stay ~3 m apart
   Scenario s = base("fleet_scale_" + std::to_string(n),
-                    std::to_string(n) + " drones: the five of each cell swap with the neighbouring cell's five "
-                    "through each other into formations around walking targets, then follow them");
+                    std::to_string(n) + " drones: two columns of five swap through each other into the neighbouring "
+                    "cells' formations around walking targets, then follow them");
   s.duration_s = 45.0;
   s.navigation = false;
   s.formation_settle_s = 30.0;
@@ -673,17 +705,21 @@ Scenario fleetScaleScenario(int n, unsigned seed) {
   s.controller.geofence.min_W = Eigen::Vector3d(origin.x() - 1.0, origin.y() - 1.0, 0.0);
   s.controller.geofence.max_W = Eigen::Vector3d(-origin.x() + 1.0, -origin.y() + 1.0, 3.0);
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> jitter(-0.15, 0.15);
+  std::uniform_real_distribution<double> jitter(-0.05, 0.05);
   auto centre = [&](int g) {
     return Eigen::Vector2d(origin.x() + (g % cols + 0.5) * cell_m, origin.y() + (g / cols + 0.5) * cell_m);
   };
   for (int g = 0; g < groups; ++g) {
-    // five drones in a row 3.5 m north of the cell's centre (1 m apart, jittered), outside its ring
+    // five drones in a column (1.2 m apart, jittered by 5 cm) half way to the partner cell, 0.75 m on this side of
+    // the middle: the two columns of a pair pass through each other on the way to the other's ring
+    const int partner = (g ^ 1) < groups ? (g ^ 1) : g;
+    const Eigen::Vector2d c = centre(g);
+    const double side = partner == g ? 1.0 : (centre(partner).x() > c.x() ? 1.0 : -1.0);
     for (int m = 0; m < 5; ++m) {
       ScenarioDrone d;
       d.name = "drone" + std::to_string(5 * g + m + 1);
-      const Eigen::Vector2d c = centre(g);
-      d.start_W = Eigen::Vector3d(c.x() + (m - 2) * 1.0 + jitter(rng), c.y() + 3.5 + jitter(rng), 1.2);
+      d.start_W = Eigen::Vector3d(c.x() + side * (0.5 * cell_m - 0.75) + jitter(rng), c.y() + (m - 2) * 1.2 + jitter(rng), 1.2);
+      d.yaw_rad = side > 0 ? 0.0 : kPi;
       s.drones.push_back(d);
     }
   }
@@ -695,6 +731,7 @@ Scenario fleetScaleScenario(int n, unsigned seed) {
     f.config.even_spacing = true;
     f.config.radius_m = 1.5;
     f.config.height_m = 1.2;
+    f.config.frame = FormationFrame::World;  // a ring turning with a circling walker orbits for ever
     for (int m = 0; m < 5; ++m) f.config.drones.push_back(s.drones[5 * partner + m].name);
     const Eigen::Vector2d c = centre(g);
     f.target.person = true;

@@ -29,6 +29,8 @@ FormationConfig ring3(FormationFrame frame = FormationFrame::Heading) {
   return c;
 }
 
+double wrapAngleForTest(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
 double bearingDeg(const SlotState& s, const Eigen::Vector3d& target) {
   const Eigen::Vector3d d = s.position_W - target;
   return std::atan2(d.y(), d.x()) * 180.0 / kPi;
@@ -129,6 +131,59 @@ TEST(Formation, AssignsMinimumTravelAndReassignsOnLeaveAndJoin) {
   EXPECT_EQ(f.assignmentCount(), 3);
   EXPECT_THROW(f.join("b"), std::invalid_argument);
   EXPECT_THROW(f.leave("zz"), std::invalid_argument);
+}
+
+TEST(Formation, PeriodicReassignmentWhenTheRingTurnsUnderTheDrones) {
+  // The ring turns 120 deg under three drones that stay put: with reassign_period_s each drone takes
+  // the slot that came to it (a re-assignment), without it they keep their slots (now 120 deg away).
+  for (const double period : {0.0, 0.5}) {
+    FormationConfig c = ring3(FormationFrame::Heading);
+    c.heading_rate_limit_radps = 1.0;
+    c.reassign_period_s = period;
+    Formation f(c);
+    std::vector<Eigen::Vector3d> p;
+    f.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 0), 0.0, {Eigen::Vector3d::Constant(std::nan("")),
+                                                                      Eigen::Vector3d::Constant(std::nan("")),
+                                                                      Eigen::Vector3d::Constant(std::nan(""))});
+    for (const SlotState& s : f.allSlots()) p.push_back(s.position_W);  // each drone on a slot
+    ASSERT_TRUE(f.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 0), 0.0, p));
+    const std::vector<int> first = f.assignment();
+    const double heading = 2.0 * kPi / 3.0;
+    for (int k = 1; k <= 40; ++k) {  // walking toward +120 deg: the ring turns there within 2.1 s
+      f.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(std::cos(heading), std::sin(heading), 0), 0.1 * k, p);
+    }
+    double worst = 0.0;
+    for (std::size_t i = 0; i < 3; ++i) worst = std::max(worst, (f.slotOf(i).position_W - p[i]).norm());
+    if (period > 0.0) {
+      EXPECT_GE(f.assignmentCount(), 2);
+      EXPECT_LT(worst, 1e-6) << "each drone should hold the slot that came to it";
+    } else {
+      EXPECT_EQ(f.assignmentCount(), 1);
+      EXPECT_EQ(f.assignment(), first);
+      EXPECT_GT(worst, 2.0);
+    }
+  }
+}
+
+TEST(Formation, ReferenceGoesAroundTheRingNeverAcross) {
+  FormationConfig c = ring3(FormationFrame::World);
+  c.max_arc_step_rad = 0.7;
+  Formation f(c);
+  // drone a sits opposite its slot (slot at 180 deg -> put a at 0 deg): it must get a ring point 0.7
+  // rad round from itself, at the ring radius, not the slot across the target
+  std::vector<Eigen::Vector3d> p = {{0.75, 1.3, 1.2}, {0.75, -1.3, 1.2}, {-1.5, 0.0, 1.2}};
+  ASSERT_TRUE(f.update(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 0.0, p));
+  // find a member whose slot is far round from it by swapping two positions after the assignment
+  const std::size_t m = 0;
+  const SlotState slot = f.slotOf(m);
+  const Eigen::Vector3d opposite = -slot.position_W + Eigen::Vector3d(0, 0, 2 * slot.position_W.z());
+  const SlotState ref = f.referenceFor(m, opposite);
+  EXPECT_NEAR(ref.position_W.head<2>().norm(), 1.5, 1e-9) << "on the ring";
+  const double own = std::atan2(opposite.y(), opposite.x());
+  EXPECT_NEAR(std::abs(wrapAngleForTest(ref.bearing_W_rad - own)), 0.7, 1e-9);
+  // near its slot it gets the slot itself
+  const SlotState near = f.referenceFor(m, slot.position_W + Eigen::Vector3d(0.1, 0.0, 0.0));
+  EXPECT_TRUE(near.position_W.isApprox(slot.position_W, 1e-12));
 }
 
 TEST(Formation, WaitsForEveryPosition) {

@@ -53,6 +53,10 @@ struct FormationConfig {
   double reassign_period_s = 0.0;
   /// The hysteresis of that check: total squared travel saved [m^2].
   double reassign_saving_m2 = 1.0;
+  /// A member further round the ring from its slot than this (bearing seen from the target) is given a
+  /// point on the ring this far round from itself instead of the slot, so it flies around the target
+  /// and never straight across it (the keep-out would stop it there) [rad].
+  double max_arc_step_rad = 0.7;
   /// Every two slots at least this far apart (centre to centre): rejected in validate() otherwise [m].
   double min_slot_spacing_m = 1.0;
   /// The drones of this formation, in YAML order (the first members; join/leave change them at run time).
@@ -78,6 +82,8 @@ class FormationGeometry {
   /// Advances the ring heading to the target's (rate-limited). Throws on non-finite input.
   void update(const Eigen::Vector3d& target_position_W, const Eigen::Vector3d& target_velocity_W, double stamp_s);
   bool valid() const { return have_target_; }
+  const Eigen::Vector3d& targetPositionW() const { return target_position_W_; }
+  const Eigen::Vector3d& targetVelocityW() const { return target_velocity_W_; }
   double headingRad() const { return heading_rad_; }
   double headingRateRadps() const { return heading_rate_radps_; }
 
@@ -120,6 +126,9 @@ class Formation {
   SlotState slotOf(std::size_t member) const;
   /// slot index per member (-1 before the first assignment).
   const std::vector<int>& assignment() const { return assignment_; }
+  /// What member i should fly to now, at drone_position_W: its slot, or (more than max_arc_step_rad
+  /// round the ring from it) a point on the ring between, moving with the ring (requires assigned()).
+  SlotState referenceFor(std::size_t member, const Eigen::Vector3d& drone_position_W) const;
   /// All slots of the ring now (including empty ones: explicit slots with fewer members).
   std::vector<SlotState> allSlots() const;
   /// Assignments made: the first, one per join/leave, and the periodic ones (reassign_period_s).

@@ -142,14 +142,16 @@ ScenarioResult runScenario(const Scenario& scenario);
 /// front/side/behind, two drones head-on, four and eight drones swapping, a person through a fleet.
 std::vector<Scenario> scenarioSuite();
 
-/// Three drones in a formation at 120 deg around a walking person (the demo's and the rostest's scene
-/// in the core): even spacing, the ring turning with the person's heading; `with_leave_join` adds
-/// drone3 leaving at 25 s and joining again at 40 s (then duration 60 s, else 30 s).
+/// Three drones in a formation at 120 deg around a walking person (<= 0.8 m/s; the demo's and the
+/// rostest's scene in the core): even spacing, the ring fixed in the world (set
+/// formations[0].config.frame for the turning ring); `with_leave_join` adds drone3 leaving (it lands)
+/// at 25 s and joining again (takes off) at 40 s (then duration 60 s, else 30 s).
 Scenario formationPersonScenario(bool with_leave_join);
 
-/// The scale scene: n drones (a multiple of 5) start on a grid and fly to formations of five around
-/// n/5 targets that walk circles in a large room; every drone's formation is across the room from its
-/// start (they swap through the fleet), then they follow. Deterministic for a given seed.
+/// The scale scene: n drones (a multiple of 5) in a large room of 9 m cells, one target walking a 1 m
+/// circle at 0.4 m/s in each cell with a formation of five (world frame) around it. The drones start in
+/// columns of five between neighbouring cells and each column flies to the OTHER cell's formation, so
+/// the two columns of a pair swap through each other, then follow. Deterministic for a given seed.
 Scenario fleetScaleScenario(int n, unsigned seed = 1);
 
 }  // namespace pf_tracker
