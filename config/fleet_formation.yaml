@@ -1,6 +1,6 @@
 # Three drones in a formation around a walking person (`make demo`, the fleet_formation rostest).
-# Evenly spaced slots (120 deg; 180 deg when one leaves), the first behind the walker; the ring turns
-# with the person's walking direction. Open room (config/scenarios/map_open.yaml: no octomap).
+# Evenly spaced slots (120 deg; 180 deg while one is out), the first at 180 deg (west of the person),
+# the ring fixed in the world. Open room (config/scenarios/map_open.yaml: no octomap).
 controller:
   geofence: {min: [-5.0, -4.5, 0.0], max: [5.0, 4.5, 2.8]}
 drones:
@@ -12,10 +12,10 @@ formations:
     target: person
     drones: [drone1, drone2, drone3]
     even_spacing: true
-    slots: [{bearing_deg: 180}]   # the first slot behind the walker
+    slots: [{bearing_deg: 180}]   # where the first slot is
     radius_m: 1.5
     height_m: 1.2
-    frame: heading
+    frame: world                 # the ring keeps its bearings (heading: turns with the walker; slower, see README)
 bodies:
   - {name: drone1, role: drone}
   - {name: drone2, role: drone}

@@ -20,10 +20,11 @@ fleet-wide mode service.
   is reported absent and left out of TAKEOFF/TRACK/RESET; it joins when its link comes up.
 - Formations (the fleet YAML's `formations:`): the FormationNodelet /formation gives every member its
   slot. /fleet/leave (pf_tracker/FleetMembership) takes a drone out while the others fly: its slot is
-  given up (the others are re-assigned, /formation/leave) and it holds where it is (HOVER); it is left
-  out of TAKEOFF/TRACK/RESET but still gets HOVER/LAND/EMERGENCY, and stays an obstacle for the others
-  as long as mocap sees it. /fleet/join puts it back: a slot (/formation/join, re-assignment), then
-  TRACK (if TRACK is refused the join is undone and the answer says why).
+  given up (the others are re-assigned, /formation/leave) and it lands (LAND), out of the others' way;
+  it is left out of TAKEOFF/TRACK/RESET but still gets HOVER/LAND/EMERGENCY, and stays an obstacle for
+  the others as long as mocap sees it (on the floor too: it is there). /fleet/join puts it back: TAKEOFF
+  if it is down (waits for HOVER), a slot (/formation/join, re-assignment), then TRACK; if any step is
+  refused the join is undone and the answer says why.
 """
 import os
 import signal
@@ -62,6 +63,7 @@ class Fleet:
         self.formation_leave = rospy.ServiceProxy("/formation/leave", FleetMembership)
         self.states = {}  # name -> (ControllerState, receive time)
         self.state_lock = threading.Lock()
+        self.member_lock = threading.Lock()  # one join/leave at a time
         self.lock = threading.Lock()  # one fleet request at a time: every drone sees them in one order
         for d in drones:
             rospy.Subscriber("/%s/controller/state" % d["name"], ControllerState, self.on_state,
@@ -157,12 +159,17 @@ class Fleet:
     def membership(self, req, joining):
         name = req.drone.strip()
         verb = "join" if joining else "leave"
-        with self.lock:
+        # its own lock: a join waits for a takeoff, and HOVER/LAND/EMERGENCY (self.lock) never wait for it
+        with self.member_lock:
             if name not in self.set_proxies:
                 return self.member_answer(False, "%s: '%s' is not a drone of this fleet" % (verb, name))
             if not joining and name in self.left:
                 return self.member_answer(False, "leave: %s already left" % name)
             parts = []
+            if joining:
+                ok, why = self.bring_up(name)  # airborne first: the ring re-spaces only then
+                if not ok:
+                    return self.member_answer(False, "join: %s: %s" % (name, why))
             if self.formations:
                 proxy = self.formation_join if joining else self.formation_leave
                 try:
@@ -174,22 +181,47 @@ class Fleet:
                     return self.member_answer(False, r.message)
                 parts.append(r.message)
             if joining:
-                self.left.discard(name)
                 r = self.call_all(self.set_proxies, [name], "TRACK")[name]
                 if not r[0]:
-                    self.left.add(name)
                     if self.formations:
                         try:
                             self.formation_leave(name, req.formation)
                         except (rospy.ServiceException, rospy.ROSException):
                             pass
                     return self.member_answer(False, "join undone: %s: TRACK refused: %s" % (name, r[1]))
+                self.left.discard(name)
                 parts.append("%s: TRACK" % name)
             else:
                 self.left.add(name)
-                r = self.call_all(self.set_proxies, [name], "HOVER")[name]
-                parts.append("%s: %s%s" % (name, "HOVER" if r[0] else "HOVER REFUSED ", "" if r[0] else r[1]))
+                r = self.call_all(self.set_proxies, [name], "LAND")[name]
+                parts.append("%s: %s" % (name, "LAND" if r[0] else "LAND REFUSED " + r[1]))
             return self.member_answer(True, "; ".join(parts))
+
+    def bring_up(self, name, timeout_s=20.0):
+        """A joining drone that is on the ground takes off first: (ok, reason) once it hovers."""
+        with self.state_lock:
+            entry = self.states.get(name)
+        mode = entry[0].mode_name if entry else "UNKNOWN"
+        if mode in ("HOVER", "TRACK"):
+            return True, ""
+        if mode == "LANDING":  # still coming down after a leave: let it finish, then take off again
+            end = time.time() + timeout_s
+            while time.time() < end and self.mode_of(name) == "LANDING":
+                time.sleep(0.1)
+        r = self.call_all(self.set_proxies, [name], "TAKEOFF")[name]
+        if not r[0]:
+            return False, "TAKEOFF refused: %s" % r[1]
+        end = time.time() + timeout_s
+        while time.time() < end:
+            if self.mode_of(name) == "HOVER":
+                return True, ""
+            time.sleep(0.1)
+        return False, "no HOVER within %.0f s of TAKEOFF (mode %s)" % (timeout_s, self.mode_of(name))
+
+    def mode_of(self, name):
+        with self.state_lock:
+            entry = self.states.get(name)
+        return entry[0].mode_name if entry else "UNKNOWN"
 
     def member_answer(self, ok, msg):
         (rospy.loginfo if ok else rospy.logwarn)("fleet membership: %s", msg)

@@ -4,9 +4,10 @@
 // rviz markers /formation/markers. Services /formation/join and /formation/leave change membership
 // while the others fly (scripts/fleet_manager.py's /fleet/join and /fleet/leave call them).
 //
-// /<drone>/formation/slot (nav_msgs/Odometry, frame world_frame): pose = the slot (orientation facing
-// the target), twist = the slot's velocity; child_frame_id "<formation>/slot<k>". A drone that left
-// gets one message with child_frame_id "left" (its controller then drops the slot).
+// /<drone>/formation/slot (nav_msgs/Odometry, frame world_frame): pose = where to fly now (the slot,
+// or a point on the ring on the way round to it: Formation::referenceFor), orientation facing the
+// target, twist = its velocity; child_frame_id "<formation>/slot<k>". A drone that left gets one
+// message with child_frame_id "left" (its controller then drops the slot).
 #include "pf_tracker/core/viz/viz_geometry.hpp"
 #include "pf_tracker/ros/formation_params.hpp"
 
@@ -107,7 +108,7 @@ class FormationNodelet : public nodelet::Nodelet {
     }
     if (!f.assigned()) return;
     for (std::size_t k = 0; k < f.members().size(); ++k) {
-      const SlotState s = f.slotOf(k);
+      const SlotState s = f.referenceFor(k, members[k]);  // the slot, or a ring point on the way round
       nav_msgs::Odometry out;
       out.header.stamp = m->header.stamp;
       out.header.frame_id = world_frame_;
