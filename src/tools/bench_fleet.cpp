@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
   }
   const SafetyConfig safety = effectiveSafetyConfig(fleetScaleScenario(5).controller);
   const double bound = safety.peer_horizontal_m + safety.peer_margin_m;
-  std::printf("fleet scale: drones swap into formations of 5 and follow walking targets, 40 s each, 50 Hz control\n");
+  std::printf("fleet scale: drones swap into formations of 5 and follow walking targets, 45 s each, 50 Hz control\n");
   std::printf("separation bound (peer_horizontal_m + peer_margin_m) %.2f m; baseline: the 5-drone fleet\n", bound);
   const Row base = run(5, bound);
   std::vector<Row> rows = {base};
