@@ -28,6 +28,9 @@ CFG = os.path.join(PKG, "config", "faults")
 # the firmware hover brakes as dv/dt = -2 v: 0.5 m from 1 m/s. At 1 m/s: 0.74 m, rounded up to 0.85 m
 # for the stand threshold (0.05 m/s) and the cruise speed at the trigger (1.0 +- 0.1 m/s).
 STOP_PATH_KNOWN_RATE_M = 0.85
+# A frozen stream: 9 repeats accepted before the 10th is rejected (75 ms), then the 3-frame budget:
+# detection ~0.12 s instead of 0.039 s: + 0.08 m.
+STOP_PATH_FROZEN_M = 0.95
 # Rate unknown: detection 0.2 s + a 20 Hz watchdog tick (0.05 s): + 0.21 m.
 STOP_PATH_UNKNOWN_RATE_M = 1.06
 
@@ -61,13 +64,16 @@ ROWS = [
          deadline="speed <= 0.3 m/s within the 1.5 s cut; standoff error <= 0.15 m at the end; not landed",
          expect=dict(min_speed_in_window_max_mps=0.3, final_standoff_error_max_m=0.15, landed=False),
          observe_s=12.0, window_s=1.5),
-    # Reported, not asserted: no detector for a frozen pose or a pose jump exists yet (issue 15).
-    dict(name="mocap_stuck_1.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
-         reaction="(none yet: a frozen pose with fresh stamps is not detected)", deadline="reported",
-         expect={}, reported_only=True),
+    # A fresh but wrong pose: the frozen-stream test in the mocap filter and the controller's
+    # cross-check against the navdata velocity (core/control/odometry_crosscheck.hpp).
+    dict(name="mocap_stuck_2.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
+         reaction="frozen pose rejected from the 10th identical frame = loss: own hover; tracks again when it thaws",
+         deadline="stop path <= %.2f m; not landed" % STOP_PATH_FROZEN_M,
+         expect=dict(stop_path_max_m=STOP_PATH_FROZEN_M, landed=False)),
     dict(name="mocap_jump_0.5m", fleet="fleet_fault_one.yaml", mocap="mocap_jump_drone.yaml",
-         reaction="jump gate rejects, then the filter re-initialises on the offset pose", deadline="reported",
-         expect={}, reported_only=True),
+         reaction="jump gate, then the navdata cross-check declares the offset pose wrong: own hover, LANDING after 3 s",
+         deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
+         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
 ]
 
 

@@ -6,6 +6,7 @@
 #include "pf_tracker/ros/controller_params.hpp"
 
 #include "pf_tracker/ControllerState.h"
+#include "pf_tracker/Navdata.h"
 #include "pf_tracker/NavdataExtra.h"
 #include "pf_tracker/ObstacleArray.h"
 #include "pf_tracker/SetMode.h"
@@ -63,6 +64,8 @@ class ControllerNodelet : public nodelet::Nodelet {
     obstacles_sub_ = nh.subscribe("obstacles", 5, &ControllerNodelet::onObstacles, this, hints);
     // navdata_extra: ardrone_autonomy's Navdata has no state bits (emergency); the driver publishes them here.
     navdata_sub_ = nh.subscribe("ardrone/navdata_extra", 5, &ControllerNodelet::onNavdata, this, hints);
+    // ardrone/navdata: the optical-flow velocity, against which the mocap own state is cross-checked.
+    velocity_sub_ = nh.subscribe("ardrone/navdata", 5, &ControllerNodelet::onNavdataVelocity, this, hints);
     mode_srv_ = pnh.advertiseService("set_mode", &ControllerNodelet::onSetMode, this);
     check_srv_ = pnh.advertiseService("check_mode", &ControllerNodelet::onCheckMode, this);
 
@@ -123,6 +126,11 @@ class ControllerNodelet : public nodelet::Nodelet {
     const bool emergency = ardrone::stateHas(msg->drone_state, ardrone::kStateEmergency);
     core_->setNavdata(msg->batteryPercent, flightStateFromNavdata(static_cast<int>(msg->state), emergency),
                       ros::Time::now().toSec());
+  }
+
+  void onNavdataVelocity(const NavdataConstPtr& msg) {
+    // mm/s, body frame (x forward, y left), as ardrone_autonomy
+    core_->setNavdataVelocity(Eigen::Vector2d(msg->vx, msg->vy) / 1000.0, ros::Time::now().toSec());
   }
 
   /// ~check_mode: would ~set_mode accept this request now? Changes nothing (the fleet asks first).
@@ -266,7 +274,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   std::vector<ObstacleSample> obstacles_;
   std::string drone_, world_frame_, last_hold_cause_, last_degraded_cause_;
   ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_, state_pub_;
-  ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_;
+  ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_, velocity_sub_;
   ros::ServiceServer mode_srv_, check_srv_;
   ros::Timer watchdog_;
   ros::Time last_step_, last_state_;

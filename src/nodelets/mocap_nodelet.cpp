@@ -133,11 +133,14 @@ void MocapNodelet::onWatchdog(const ros::TimerEvent&) {
   for (std::size_t i = 0; i < tracker_->size(); ++i) {
     const auto& b = tracker_->body(i);
     if (b.is_static && b.filter.initialized()) fixed.push_back(i);
-    const std::uint64_t rejected = b.counters.jump + b.counters.invalid;
+    const std::uint64_t rejected = b.counters.jump + b.counters.invalid + b.counters.frozen;
     if (rejected > rejected_[i]) {
-      NODELET_WARN_THROTTLE(2.0, "mocap %s: samples rejected so far: %lu jumps beyond the gate, %lu invalid",
+      NODELET_WARN_THROTTLE(2.0,
+                            "mocap %s: samples rejected so far: %lu jumps beyond the gate, %lu invalid, "
+                            "%lu frozen (the same pose bit for bit)",
                             b.cfg.name.c_str(), static_cast<unsigned long>(b.counters.jump),
-                            static_cast<unsigned long>(b.counters.invalid));
+                            static_cast<unsigned long>(b.counters.invalid),
+                            static_cast<unsigned long>(b.counters.frozen));
       rejected_[i] = rejected;
     }
     if (b.foreign_parent > 0 && !b.filter.initialized()) {

@@ -22,6 +22,12 @@ inline void get(const ros::NodeHandle& nh, const std::string& name, double& valu
   }
 }
 
+inline void get(const ros::NodeHandle& nh, const std::string& name, int& value) {
+  if (nh.hasParam(name) && !nh.getParam(name, value)) {
+    throw std::invalid_argument("parameter " + nh.resolveName(name) + " must be an integer");
+  }
+}
+
 inline void get(const ros::NodeHandle& nh, const std::string& name, bool& value) {
   if (nh.hasParam(name) && !nh.getParam(name, value)) {
     throw std::invalid_argument("parameter " + nh.resolveName(name) + " must be a bool");
@@ -133,6 +139,14 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "safety/max_measurement_age_s", s.max_measurement_age_s);
   get(pnh, "safety/peer_priority_bias", s.peer_priority_bias);
   get(pnh, "safety/dodge_gain", s.dodge_gain);
+  OdometryCrosscheckConfig& oc = c.odometry_crosscheck;
+  get(pnh, "odometry_crosscheck/enabled", oc.enabled);
+  get(pnh, "odometry_crosscheck/window_s", oc.window_s);
+  get(pnh, "odometry_crosscheck/tolerance_m", oc.tolerance_m);
+  get(pnh, "odometry_crosscheck/speed_fraction", oc.speed_fraction);
+  get(pnh, "odometry_crosscheck/timing_uncertainty_s", oc.timing_uncertainty_s);
+  get(pnh, "odometry_crosscheck/confirm_samples", oc.confirm_samples);
+  get(pnh, "odometry_crosscheck/navdata_max_gap_s", oc.navdata_max_gap_s);
   get(pnh, "require_obstacles", c.require_obstacles);
   get(pnh, "target_keepout_m", c.target_keepout_m);
   get(pnh, "target_keepout_gain_per_s", c.target_keepout_gain_per_s);

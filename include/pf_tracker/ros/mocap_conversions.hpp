@@ -28,6 +28,7 @@ inline BodyFilterConfig loadBodyFilterConfig(const ros::NodeHandle& pnh) {
   pnh.param("jump_gate", c.jump_gate_m, c.jump_gate_m);
   pnh.param("yaw_gate", c.yaw_gate_rad, c.yaw_gate_rad);
   pnh.param("jump_reset_count", c.jump_reset_count, c.jump_reset_count);
+  pnh.param("frozen_after_identical", c.frozen_after_identical, c.frozen_after_identical);
   pnh.param("stale_after", c.stale_after_s, c.stale_after_s);
   pnh.param("min_samples", c.min_samples, c.min_samples);
   c.validate();

@@ -17,6 +17,7 @@ void ControllerConfig::validate() const {
   mapping.validate();
   geofence.validate();
   mission.validate();
+  odometry_crosscheck.validate();
   requirePositive("own_stale_after_s", own_stale_after_s);
   requirePositive("target_stale_after_s", target_stale_after_s);
   requirePositive("navdata_stale_after_s", navdata_stale_after_s);
@@ -110,12 +111,18 @@ ControllerCore::ControllerCore(const ControllerConfig& config)
       field_(std::make_unique<PotentialField>(config_.field)),
       mapper_(std::make_unique<CommandMapper>(config_.mapping)),
       geofence_(config_.geofence),
-      safety_(std::make_unique<SafetyFilter>(effectiveSafetyConfig(config_))) {}
+      safety_(std::make_unique<SafetyFilter>(effectiveSafetyConfig(config_))),
+      crosscheck_(config_.odometry_crosscheck) {}
 
 void ControllerCore::setOwnState(const DroneState& drone, double stamp_s) {
   own_ = drone;
   own_stamp_s_ = stamp_s;
   have_own_ = true;
+  crosscheck_.addOwnState(stamp_s, drone.position_W.head<2>(), drone.yaw_rad);
+}
+
+void ControllerCore::setNavdataVelocity(const Eigen::Vector2d& velocity_B, double stamp_s) {
+  crosscheck_.addNavdataVelocity(stamp_s, velocity_B);
 }
 
 void ControllerCore::setTarget(const TargetState& target, double stamp_s) {
@@ -151,6 +158,7 @@ MissionInputs ControllerCore::inputs(double now_s) const {
   in.own = checkState("own odom", have_own_, own_stamp_s_, now_s, own_.position_W, own_.velocity_W,
                       config_.own_stale_after_s);
   if (in.own.ok && !std::isfinite(own_.yaw_rad)) in.own = StateCheck{false, "own odom not finite"};
+  if (in.own.ok && crosscheck_.tripped()) in.own = StateCheck{false, crosscheck_.reason()};
   in.target = checkState("target odom", have_target_, target_stamp_s_, now_s, target_.position_W,
                          target_.velocity_W, config_.target_stale_after_s);
   const bool navdata_fresh = have_navdata_ && now_s - navdata_stamp_s_ <= config_.navdata_stale_after_s;
@@ -227,6 +235,8 @@ Eigen::Vector3d ControllerCore::arbitrate(const FieldOutput& f, bool tracking, d
 ControlStep ControllerCore::step(double now_s, bool compute) {
   ControlStep out;
   out.stamp_s = now_s;
+  // On the ground the cross-check starts over (its verdict is for one flight).
+  if (machine_.mode() == MissionMode::Landed) crosscheck_.reset();
   const MissionInputs in = inputs(now_s);
   out.transition = machine_.update(in);
   if (out.transition.changed && machine_.mode() == MissionMode::Hover) captureHoldPoint(in);

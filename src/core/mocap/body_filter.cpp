@@ -38,6 +38,7 @@ void BodyFilterConfig::validate() const {
   requirePositive("jump_gate_m", jump_gate_m);
   requireInRange("yaw_gate_rad", yaw_gate_rad, 1e-6, M_PI);
   requireInRange("jump_reset_count", jump_reset_count, 1, 1e6);
+  requireInRange("frozen_after_identical", frozen_after_identical, 0, 1e6);
   requirePositive("stale_after_s", stale_after_s);
   requireInRange("min_samples", min_samples, 1, 1e6);
 }
@@ -50,6 +51,7 @@ const char* toString(SampleStatus s) {
     case SampleStatus::kOutOfOrder: return "out-of-order stamp";
     case SampleStatus::kJump: return "jump beyond gate";
     case SampleStatus::kInvalid: return "invalid (NaN/Inf or non-unit quaternion)";
+    case SampleStatus::kFrozen: return "frozen (the same pose bit for bit)";
   }
   return "unknown";
 }
@@ -64,6 +66,7 @@ void BodyFilter::reset() {
   initialized_ = false;
   samples_since_init_ = 0;
   consecutive_jumps_ = 0;
+  identical_repeats_ = 0;
   estimate_ = BodyEstimate();
 }
 
@@ -139,7 +142,12 @@ SampleStatus BodyFilter::update(double stamp_s, const Eigen::Vector3d& p_W, cons
   const double yaw_meas = yawOf(q);
   const Eigen::Quaterniond tilt = yawRotation(-yaw_meas) * q;
 
+  // Bitwise repeats of the raw pose (as received) with new stamps: a frozen stream, not a still body.
+  Eigen::Matrix<double, 7, 1> raw;
+  raw << p_W, q_in.coeffs();
   if (!initialized_) {
+    last_raw_pose_ = raw;
+    identical_repeats_ = 0;
     last_stamp_s_ = stamp_s;
     tilt_ = tilt;
     initialize(stamp_s, p_W, yaw_meas);
@@ -148,6 +156,11 @@ SampleStatus BodyFilter::update(double stamp_s, const Eigen::Vector3d& p_W, cons
   if (stamp_s == last_stamp_s_) return SampleStatus::kDuplicate;
   if (stamp_s < last_stamp_s_) return SampleStatus::kOutOfOrder;
   last_stamp_s_ = stamp_s;
+  identical_repeats_ = raw == last_raw_pose_ ? identical_repeats_ + 1 : 0;
+  last_raw_pose_ = raw;
+  if (config_.frozen_after_identical > 0 && identical_repeats_ + 1 >= config_.frozen_after_identical) {
+    return SampleStatus::kFrozen;  // does not refresh the stale timer
+  }
 
   // After a gap the old velocity says nothing about the present: start over.
   if (stamp_s - last_accepted_s_ > config_.stale_after_s) {
@@ -236,6 +249,7 @@ void SampleCounters::count(SampleStatus s) {
     case SampleStatus::kOutOfOrder: ++out_of_order; break;
     case SampleStatus::kJump: ++jump; break;
     case SampleStatus::kInvalid: ++invalid; break;
+    case SampleStatus::kFrozen: ++frozen; break;
   }
 }
 

@@ -43,7 +43,12 @@ struct Loop {
     d.position_W = dyn.state().position_W;
     d.velocity_W = dyn.state().velocity_W;
     d.yaw_rad = dyn.state().yaw_rad;
-    if (own_fresh) core.setOwnState(d, t);
+    if (!freeze_own) frozen_own = d;
+    if (own_fresh) core.setOwnState(freeze_own ? frozen_own : d, t);
+    // The navdata's body-frame velocity, for the odometry cross-check (always the truth).
+    const double c = std::cos(d.yaw_rad), sn = std::sin(d.yaw_rad);
+    core.setNavdataVelocity(Eigen::Vector2d(c * d.velocity_W.x() + sn * d.velocity_W.y(),
+                                            -sn * d.velocity_W.x() + c * d.velocity_W.y()), t);
     if (target_fresh) core.setTarget(target, t);
     core.setObstacles(obstacles(), t);
     core.setNavdata(90.0, flight, t);
@@ -85,6 +90,8 @@ struct Loop {
   TargetState target;
   FlightState flight = FlightState::Landed;
   bool own_fresh = true, target_fresh = true, has_obstacle = false;
+  bool freeze_own = false;  // the mocap pose stuck (stamps still fresh)
+  DroneState frozen_own;
   Eigen::Vector3d obstacle_W = Eigen::Vector3d::Zero();
   double obstacle_radius_m = 0.25;
   double t = 100.0;
@@ -167,6 +174,35 @@ TEST(ControllerCore, StaleOwnStateGivesZeroAtOnceWithReason) {
   }
   EXPECT_TRUE(zero_seen);
   EXPECT_EQ(l.core.mode(), MissionMode::Track);
+}
+
+TEST(ControllerCore, StuckMocapPoseIsCaughtByTheOdometryCrosscheckHoversAndLands) {
+  Loop l(baseConfig(), Eigen::Vector3d(-4.2, 0.0, 1.0));
+  l.target.position_W = Eigen::Vector3d(3.0, 0.0, 1.0);
+  l.takeoffToHover();
+  ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  // Fly toward the far target until cruising, then the pose freezes with fresh stamps.
+  for (int k = 0; k < 200 && l.dyn.state().velocity_W.norm() < 0.8; ++k) l.tick();
+  ASSERT_GT(l.dyn.state().velocity_W.norm(), 0.8);
+  l.freeze_own = true;
+  const double t_fault = l.t;
+  double hover_at = -1.0, landing_at = -1.0;
+  for (int k = 0; k < 300 && landing_at < 0.0; ++k) {
+    const ControlStep s = l.tick();
+    if (hover_at < 0.0 && !s.hold_reason.empty()) {
+      hover_at = s.stamp_s - t_fault;
+      EXPECT_NE(s.hold_reason.find("mocap disagrees"), std::string::npos) << s.hold_reason;
+      EXPECT_TRUE(s.mapping.command.isHover());
+      EXPECT_FALSE(s.own_state_ok);
+    }
+    if (s.mode == MissionMode::Landing) landing_at = s.stamp_s - t_fault;
+  }
+  ASSERT_GT(hover_at, 0.0) << "a stuck pose at cruise speed was never caught";
+  EXPECT_LT(hover_at, 0.5);
+  ASSERT_GT(landing_at, 0.0) << "never landed";
+  EXPECT_NEAR(landing_at - hover_at, l.core.config().mission.own_lost_land_after_s, 0.05);
+  std::printf("stuck pose at %.2f m/s: own hover after %.2f s, LANDING %.2f s later\n", 0.8, hover_at,
+              landing_at - hover_at);
 }
 
 TEST(ControllerCore, StaleTargetInTrackHoldsTheLastGoalAndStillAvoids) {

@@ -157,6 +157,7 @@ TEST(BodyFilter, OutlierJumpIsRejectedAndDoesNotSpikeVelocity) {
   // A rejected sample must not refresh the stale timer.
   BodyFilterConfig c;
   c.jump_reset_count = 1000;
+  c.frozen_after_identical = 0;  // the same synthetic pose again and again: not the frozen test here
   BodyFilter g(c);
   g.update(0.0, Eigen::Vector3d::Zero(), q);
   for (int i = 1; i <= 15; ++i) EXPECT_EQ(g.update(0.01 * i, Eigen::Vector3d(5, 0, 0), q), SampleStatus::kJump);
@@ -168,6 +169,7 @@ TEST(BodyFilter, OutlierJumpIsRejectedAndDoesNotSpikeVelocity) {
 TEST(BodyFilter, TeleportedBodyRestartsAfterConsecutiveJumps) {
   BodyFilterConfig c;
   c.jump_reset_count = 5;
+  c.frozen_after_identical = 0;  // noise-free synthetic poses: a real mocap never repeats one bit for bit
   BodyFilter f(c);
   const Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   int t = 0;
@@ -195,8 +197,57 @@ TEST(BodyFilter, StaleAfterGapAndRecovers) {
   EXPECT_EQ(f.update(1.0, Eigen::Vector3d(3, 0, 0), q), SampleStatus::kInitialized);
   EXPECT_FALSE(f.stale(1.0));
   EXPECT_FALSE(f.valid(1.0));
-  for (int i = 1; i < 10; ++i) f.update(1.0 + 0.01 * i, Eigen::Vector3d(3, 0, 0), q);
+  for (int i = 1; i < 10; ++i) f.update(1.0 + 0.01 * i, Eigen::Vector3d(3 + 1e-4 * i, 0, 0), q);
   EXPECT_TRUE(f.valid(1.09));
+}
+
+TEST(BodyFilter, FrozenPoseWithFreshStampsGoesStale) {
+  BodyFilter f;  // frozen_after_identical 10, stale_after 0.15 s
+  const Eigen::Quaterniond q = yawQ(0.3);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  // A still body with a real mocap's noise is never "frozen".
+  for (int i = 0; i < 600; ++i) {
+    const Eigen::Vector3d p(1.0 + noise(rng), 2.0 + noise(rng), 0.5 + noise(rng));
+    ASSERT_EQ(f.update(i / 120.0, p, q) == SampleStatus::kFrozen, false) << "sample " << i;
+  }
+  const double t0 = 599 / 120.0;
+  EXPECT_TRUE(f.valid(t0));
+  // The stream freezes: the same pose bit for bit, stamps still advancing (PX4's "stuck").
+  const Eigen::Vector3d stuck(1.0, 2.0, 0.5);
+  int first_frozen = -1;
+  for (int k = 1; k <= 60; ++k) {
+    const SampleStatus s = f.update(t0 + k / 120.0, stuck, q);
+    if (s == SampleStatus::kFrozen && first_frozen < 0) first_frozen = k;
+    if (first_frozen > 0) {
+      EXPECT_EQ(s, SampleStatus::kFrozen) << "repeat " << k;
+    }
+  }
+  // The first copy is a new sample; it is the 10th identical one that is rejected.
+  EXPECT_EQ(first_frozen, 10);
+  const double last_accepted = t0 + 9 / 120.0;
+  EXPECT_NEAR(f.age(t0 + 60 / 120.0), 60 / 120.0 - 9 / 120.0, 1e-9);
+  EXPECT_TRUE(f.stale(last_accepted + 0.151));
+  // The stream comes back (noise again): the filter restarts and is valid after min_samples.
+  const double t1 = t0 + 61 / 120.0;
+  EXPECT_EQ(f.update(t1, Eigen::Vector3d(1.2, 2.0, 0.5), q), SampleStatus::kInitialized);
+  for (int i = 1; i < 10; ++i) f.update(t1 + i / 120.0, Eigen::Vector3d(1.2 + noise(rng), 2.0, 0.5), q);
+  EXPECT_TRUE(f.valid(t1 + 9 / 120.0));
+}
+
+TEST(BodyFilter, FrozenCheckCanBeDisabledAndDuplicatesDoNotCount) {
+  BodyFilterConfig c;
+  c.frozen_after_identical = 0;
+  BodyFilter off(c);
+  const Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  for (int i = 0; i < 100; ++i) EXPECT_NE(off.update(i * 0.01, Eigen::Vector3d(1, 0, 0), q), SampleStatus::kFrozen);
+  EXPECT_TRUE(off.valid(0.99));
+  // The same stamp again is a duplicate, not a repeat of a frozen stream.
+  BodyFilter on;
+  on.update(0.0, Eigen::Vector3d(1, 0, 0), q);
+  for (int i = 0; i < 30; ++i) EXPECT_EQ(on.update(0.0, Eigen::Vector3d(1, 0, 0), q), SampleStatus::kDuplicate);
+  c.frozen_after_identical = -1;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
 }
 
 TEST(BodyFilter, InvalidSamplesAreRejectedWithoutRefreshingStaleness) {
@@ -228,7 +279,7 @@ TEST(BodyFilter, KeepsRollAndPitchOfTheMeasurement) {
   BodyFilter f;
   const Eigen::Quaterniond q = yawQ(0.7) * Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitY()) *
                                Eigen::AngleAxisd(-0.05, Eigen::Vector3d::UnitX());
-  for (int i = 0; i < 10; ++i) f.update(i * 0.01, Eigen::Vector3d::Zero(), q);
+  for (int i = 0; i < 10; ++i) f.update(i * 0.01, Eigen::Vector3d(1e-4 * i, 0, 0), q);
   EXPECT_LT(f.estimate().orientation_W.angularDistance(q), 1e-6);
 }
 

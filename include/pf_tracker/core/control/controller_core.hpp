@@ -23,6 +23,7 @@
 #include "pf_tracker/core/control/controller_geofence.hpp"
 #include "pf_tracker/core/control/field_config.hpp"
 #include "pf_tracker/core/control/mission_modes.hpp"
+#include "pf_tracker/core/control/odometry_crosscheck.hpp"
 #include "pf_tracker/core/control/potential_field.hpp"
 #include "pf_tracker/core/safety/safety_filter.hpp"
 
@@ -56,6 +57,9 @@ struct ControllerConfig {
   double target_keepout_gain_per_s = 2.0;  ///< [1/s]
   /// A waypoint (navigation carrot) older than this is ignored: the field goes straight for the goal [s].
   double waypoint_stale_after_s = 1.0;
+  /// The mocap own state checked against the navdata velocity (a fresh but wrong pose: stuck, jump,
+  /// axis flip); once it trips, the own state is invalid until the drone is on the ground.
+  OdometryCrosscheckConfig odometry_crosscheck;
   /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
   /// `geofence`, `field.speed_limit_mps` and `mapping.limits` (effectiveSafetyConfig()).
   SafetyConfig safety;
@@ -117,6 +121,8 @@ class ControllerCore {
   void setWaypoint(const Eigen::Vector3d& carrot_W, bool direct, double stamp_s);
   /// battery_percent < 0 means unknown.
   void setNavdata(double battery_percent, FlightState flight, double stamp_s);
+  /// The navdata's body-frame horizontal velocity (x forward, y left) [m/s], for the odometry cross-check.
+  void setNavdataVelocity(const Eigen::Vector2d& velocity_B, double stamp_s);
 
   /// Operator request (service). Entering HOVER fixes the hold point at the current position.
   Transition request(ModeRequest request, double now_s);
@@ -159,6 +165,7 @@ class ControllerCore {
   Geofence geofence_;
   std::unique_ptr<SafetyFilter> safety_;
   EscapeLatch escape_latch_;
+  OdometryCrosscheck crosscheck_;
   bool have_waypoint_ = false, waypoint_direct_ = true;
   Eigen::Vector3d waypoint_W_ = Eigen::Vector3d::Zero();
   double waypoint_stamp_s_ = 0.0;

@@ -30,6 +30,10 @@ struct BodyFilterConfig {
   double jump_gate_m = 0.2;                  ///< reject a sample farther than this from the prediction [m]
   double yaw_gate_rad = 0.5;                 ///< reject a sample whose yaw differs more than this [rad]
   int jump_reset_count = 10;                 ///< after this many consecutive rejected jumps, restart there
+  /// A pose repeated bit for bit this many times in a row with advancing stamps is a frozen stream
+  /// (PX4's "stuck"): a real optical mocap always carries sub-millimetre noise, so from this sample on
+  /// the repeats are rejected and the body goes stale. 0 disables the check.
+  int frozen_after_identical = 10;
   double stale_after_s = 0.15;               ///< stale when the newest accepted stamp is older [s]
   int min_samples = 10;                      ///< accepted samples after (re)initialisation before valid
   /// Throws std::invalid_argument naming the first bad field.
@@ -44,6 +48,7 @@ enum class SampleStatus : std::uint8_t {
   kOutOfOrder,   ///< stamp older than the newest one: ignored
   kJump,         ///< beyond the jump gate: rejected (does not refresh the stale timer)
   kInvalid,      ///< NaN/Inf, or a quaternion far from unit norm: rejected
+  kFrozen,       ///< the same pose bit for bit frozen_after_identical times: rejected (goes stale)
 };
 const char* toString(SampleStatus s);
 
@@ -110,6 +115,8 @@ class BodyFilter {
   Axis axes_[3];
   Axis yaw_;
   Eigen::Quaterniond tilt_ = Eigen::Quaterniond::Identity();  // roll/pitch part of the newest sample
+  Eigen::Matrix<double, 7, 1> last_raw_pose_ = Eigen::Matrix<double, 7, 1>::Zero();  // p, q as received
+  int identical_repeats_ = 0;       // consecutive samples equal to last_raw_pose_ (0 = the first)
   BodyEstimate estimate_;
 };
 
@@ -129,7 +136,8 @@ class RateEstimator {
 
 /// Per-status counters for diagnostics.
 struct SampleCounters {
-  std::uint64_t initialized = 0, accepted = 0, duplicate = 0, out_of_order = 0, jump = 0, invalid = 0;
+  std::uint64_t initialized = 0, accepted = 0, duplicate = 0, out_of_order = 0, jump = 0, invalid = 0,
+                frozen = 0;
   void count(SampleStatus s);
 };
 
