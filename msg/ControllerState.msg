@@ -28,6 +28,7 @@ geometry_msgs/Vector3 v_command      # the velocity flown: the safety filter's o
 float64 nearest_clearance_m          # smallest obstacle clearance; +inf if none [m]
 geometry_msgs/Twist cmd_vel          # the command fractions sent to the driver
 string degraded_reason               # computed, but holding with avoidance because of this ("" if not)
+string failsafe                      # the failsafe in force: "land: ...", "emergency: ...", "hover: ...", "hold: ...", "safety: infeasible"; "" if none
 string safety_status                 # last-stage filter: "ok", "active", "infeasible", "disabled" ("" when not computed)
 string safety_worst                  # id of its most binding row ("" when none): an obstacle id, "geofence:+x", "speed"
 float64 safety_worst_distance_m      # that row's barrier value: clearance - margin (ellipsoid metric for drones) [m]

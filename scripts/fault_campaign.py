@@ -38,23 +38,27 @@ ROWS = [
     dict(name="mocap_loss", fleet="fleet_fault_one.yaml", mocap="mocap_off_drone.yaml",
          reaction="own hover after 3 missed frames; LANDING after 3 s; down",
          deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_loss_rate_unknown", fleet="fleet_fault_rate_unknown.yaml", mocap="mocap_off_drone.yaml",
          reaction="own hover after 0.2 s (rate unknown); LANDING after 3 s",
          deadline="stop path <= %.2f m; LANDING at 3.2-3.7 s" % STOP_PATH_UNKNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, land_time_min_s=3.2, land_time_max_s=3.7, landed=True)),
+         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, land_time_min_s=3.2, land_time_max_s=3.7, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_garbage", fleet="fleet_fault_one.yaml", mocap="mocap_garbage_drone.yaml",
          reaction="NaN rejected at the mocap boundary = loss: own hover, LANDING after 3 s",
          deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_delayed_0.1s", fleet="fleet_fault_one.yaml", mocap="mocap_delayed_drone.yaml",
          reaction="older samples than the 3-frame budget: own hover, LANDING after 3 s",
          deadline="LANDING at 3.0-3.5 s",
-         expect=dict(land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+         expect=dict(land_time_min_s=3.0, land_time_max_s=3.5, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_target_off", fleet="fleet_fault_one.yaml", mocap="mocap_target_off.yaml",
          reaction="target stale: hold (no chase of a stale target), no landing",
          deadline="stands; stop path <= %.2f m; not landed in 9 s" % STOP_PATH_UNKNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, landed=False)),
+         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, landed=False, fleet_failsafe_prefixes=["hold:"])),
     dict(name="link_lossy_20pct", fleet="fleet_fault_proxied.yaml", link="link_lossy.yaml",
          reaction="flies on: resent CONFIGs, PCMD every 20 ms outlasts the loss",
          deadline="standoff error <= 0.15 m at the end",
@@ -69,11 +73,12 @@ ROWS = [
     dict(name="mocap_stuck_2.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
          reaction="frozen pose rejected from the 10th identical frame = loss: own hover; tracks again when it thaws",
          deadline="stop path <= %.2f m; not landed" % STOP_PATH_FROZEN_M,
-         expect=dict(stop_path_max_m=STOP_PATH_FROZEN_M, landed=False)),
+         expect=dict(stop_path_max_m=STOP_PATH_FROZEN_M, landed=False, fleet_failsafe_prefixes=["hover:"])),
     dict(name="mocap_jump_0.5m", fleet="fleet_fault_one.yaml", mocap="mocap_jump_drone.yaml",
          reaction="jump gate, then the navdata cross-check declares the offset pose wrong: own hover, LANDING after 3 s",
          deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
 ]
 
 
@@ -126,6 +131,12 @@ def measured_text(m, expect):
         parts.append("min speed in the fault %.2f m/s" % m["min_speed_in_window_mps"])
     if "final_standoff_error_max_m" in expect:  # only where the drone is meant to be tracking at the end
         parts.append("standoff error %.2f m at the end" % m.get("final_standoff_error_m", -1))
+    if "fleet_failsafe_prefixes" in expect:
+        rungs = []
+        for t, text in m.get("fleet_failsafes", []):  # the first time each rung showed
+            if text.split(":")[0] not in [r for _, r in rungs]:
+                rungs.append((t, text.split(":")[0]))
+        parts.append("/fleet/state: " + (", ".join("%s at %.2f s" % (r, t) for t, r in rungs) or "nothing"))
     return "; ".join(parts)
 
 

@@ -15,7 +15,8 @@ steady cruise, not a transient) the fault starts (/mocap_fault_injector/start, o
 Parameters (private): drone, fault (name for the report), trigger_speed_mps (1.0), trigger (mocap | link |
 none: the fault runs on its own schedule), link_start_file, observe_s (how long to watch after the trigger, 8),
 target (its /sim/<target>/truth, "target_f"), standoff_m (1.0),
-expect: {stop_path_max_m, land_time_min_s, land_time_max_s, landed: true|false, final_standoff_error_max_m},
+expect: {stop_path_max_m, land_time_min_s, land_time_max_s, landed: true|false, final_standoff_error_max_m,
+fleet_failsafe_prefixes: the failsafe texts /fleet/state must show for the drone, in order, e.g. ["hover:", "land:"]},
 output_dir, test (run as rostest).
 """
 import json
@@ -28,7 +29,7 @@ import unittest
 
 import rospy
 from nav_msgs.msg import Odometry
-from pf_tracker.msg import ControllerState
+from pf_tracker.msg import ControllerState, FleetState
 from pf_tracker.srv import SetMode
 from std_srvs.srv import Trigger
 
@@ -45,6 +46,17 @@ class Watch:
         self.mode_times = {}  # mode name -> first time entered (wall clock)
         rospy.Subscriber("/sim/%s/truth" % drone, Odometry, self.on_truth, queue_size=100)
         rospy.Subscriber("/%s/controller/state" % drone, ControllerState, self.on_state, queue_size=100)
+        self.drone = drone
+        self.fleet_failsafes = []  # (wall time, text) each time /fleet/state shows a new failsafe for drone
+        rospy.Subscriber("/fleet/state", FleetState, self.on_fleet, queue_size=10)
+
+    def on_fleet(self, msg):
+        for m in msg.drones:
+            if m.name != self.drone:
+                continue
+            with self.lock:
+                if not self.fleet_failsafes or self.fleet_failsafes[-1][1] != m.failsafe:
+                    self.fleet_failsafes.append((time.time(), m.failsafe))
 
     def on_truth(self, msg):
         p, v = msg.pose.pose.position, msg.twist.twist.linear
@@ -149,6 +161,7 @@ def run_fault():
     with watch.lock:
         samples = list(watch.truth)
         modes = dict(watch.mode_times)
+        fleet_failsafes = [(round(t - t0, 2), text) for t, text in watch.fleet_failsafes if t >= t0 and text]
     path, stand = measure(samples, t0)
     result["peak_speed_mps"] = round(max((x[4] for x in samples if x[0] >= t0), default=0.0), 3)
     window_s = rospy.get_param("~window_s", 0.0)  # a fault of known duration: what the drone did during it
@@ -168,6 +181,7 @@ def run_fault():
         "stop_path_m": round(path, 3), "stand_time_s": round(stand, 3),
         "land_time_s": round(landing - t0, 3) if landing >= t0 else -1.0,
         "landed_time_s": round(landed - t0, 3) if landed >= 0 else -1.0,
+        "fleet_failsafes": fleet_failsafes,  # what /fleet/state showed for the drone after the fault
     })
     return result
 
@@ -184,6 +198,15 @@ def check(tc, result, expect):
         tc.assertLessEqual(result["final_standoff_error_m"], expect["final_standoff_error_max_m"], result)
     if "min_speed_in_window_max_mps" in expect:
         tc.assertLessEqual(result.get("min_speed_in_window_mps", 1e9), expect["min_speed_in_window_max_mps"], result)
+    if "fleet_failsafe_prefixes" in expect:
+        # The fleet saw each rung of the ladder, in this order (e.g. "hover:" then "land:").
+        seen = [text for _, text in result["fleet_failsafes"]]
+        i = 0
+        for text in seen:
+            if i < len(expect["fleet_failsafe_prefixes"]) and text.startswith(expect["fleet_failsafe_prefixes"][i]):
+                i += 1
+        tc.assertEqual(i, len(expect["fleet_failsafe_prefixes"]),
+                       "/fleet/state did not show %s in order; it showed %s" % (expect["fleet_failsafe_prefixes"], seen))
     if expect.get("landed") is True:
         tc.assertGreaterEqual(result["landed_time_s"], 0.0, "never landed: %s" % result)
     if expect.get("landed") is False:

@@ -51,16 +51,24 @@ class Fleet:
         self.check_proxies = {d["name"]: rospy.ServiceProxy("/%s/controller/check_mode" % d["name"], SetMode)
                               for d in drones}
         self.states = {}  # name -> (ControllerState, receive time)
+        self.failsafes = {}  # name -> the failsafe last published (change log)
         self.state_lock = threading.Lock()
+        self.publish_lock = threading.Lock()
         self.lock = threading.Lock()  # one fleet request at a time: every drone sees them in one order
+        self.state_pub = rospy.Publisher("/fleet/state", FleetState, queue_size=5, latch=True)
         for d in drones:
             rospy.Subscriber("/%s/controller/state" % d["name"], ControllerState, self.on_state,
                              callback_args=d["name"], queue_size=5)
-        self.state_pub = rospy.Publisher("/fleet/state", FleetState, queue_size=5, latch=True)
 
     def on_state(self, msg, name):
         with self.state_lock:
+            previous = self.states.get(name)
             self.states[name] = (msg, time.time())
+        # A new rung of a drone's failsafe ladder ("hover", "land", ...) is published at once, not at
+        # the next 2 Hz tick: the fleet knows within one controller step.
+        rung = msg.failsafe.split(":")[0]
+        if previous is not None and previous[0].failsafe.split(":")[0] != rung:
+            self.publish_state()
 
     def presence(self, name):
         """(present, reason): a drone is present while its controller reports a live link."""
@@ -78,6 +86,10 @@ class Fleet:
         return True, ""
 
     def publish_state(self):
+        with self.publish_lock:  # the 2 Hz loop and the controllers' callbacks both publish
+            self._publish_state()
+
+    def _publish_state(self):
         out = FleetState()
         out.header.stamp = rospy.Time.now()
         for d in self.drones:
@@ -92,6 +104,14 @@ class Fleet:
                 m.mode, m.mode_name, m.link_state = msg.mode, msg.mode_name, msg.link_state
                 m.battery_percent, m.hold_reason, m.state_age_s = msg.battery_percent, msg.hold_reason, time.time() - stamp
                 m.safety_status = msg.safety_status
+                m.failsafe = msg.failsafe
+                if msg.failsafe != self.failsafes.get(d["name"], ""):
+                    # Every failsafe change is logged once, fleet-wide, with the drone's name.
+                    if msg.failsafe:
+                        rospy.logwarn("fleet: %s failsafe: %s", d["name"], msg.failsafe)
+                    else:
+                        rospy.loginfo("fleet: %s failsafe cleared", d["name"])
+                    self.failsafes[d["name"]] = msg.failsafe
             out.drones.append(m)
         self.state_pub.publish(out)
 

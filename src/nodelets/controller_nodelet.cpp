@@ -254,6 +254,7 @@ class ControllerNodelet : public nodelet::Nodelet {
     m->v_desired = toVector3(s.v_desired_W);
     m->v_command = toVector3(s.field.v_command_W);
     m->degraded_reason = s.degraded_reason;
+    m->failsafe = core_->failsafe(s);
     if (s.computed) {
       m->safety_status = toString(s.safety.status);
       m->safety_worst = s.safety.worst_id;

@@ -182,6 +182,7 @@ Transition ControllerCore::request(ModeRequest request, double now_s) {
   const MissionInputs in = inputs(now_s);
   const MissionMode before = machine_.mode();
   Transition t = machine_.request(request, in);
+  if (t.accepted && request == ModeRequest::Takeoff) failsafe_cause_.clear();
   if (t.accepted && machine_.mode() == MissionMode::Hover && before != MissionMode::Hover) {
     captureHoldPoint(in);
   }
@@ -191,6 +192,16 @@ Transition ControllerCore::request(ModeRequest request, double now_s) {
 Transition ControllerCore::check(ModeRequest request, double now_s) const {
   MissionMachine trial = machine_;  // a copy: the real machine is untouched
   return trial.request(request, inputs(now_s));
+}
+
+std::string ControllerCore::failsafe(const ControlStep& s) const {
+  if (!failsafe_cause_.empty()) return failsafe_cause_;
+  const bool flying_mode = s.mode == MissionMode::Hover || s.mode == MissionMode::Track;
+  if (!flying_mode) return "";
+  if (!s.hold_reason.empty()) return "hover: " + s.hold_reason;
+  if (!s.degraded_reason.empty()) return "hold: " + s.degraded_reason;
+  if (s.computed && s.safety.status == SafetyStatus::Infeasible) return "safety: infeasible";
+  return "";
 }
 
 bool ControllerCore::holdPoint(Eigen::Vector3d* point_W, double* yaw_rad) const {
@@ -239,6 +250,11 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   if (machine_.mode() == MissionMode::Landed) crosscheck_.reset();
   const MissionInputs in = inputs(now_s);
   out.transition = machine_.update(in);
+  if (out.transition.changed &&
+      (out.transition.to == MissionMode::Landing || out.transition.to == MissionMode::Emergency)) {
+    failsafe_cause_ = std::string(out.transition.to == MissionMode::Landing ? "land: " : "emergency: ") +
+                      out.transition.reason;
+  }
   if (out.transition.changed && machine_.mode() == MissionMode::Hover) captureHoldPoint(in);
   out.mode = machine_.mode();
   out.own_state_ok = in.own.ok;

@@ -194,8 +194,12 @@ TEST(ControllerCore, StuckMocapPoseIsCaughtByTheOdometryCrosscheckHoversAndLands
       EXPECT_NE(s.hold_reason.find("mocap disagrees"), std::string::npos) << s.hold_reason;
       EXPECT_TRUE(s.mapping.command.isHover());
       EXPECT_FALSE(s.own_state_ok);
+      EXPECT_EQ(l.core.failsafe(s).rfind("hover: mocap disagrees", 0), 0u) << l.core.failsafe(s);
     }
-    if (s.mode == MissionMode::Landing) landing_at = s.stamp_s - t_fault;
+    if (s.mode == MissionMode::Landing && landing_at < 0.0) {
+      landing_at = s.stamp_s - t_fault;
+      EXPECT_EQ(l.core.failsafe(s).rfind("land: failsafe: mocap disagrees", 0), 0u) << l.core.failsafe(s);
+    }
   }
   ASSERT_GT(hover_at, 0.0) << "a stuck pose at cruise speed was never caught";
   EXPECT_LT(hover_at, 0.5);
@@ -203,6 +207,15 @@ TEST(ControllerCore, StuckMocapPoseIsCaughtByTheOdometryCrosscheckHoversAndLands
   EXPECT_NEAR(landing_at - hover_at, l.core.config().mission.own_lost_land_after_s, 0.05);
   std::printf("stuck pose at %.2f m/s: own hover after %.2f s, LANDING %.2f s later\n", 0.8, hover_at,
               landing_at - hover_at);
+  // The failsafe stays visible on the ground until the operator takes off again.
+  l.flight = FlightState::Landed;
+  ControlStep down;
+  for (int k = 0; k < 20; ++k) down = l.tick();
+  ASSERT_EQ(down.mode, MissionMode::Landed);
+  EXPECT_EQ(l.core.failsafe(down).rfind("land: ", 0), 0u) << l.core.failsafe(down);
+  l.freeze_own = false;
+  l.takeoffToHover();
+  EXPECT_EQ(l.core.failsafe(l.tick()), "") << "cleared by the accepted TAKEOFF";
 }
 
 TEST(ControllerCore, StaleTargetInTrackHoldsTheLastGoalAndStillAvoids) {

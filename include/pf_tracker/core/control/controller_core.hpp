@@ -140,6 +140,11 @@ class ControllerCore {
   void reconfigure(const FieldConfig& field, const MappingConfig& mapping);
 
   MissionMode mode() const { return machine_.mode(); }
+  /// The failsafe in force after step s, for the fleet to see (ControllerState.failsafe, /fleet/state):
+  /// "land: <why>" after an automatic LANDING or EMERGENCY (kept until the next accepted TAKEOFF),
+  /// "hover: <why>" while the drone is in its own hover in flight, "hold: <why>" while it holds with
+  /// avoidance, "safety: infeasible" when the filter found no command that meets every row; "" if none.
+  std::string failsafe(const ControlStep& s) const;
   const std::string& lastRefusal() const { return machine_.lastRefusal(); }
   const ControllerConfig& config() const { return config_; }
   /// The HOVER hold point (valid once HOVER has been entered with a fresh own state).
@@ -184,6 +189,7 @@ class ControllerCore {
   FlightState flight_ = FlightState::Unknown;
   double navdata_stamp_s_ = 0.0;
 
+  std::string failsafe_cause_;  // automatic LANDING/EMERGENCY reason, until the next accepted TAKEOFF
   bool hold_valid_ = false;
   Eigen::Vector3d hold_point_W_ = Eigen::Vector3d::Zero();
   double hold_yaw_rad_ = 0.0;
