@@ -3,13 +3,16 @@
 // No ROS; roslaunch can start it as a node (it ignores roslaunch's __name:=/__log:= arguments).
 //
 //   ardrone_link_proxy --listen 127.0.0.30 --drone 127.0.0.31 [--faults faults.yaml]
-//                      [--navdata-port 5554] [--at-port 5556] [--duration S] [--report-every S]
+//                      [--navdata-port 5554] [--at-port 5556] [--control-port 5559 | --no-control-relay]
+//                      [--duration S] [--report-every S]
 //                      [--start-file PATH]
 //
 // The client uses --listen as its drone address. Faults YAML (see readLinkFaultsYaml):
 //   all: {loss_rate: 0.1, jitter_s: 0.02, seed: 7, phases: [{start_s: 10, end_s: 11.5, blackout: true}]}
 // Against a real drone: --listen 127.0.0.30 --drone 192.168.1.1, and the driver's drone_ip:=127.0.0.30.
 // PF_LOOPBACK_NET moves 127.0.0.N addresses like the emulator does (scripts/rostest_isolated.py).
+// The TCP configuration port (--control-port, 5559) is relayed without faults, so a driver behind the
+// proxy can read its configuration back.
 // Prints the per-channel counters every --report-every seconds (default 0: only at exit).
 // --start-file: datagrams pass untouched until PATH exists (a test creates it to strike at the moment it
 // chooses); the schedules' clock starts then. A PATH left from an earlier run is removed at start.
@@ -74,6 +77,9 @@ void print(const pf_tracker::faults::LinkFaultProxyCounters& c, double t) {
   line("at", c.at);
   line("navdata", c.navdata);
   line("uplink", c.uplink);
+  std::printf("  %-8s connections %llu upstream_failures %llu bytes_to_drone %llu bytes_to_client %llu (TCP, no faults)\n",
+              "control", (unsigned long long)c.control.connections, (unsigned long long)c.control.upstream_failures,
+              (unsigned long long)c.control.bytes_to_upstream, (unsigned long long)c.control.bytes_to_client);
   std::fflush(stdout);
 }
 
@@ -88,6 +94,10 @@ int main(int argc, char** argv) {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       if (a.rfind("__", 0) == 0) continue;  // roslaunch's __name:=, __log:=
+      if (a == "--no-control-relay") {
+        config.relay_control = false;
+        continue;
+      }
       if (i + 1 >= argc) throw std::invalid_argument("option " + a + " needs a value");
       const std::string v = argv[++i];
       if (a == "--listen") config.listen_ip = inLoopbackNet(v), have_listen = true;
@@ -96,6 +106,7 @@ int main(int argc, char** argv) {
       else if (a == "--start-file") start_file = v, config.wait_for_start = true;
       else if (a == "--navdata-port") config.navdata_port = port(v, "--navdata-port");
       else if (a == "--at-port") config.at_port = port(v, "--at-port");
+      else if (a == "--control-port") config.control_port = port(v, "--control-port");
       else if (a == "--duration") duration_s = seconds(v, "--duration");
       else if (a == "--report-every") report_every_s = seconds(v, "--report-every");
       else throw std::invalid_argument("unknown option '" + a + "'");

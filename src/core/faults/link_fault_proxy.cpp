@@ -25,6 +25,9 @@ void LinkFaultProxyConfig::validate() const {
   if (navdata_port == 0 || at_port == 0 || navdata_port == at_port) {
     throw std::invalid_argument("LinkFaultProxyConfig: navdata_port and at_port must be distinct and non-zero");
   }
+  if (relay_control && control_port == 0) {
+    throw std::invalid_argument("LinkFaultProxyConfig: control_port must be non-zero (or relay_control false)");
+  }
   at.validate("LinkFaultProxyConfig.at");
   navdata.validate("LinkFaultProxyConfig.navdata");
   uplink.validate("LinkFaultProxyConfig.uplink");
@@ -87,6 +90,10 @@ LinkFaultProxy::LinkFaultProxy(const LinkFaultProxyConfig& config)
   // the loopback the driver talks to): the drone answers navdata to the subscription's source.
   upstream_at_.bind(ardrone::Endpoint::parse("0.0.0.0", 0));
   upstream_navdata_.bind(ardrone::Endpoint::parse("0.0.0.0", 0));
+  if (config_.relay_control) {
+    control_relay_ = std::make_unique<TcpRelay>(ardrone::Endpoint::parse(config_.listen_ip, config_.control_port),
+                                                ardrone::Endpoint::parse(config_.drone_ip, config_.control_port));
+  }
 }
 
 LinkFaultProxy::~LinkFaultProxy() { stop(); }
@@ -94,6 +101,7 @@ LinkFaultProxy::~LinkFaultProxy() { stop(); }
 void LinkFaultProxy::start() {
   if (running_.exchange(true)) return;
   if (!config_.wait_for_start) startFaults();
+  if (control_relay_) control_relay_->start();
   thread_ = std::thread(&LinkFaultProxy::run, this);
 }
 
@@ -106,6 +114,7 @@ void LinkFaultProxy::startFaults() {
 
 void LinkFaultProxy::stop() {
   if (!running_.exchange(false)) return;
+  if (control_relay_) control_relay_->stop();
   wake_.notify();
   if (thread_.joinable()) thread_.join();
 }
@@ -118,7 +127,9 @@ double LinkFaultProxy::elapsedS() const { return faults_started_ ? now() : 0.0; 
 
 LinkFaultProxyCounters LinkFaultProxy::counters() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return {at_model_.counters(), navdata_model_.counters(), uplink_model_.counters()};
+  LinkFaultProxyCounters c{at_model_.counters(), navdata_model_.counters(), uplink_model_.counters(), {}};
+  if (control_relay_) c.control = control_relay_->counters();
+  return c;
 }
 
 void LinkFaultProxy::run() {

@@ -40,11 +40,13 @@ struct Rig {
     p.drone_ip = drone_ip;
     p.navdata_port = e.navdata_port;
     p.at_port = e.at_port;
+    p.control_port = e.control_port;
     proxy = std::make_unique<LinkFaultProxy>(p);
     ArdroneLinkConfig l;
     l.drone_ip = proxy_ip;
     l.navdata_port = e.navdata_port;
     l.at_port = e.at_port;
+    l.control_port = e.control_port;
     link = std::make_unique<ArdroneLink>(l, [](const Navdata&, const AutonomyNavdata&) {});
     drone->start();
     proxy->start();
@@ -68,6 +70,11 @@ TEST(LinkFaultProxy, CleanProxyIsTransparent) {
   EXPECT_GT(c.navdata.received, 100u);
   EXPECT_EQ(c.at.dropped + c.navdata.dropped + c.uplink.dropped, 0u);
   EXPECT_EQ(rig.link->stats().navdata_rejected, 0u);
+  // The configuration port is relayed: the link read its configuration back through the proxy.
+  ASSERT_TRUE(waitFor([&] { return rig.link->stats().config_verified; }, 5.0)) << "configuration never verified";
+  EXPECT_GE(rig.proxy->counters().control.connections, 1u);
+  EXPECT_GT(rig.proxy->counters().control.bytes_to_client, 100u);
+  EXPECT_EQ(rig.proxy->counters().control.upstream_failures, 0u);
 }
 
 TEST(LinkFaultProxy, LossyJitteryLinkStillConnectsAndFlies) {

@@ -8,6 +8,8 @@
 //   navdata   drone -> client  navdata (UDP navdata_port)
 //   uplink    client -> drone  the navdata subscription datagrams (UDP navdata_port)
 // A Wi-Fi blackout cuts all three: give each the same phase.
+// The configuration port (TCP control_port, 5559) is relayed untouched (TcpRelay), so a client behind
+// the proxy can read the configuration back.
 #pragma once
 
 #include <atomic>
@@ -21,6 +23,9 @@
 #include "pf_tracker/core/ardrone/at_command.hpp"
 #include "pf_tracker/core/ardrone/navdata.hpp"
 #include "pf_tracker/core/faults/link_faults.hpp"
+#include "pf_tracker/core/faults/tcp_relay.hpp"
+
+#include <memory>
 
 namespace pf_tracker {
 namespace faults {
@@ -30,6 +35,8 @@ struct LinkFaultProxyConfig {
   std::string drone_ip = "127.0.0.31";   ///< the drone or emulator
   std::uint16_t navdata_port = ardrone::kNavdataPort;
   std::uint16_t at_port = ardrone::kAtPort;
+  std::uint16_t control_port = ardrone::kControlPort;  ///< TCP configuration port, relayed
+  bool relay_control = true;                           ///< false: no TCP relay (port left free)
   LinkFaultSchedule at, navdata, uplink;
   /// false: the schedules' clock starts with start(); true: datagrams pass untouched until
   /// startFaults() (a test strikes at the moment it chooses).
@@ -46,6 +53,7 @@ void readLinkFaultsYaml(const std::string& yaml_text, const std::string& where, 
 
 struct LinkFaultProxyCounters {
   LinkFaultCounters at, navdata, uplink;
+  TcpRelayCounters control;  ///< the TCP configuration port (no faults)
 };
 
 class LinkFaultProxy {
@@ -75,6 +83,7 @@ class LinkFaultProxy {
   ardrone::UdpSocket at_listen_, navdata_listen_, upstream_at_, upstream_navdata_;
   ardrone::WakeEvent wake_;
   LinkFaultModel at_model_, navdata_model_, uplink_model_;
+  std::unique_ptr<TcpRelay> control_relay_;
   ardrone::Endpoint client_navdata_;  // where navdata goes back: the client's last subscription source
   mutable std::mutex mutex_;          // guards the models' counters for counters()
   std::chrono::steady_clock::time_point start_;
