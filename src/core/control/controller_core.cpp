@@ -24,6 +24,8 @@ void ControllerConfig::validate() const {
   requirePositive("obstacles_stale_after_s", obstacles_stale_after_s);
   requirePositive("obstacles_hover_after_s", obstacles_hover_after_s);
   requirePositive("waypoint_stale_after_s", waypoint_stale_after_s);
+  requirePositive("infeasible_hold_after_s", infeasible_hold_after_s);
+  requirePositive("infeasible_release_after_s", infeasible_release_after_s);
   if (obstacles_hover_after_s < obstacles_stale_after_s) {
     throw std::invalid_argument("obstacles_hover_after_s (" + std::to_string(obstacles_hover_after_s) +
                                 ") must be >= obstacles_stale_after_s (" + std::to_string(obstacles_stale_after_s) + ")");
@@ -282,6 +284,7 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
 
   if (!out.hold_reason.empty()) {
     was_holding_ = true;
+    infeasible_since_s_ = feasible_since_s_ = -1.0;
     return out;  // all-zero command
   }
   // Degraded but steerable: hold with avoidance.
@@ -294,6 +297,24 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     std::ostringstream msg;
     msg << "obstacles stale (" << std::fixed << std::setprecision(2) << obstacle_age_s << " s > "
         << config_.obstacles_stale_after_s << " s)";
+    out.degraded_reason = msg.str();
+  }
+  // The ladder's infeasibility rung: TRACK suspended into a hold where the drone is, until the filter
+  // has been feasible again for a while.
+  if (out.mode != MissionMode::Track) {
+    infeasible_hold_ = false;
+  } else if (!infeasible_hold_ && infeasible_since_s_ >= 0.0 &&
+             now_s - infeasible_since_s_ >= config_.infeasible_hold_after_s) {
+    infeasible_hold_ = true;
+    infeasible_hold_W_ = geofence_.clampGoal(own_.position_W);
+  } else if (infeasible_hold_ && feasible_since_s_ >= 0.0 &&
+             now_s - feasible_since_s_ >= config_.infeasible_release_after_s) {
+    infeasible_hold_ = false;
+  }
+  if (infeasible_hold_ && out.degraded_reason.empty()) {
+    std::ostringstream msg;
+    msg << "safety filter infeasible for " << std::fixed << std::setprecision(1) << config_.infeasible_hold_after_s
+        << " s: holding here until it is feasible for " << config_.infeasible_release_after_s << " s";
     out.degraded_reason = msg.str();
   }
   if (!compute) return out;
@@ -323,6 +344,8 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
       last_goal_W_ = clamped;
       last_goal_yaw_rad_ = face;
       goal_valid_ = true;
+    } else if (out.mode == MissionMode::Track && infeasible_hold_) {
+      f = field_->hold(own_, infeasible_hold_W_, goal_valid_ ? last_goal_yaw_rad_ : own_.yaw_rad, obstacles, &escape_latch_);
     } else if (out.mode == MissionMode::Track) {
       // Target stale (or navdata/obstacles degraded): hold the last goal, still avoiding.
       if (!goal_valid_) {
@@ -335,8 +358,16 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
       f = field_->hold(own_, hold_point_W_, hold_yaw_rad_, obstacles, &escape_latch_);
       goal_valid_ = false;
     }
-    const bool keepout = tracking && out.degraded_reason.empty();
+    // The keep-out toward a fresh target holds in the infeasibility hold too (the target still moves).
+    const bool keepout = tracking && (out.degraded_reason.empty() || infeasible_hold_);
     f.v_command_W = arbitrate(f, keepout, std::max(0.0, obstacle_age_s), obstacles, &out);
+    if (out.safety.status != SafetyStatus::Infeasible) {
+      infeasible_since_s_ = -1.0;
+      if (feasible_since_s_ < 0.0) feasible_since_s_ = now_s;
+    } else {
+      feasible_since_s_ = -1.0;
+      if (infeasible_since_s_ < 0.0) infeasible_since_s_ = now_s;
+    }
 
     if (was_holding_) mapper_->reset();
     MappingInput mi;

@@ -55,6 +55,7 @@ struct Loop {
   }
   std::vector<ObstacleSample> obstacles() const {
     std::vector<ObstacleSample> out;
+    out = extra_obstacles;
     if (!has_obstacle) return out;
     Eigen::Vector3d d = dyn.state().position_W - obstacle_W;
     d.z() = 0.0;
@@ -91,6 +92,7 @@ struct Loop {
   FlightState flight = FlightState::Landed;
   bool own_fresh = true, target_fresh = true, has_obstacle = false;
   bool freeze_own = false;  // the mocap pose stuck (stamps still fresh)
+  std::vector<ObstacleSample> extra_obstacles;  // given as they are, every tick
   DroneState frozen_own;
   Eigen::Vector3d obstacle_W = Eigen::Vector3d::Zero();
   double obstacle_radius_m = 0.25;
@@ -216,6 +218,50 @@ TEST(ControllerCore, StuckMocapPoseIsCaughtByTheOdometryCrosscheckHoversAndLands
   l.freeze_own = false;
   l.takeoffToHover();
   EXPECT_EQ(l.core.failsafe(l.tick()), "") << "cleared by the accepted TAKEOFF";
+}
+
+TEST(ControllerCore, SustainedInfeasibilitySuspendsTrackingIntoAHoldThatStillAvoids) {
+  Loop l(baseConfig(), Eigen::Vector3d(0.0, 0.0, 1.0));
+  l.target.position_W = Eigen::Vector3d(3.0, 0.0, 1.0);
+  l.takeoffToHover();
+  ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  for (int k = 0; k < 10; ++k) l.tick();
+  // Two walls closing in from both sides, each already inside the margin: no velocity can move away
+  // from both, the filter is infeasible on every step.
+  for (int side : {-1, 1}) {
+    ObstacleSample o;
+    o.id = side < 0 ? "wall:left" : "wall:right";
+    o.normal_W = Eigen::Vector3d(0.0, -side, 0.0);
+    o.clearance_m = 0.05;
+    o.nearest_point_W = Eigen::Vector3d(0.0, 0.3 * side, 1.0);
+    l.extra_obstacles.push_back(o);
+  }
+  double infeasible_from = -1.0, hold_at = -1.0;
+  for (int k = 0; k < 100 && hold_at < 0.0; ++k) {
+    const ControlStep s = l.tick();
+    if (infeasible_from < 0.0 && s.safety.status == SafetyStatus::Infeasible) infeasible_from = s.stamp_s;
+    if (s.degraded_reason.find("safety filter infeasible") != std::string::npos) {
+      hold_at = s.stamp_s;
+      EXPECT_EQ(l.core.failsafe(s).rfind("hold: safety filter infeasible", 0), 0u) << l.core.failsafe(s);
+      EXPECT_TRUE(s.computed) << "the hold still computes and filters (not the firmware hover)";
+      EXPECT_EQ(s.mode, MissionMode::Track) << "the mode stays TRACK: tracking resumes by itself";
+    }
+  }
+  ASSERT_GT(infeasible_from, 0.0) << "the squeeze never made the filter infeasible";
+  ASSERT_GT(hold_at, 0.0) << "tracking was never suspended";
+  EXPECT_NEAR(hold_at - infeasible_from, l.core.config().infeasible_hold_after_s, 0.05);
+  // The walls go: after infeasible_release_after_s of feasible steps it tracks again.
+  l.extra_obstacles.clear();
+  double resumed_at = -1.0;
+  for (int k = 0; k < 150 && resumed_at < 0.0; ++k) {
+    const ControlStep s = l.tick();
+    if (s.degraded_reason.empty()) {
+      resumed_at = s.stamp_s;
+      EXPECT_EQ(l.core.failsafe(s), "");
+    }
+  }
+  ASSERT_GT(resumed_at, 0.0) << "tracking never resumed";
+  EXPECT_NEAR(resumed_at - hold_at, l.core.config().infeasible_release_after_s, 0.1);
 }
 
 TEST(ControllerCore, StaleTargetInTrackHoldsTheLastGoalAndStillAvoids) {

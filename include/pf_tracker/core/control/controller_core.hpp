@@ -55,6 +55,12 @@ struct ControllerConfig {
   /// walks at it faster than the field alone reacts (a velocity barrier, like the geofence's) [m].
   double target_keepout_m = 0.7;
   double target_keepout_gain_per_s = 2.0;  ///< [1/s]
+  /// Failsafe ladder: the safety filter infeasible without a break for this long in TRACK -> a hold
+  /// at the drone's position that still avoids (degraded_reason and failsafe say so): the attraction
+  /// stops pushing into a conflict the filter cannot resolve. Tracking resumes once the filter has
+  /// been feasible for infeasible_release_after_s. Not the firmware hover: that would stop avoiding [s].
+  double infeasible_hold_after_s = 1.0;
+  double infeasible_release_after_s = 1.0;  ///< [s]
   /// A waypoint (navigation carrot) older than this is ignored: the field goes straight for the goal [s].
   double waypoint_stale_after_s = 1.0;
   /// The mocap own state checked against the navdata velocity (a fresh but wrong pose: stuck, jump,
@@ -190,6 +196,10 @@ class ControllerCore {
   double navdata_stamp_s_ = 0.0;
 
   std::string failsafe_cause_;  // automatic LANDING/EMERGENCY reason, until the next accepted TAKEOFF
+  double infeasible_since_s_ = -1.0;  // the filter has been infeasible since then (-1: it is not)
+  double feasible_since_s_ = -1.0;    // ... feasible since then (-1: it is not)
+  bool infeasible_hold_ = false;      // TRACK suspended into a hold that avoids (the ladder's rung)
+  Eigen::Vector3d infeasible_hold_W_ = Eigen::Vector3d::Zero();
   bool hold_valid_ = false;
   Eigen::Vector3d hold_point_W_ = Eigen::Vector3d::Zero();
   double hold_yaw_rad_ = 0.0;
