@@ -43,13 +43,19 @@ struct Loop {
     d.position_W = dyn.state().position_W;
     d.velocity_W = dyn.state().velocity_W;
     d.yaw_rad = dyn.state().yaw_rad;
-    if (own_fresh) core.setOwnState(d, t);
+    if (!freeze_own) frozen_own = d;
+    if (own_fresh) core.setOwnState(freeze_own ? frozen_own : d, t);
+    // The navdata's body-frame velocity, for the odometry cross-check (always the truth).
+    const double c = std::cos(d.yaw_rad), sn = std::sin(d.yaw_rad);
+    core.setNavdataVelocity(Eigen::Vector2d(c * d.velocity_W.x() + sn * d.velocity_W.y(),
+                                            -sn * d.velocity_W.x() + c * d.velocity_W.y()), t);
     if (target_fresh) core.setTarget(target, t);
     core.setObstacles(obstacles(), t);
     core.setNavdata(90.0, flight, t);
   }
   std::vector<ObstacleSample> obstacles() const {
     std::vector<ObstacleSample> out;
+    out = extra_obstacles;
     if (!has_obstacle) return out;
     Eigen::Vector3d d = dyn.state().position_W - obstacle_W;
     d.z() = 0.0;
@@ -85,6 +91,9 @@ struct Loop {
   TargetState target;
   FlightState flight = FlightState::Landed;
   bool own_fresh = true, target_fresh = true, has_obstacle = false;
+  bool freeze_own = false;  // the mocap pose stuck (stamps still fresh)
+  std::vector<ObstacleSample> extra_obstacles;  // given as they are, every tick
+  DroneState frozen_own;
   Eigen::Vector3d obstacle_W = Eigen::Vector3d::Zero();
   double obstacle_radius_m = 0.25;
   double t = 100.0;
@@ -167,6 +176,92 @@ TEST(ControllerCore, StaleOwnStateGivesZeroAtOnceWithReason) {
   }
   EXPECT_TRUE(zero_seen);
   EXPECT_EQ(l.core.mode(), MissionMode::Track);
+}
+
+TEST(ControllerCore, StuckMocapPoseIsCaughtByTheOdometryCrosscheckHoversAndLands) {
+  Loop l(baseConfig(), Eigen::Vector3d(-4.2, 0.0, 1.0));
+  l.target.position_W = Eigen::Vector3d(3.0, 0.0, 1.0);
+  l.takeoffToHover();
+  ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  // Fly toward the far target until cruising, then the pose freezes with fresh stamps.
+  for (int k = 0; k < 200 && l.dyn.state().velocity_W.norm() < 0.8; ++k) l.tick();
+  ASSERT_GT(l.dyn.state().velocity_W.norm(), 0.8);
+  l.freeze_own = true;
+  const double t_fault = l.t;
+  double hover_at = -1.0, landing_at = -1.0;
+  for (int k = 0; k < 300 && landing_at < 0.0; ++k) {
+    const ControlStep s = l.tick();
+    if (hover_at < 0.0 && !s.hold_reason.empty()) {
+      hover_at = s.stamp_s - t_fault;
+      EXPECT_NE(s.hold_reason.find("mocap disagrees"), std::string::npos) << s.hold_reason;
+      EXPECT_TRUE(s.mapping.command.isHover());
+      EXPECT_FALSE(s.own_state_ok);
+      EXPECT_EQ(l.core.failsafe(s).rfind("hover: mocap disagrees", 0), 0u) << l.core.failsafe(s);
+    }
+    if (s.mode == MissionMode::Landing && landing_at < 0.0) {
+      landing_at = s.stamp_s - t_fault;
+      EXPECT_EQ(l.core.failsafe(s).rfind("land: failsafe: mocap disagrees", 0), 0u) << l.core.failsafe(s);
+    }
+  }
+  ASSERT_GT(hover_at, 0.0) << "a stuck pose at cruise speed was never caught";
+  EXPECT_LT(hover_at, 0.5);
+  ASSERT_GT(landing_at, 0.0) << "never landed";
+  EXPECT_NEAR(landing_at - hover_at, l.core.config().mission.own_lost_land_after_s, 0.05);
+  std::printf("stuck pose at %.2f m/s: own hover after %.2f s, LANDING %.2f s later\n", 0.8, hover_at,
+              landing_at - hover_at);
+  // The failsafe stays visible on the ground until the operator takes off again.
+  l.flight = FlightState::Landed;
+  ControlStep down;
+  for (int k = 0; k < 20; ++k) down = l.tick();
+  ASSERT_EQ(down.mode, MissionMode::Landed);
+  EXPECT_EQ(l.core.failsafe(down).rfind("land: ", 0), 0u) << l.core.failsafe(down);
+  l.freeze_own = false;
+  l.takeoffToHover();
+  EXPECT_EQ(l.core.failsafe(l.tick()), "") << "cleared by the accepted TAKEOFF";
+}
+
+TEST(ControllerCore, SustainedInfeasibilitySuspendsTrackingIntoAHoldThatStillAvoids) {
+  Loop l(baseConfig(), Eigen::Vector3d(0.0, 0.0, 1.0));
+  l.target.position_W = Eigen::Vector3d(3.0, 0.0, 1.0);
+  l.takeoffToHover();
+  ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  for (int k = 0; k < 10; ++k) l.tick();
+  // Two walls closing in from both sides, each already inside the margin: no velocity can move away
+  // from both, the filter is infeasible on every step.
+  for (int side : {-1, 1}) {
+    ObstacleSample o;
+    o.id = side < 0 ? "wall:left" : "wall:right";
+    o.normal_W = Eigen::Vector3d(0.0, -side, 0.0);
+    o.clearance_m = 0.05;
+    o.nearest_point_W = Eigen::Vector3d(0.0, 0.3 * side, 1.0);
+    l.extra_obstacles.push_back(o);
+  }
+  double infeasible_from = -1.0, hold_at = -1.0;
+  for (int k = 0; k < 100 && hold_at < 0.0; ++k) {
+    const ControlStep s = l.tick();
+    if (infeasible_from < 0.0 && s.safety.status == SafetyStatus::Infeasible) infeasible_from = s.stamp_s;
+    if (s.degraded_reason.find("safety filter infeasible") != std::string::npos) {
+      hold_at = s.stamp_s;
+      EXPECT_EQ(l.core.failsafe(s).rfind("hold: safety filter infeasible", 0), 0u) << l.core.failsafe(s);
+      EXPECT_TRUE(s.computed) << "the hold still computes and filters (not the firmware hover)";
+      EXPECT_EQ(s.mode, MissionMode::Track) << "the mode stays TRACK: tracking resumes by itself";
+    }
+  }
+  ASSERT_GT(infeasible_from, 0.0) << "the squeeze never made the filter infeasible";
+  ASSERT_GT(hold_at, 0.0) << "tracking was never suspended";
+  EXPECT_NEAR(hold_at - infeasible_from, l.core.config().infeasible_hold_after_s, 0.05);
+  // The walls go: after infeasible_release_after_s of feasible steps it tracks again.
+  l.extra_obstacles.clear();
+  double resumed_at = -1.0;
+  for (int k = 0; k < 150 && resumed_at < 0.0; ++k) {
+    const ControlStep s = l.tick();
+    if (s.degraded_reason.empty()) {
+      resumed_at = s.stamp_s;
+      EXPECT_EQ(l.core.failsafe(s), "");
+    }
+  }
+  ASSERT_GT(resumed_at, 0.0) << "tracking never resumed";
+  EXPECT_NEAR(resumed_at - hold_at, l.core.config().infeasible_release_after_s, 0.1);
 }
 
 TEST(ControllerCore, StaleTargetInTrackHoldsTheLastGoalAndStillAvoids) {

@@ -23,6 +23,7 @@
 #include "pf_tracker/core/control/controller_geofence.hpp"
 #include "pf_tracker/core/control/field_config.hpp"
 #include "pf_tracker/core/control/mission_modes.hpp"
+#include "pf_tracker/core/control/odometry_crosscheck.hpp"
 #include "pf_tracker/core/control/potential_field.hpp"
 #include "pf_tracker/core/safety/safety_filter.hpp"
 
@@ -56,8 +57,17 @@ struct ControllerConfig {
   double target_keepout_gain_per_s = 2.0;  ///< [1/s]
   /// A formation slot (setSlot) older than this in TRACK -> hold that avoids at the last goal [s].
   double slot_stale_after_s = 0.3;
+  /// Failsafe ladder: the safety filter infeasible without a break for this long in TRACK -> a hold
+  /// at the drone's position that still avoids (degraded_reason and failsafe say so): the attraction
+  /// stops pushing into a conflict the filter cannot resolve. Tracking resumes once the filter has
+  /// been feasible for infeasible_release_after_s. Not the firmware hover: that would stop avoiding [s].
+  double infeasible_hold_after_s = 1.0;
+  double infeasible_release_after_s = 1.0;  ///< [s]
   /// A waypoint (navigation carrot) older than this is ignored: the field goes straight for the goal [s].
   double waypoint_stale_after_s = 1.0;
+  /// The mocap own state checked against the navdata velocity (a fresh but wrong pose: stuck, jump,
+  /// axis flip); once it trips, the own state is invalid until the drone is on the ground.
+  OdometryCrosscheckConfig odometry_crosscheck;
   /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
   /// `geofence`, `field.speed_limit_mps` and `mapping.limits` (effectiveSafetyConfig()).
   SafetyConfig safety;
@@ -134,6 +144,8 @@ class ControllerCore {
   bool hasSlot() const { return have_slot_; }
   /// battery_percent < 0 means unknown.
   void setNavdata(double battery_percent, FlightState flight, double stamp_s);
+  /// The navdata's body-frame horizontal velocity (x forward, y left) [m/s], for the odometry cross-check.
+  void setNavdataVelocity(const Eigen::Vector2d& velocity_B, double stamp_s);
 
   /// Operator request (service). Entering HOVER fixes the hold point at the current position.
   Transition request(ModeRequest request, double now_s);
@@ -151,6 +163,11 @@ class ControllerCore {
   void reconfigure(const FieldConfig& field, const MappingConfig& mapping);
 
   MissionMode mode() const { return machine_.mode(); }
+  /// The failsafe in force after step s, for the fleet to see (ControllerState.failsafe, /fleet/state):
+  /// "land: <why>" after an automatic LANDING or EMERGENCY (kept until the next accepted TAKEOFF),
+  /// "hover: <why>" while the drone is in its own hover in flight, "hold: <why>" while it holds with
+  /// avoidance, "safety: infeasible" when the filter found no command that meets every row; "" if none.
+  std::string failsafe(const ControlStep& s) const;
   const std::string& lastRefusal() const { return machine_.lastRefusal(); }
   const ControllerConfig& config() const { return config_; }
   /// The HOVER hold point (valid once HOVER has been entered with a fresh own state).
@@ -176,6 +193,7 @@ class ControllerCore {
   Geofence geofence_;
   std::unique_ptr<SafetyFilter> safety_;
   EscapeLatch escape_latch_;
+  OdometryCrosscheck crosscheck_;
   bool have_waypoint_ = false, waypoint_direct_ = true;
   Eigen::Vector3d waypoint_W_ = Eigen::Vector3d::Zero();
   double waypoint_stamp_s_ = 0.0;
@@ -197,6 +215,11 @@ class ControllerCore {
   FlightState flight_ = FlightState::Unknown;
   double navdata_stamp_s_ = 0.0;
 
+  std::string failsafe_cause_;  // automatic LANDING/EMERGENCY reason, until the next accepted TAKEOFF
+  double infeasible_since_s_ = -1.0;  // the filter has been infeasible since then (-1: it is not)
+  double feasible_since_s_ = -1.0;    // ... feasible since then (-1: it is not)
+  bool infeasible_hold_ = false;      // TRACK suspended into a hold that avoids (the ladder's rung)
+  Eigen::Vector3d infeasible_hold_W_ = Eigen::Vector3d::Zero();
   bool hold_valid_ = false;
   Eigen::Vector3d hold_point_W_ = Eigen::Vector3d::Zero();
   double hold_yaw_rad_ = 0.0;
