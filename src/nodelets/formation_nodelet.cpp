@@ -8,7 +8,7 @@
 // or a point on the ring on the way round to it: Formation::referenceFor), orientation facing the
 // target, twist = its velocity; child_frame_id "<formation>/slot<k>". A drone that left gets one
 // message with child_frame_id "left" (its controller then drops the slot).
-#include "pf_tracker/core/viz/viz_geometry.hpp"
+#include "pf_tracker/ros/formation_markers.hpp"
 #include "pf_tracker/ros/formation_params.hpp"
 
 #include "pf_tracker/FleetMembership.h"
@@ -30,10 +30,7 @@
 namespace pf_tracker {
 
 namespace {
-constexpr double kMarkerPeriod_s = 0.1;   // rviz does not need the mocap rate
-constexpr double kSlotDiameter_m = 0.35;  // cosmetic
-constexpr double kLabelLift_m = 0.45;
-constexpr int kRingPoints = 72;
+constexpr double kMarkerPeriod_s = 0.1;  // rviz does not need the mocap rate
 }  // namespace
 
 class FormationNodelet : public nodelet::Nodelet {
@@ -132,72 +129,11 @@ class FormationNodelet : public nodelet::Nodelet {
     }
   }
 
-  /// Every formation: its ring, each slot (filled in its drone's colour when held, grey when empty), the
-  /// holder's name, and a line from the drone to its slot.
   void publishMarkers(const ros::Time& stamp) {
-    visualization_msgs::MarkerArray array;
-    int id = 0;
-    auto marker = [&](const std::string& ns, int type) {
-      visualization_msgs::Marker mk;
-      mk.header.frame_id = world_frame_;
-      mk.header.stamp = stamp;
-      mk.ns = ns;
-      mk.id = id++;
-      mk.type = type;
-      mk.pose.orientation.w = 1.0;
-      mk.lifetime = ros::Duration(1.0);
-      return mk;
-    };
-    auto pt = [](const Eigen::Vector3d& p) {
-      geometry_msgs::Point g;
-      g.x = p.x(); g.y = p.y(); g.z = p.z();
-      return g;
-    };
-    for (const auto& e : entries_) {
-      const Formation& f = *e->formation;
-      if (!f.geometry().valid()) continue;
-      const std::vector<SlotState> slots = f.allSlots();
-      std::vector<int> holder(slots.size(), -1);
-      if (f.assigned()) {
-        for (std::size_t k = 0; k < f.assignment().size(); ++k) holder[f.assignment()[k]] = static_cast<int>(k);
-      }
-      for (std::size_t j = 0; j < slots.size(); ++j) {
-        const std::string& name = holder[j] >= 0 ? f.members()[holder[j]] : "";
-        const viz::Rgba c = holder[j] >= 0 ? viz::droneColour(droneIndex(name)) : viz::Rgba{0.6F, 0.6F, 0.6F, 0.8F};
-        visualization_msgs::Marker s = marker("formation_slots", visualization_msgs::Marker::SPHERE);
-        s.pose.position = pt(slots[j].position_W);
-        s.scale.x = s.scale.y = s.scale.z = kSlotDiameter_m;
-        s.color.r = c.r; s.color.g = c.g; s.color.b = c.b; s.color.a = 0.45F;
-        array.markers.push_back(s);
-        visualization_msgs::Marker t = marker("formation_labels", visualization_msgs::Marker::TEXT_VIEW_FACING);
-        t.pose.position = pt(slots[j].position_W + Eigen::Vector3d(0, 0, kLabelLift_m));
-        t.scale.z = 0.18;
-        t.color.r = t.color.g = t.color.b = t.color.a = 1.0F;
-        t.text = f.config().name + "/" + std::to_string(j) + (name.empty() ? " (empty)" : ": " + name);
-        array.markers.push_back(t);
-        const auto pos = positions_.find(name);
-        if (!name.empty() && pos != positions_.end()) {
-          visualization_msgs::Marker l = marker("formation_links", visualization_msgs::Marker::LINE_LIST);
-          l.scale.x = 0.02;
-          l.color.r = c.r; l.color.g = c.g; l.color.b = c.b; l.color.a = 0.9F;
-          l.points = {pt(pos->second), pt(slots[j].position_W)};
-          array.markers.push_back(l);
-        }
-      }
-      if (!slots.empty()) {  // the ring through the slots' mean radius, at the slots' height
-        const Eigen::Vector3d centre = slots[0].position_W - Eigen::Vector3d(
-            std::cos(slots[0].bearing_W_rad), std::sin(slots[0].bearing_W_rad), 0.0) * f.config().radius_m;
-        visualization_msgs::Marker r = marker("formation_ring", visualization_msgs::Marker::LINE_STRIP);
-        r.scale.x = 0.015;
-        r.color.r = r.color.g = r.color.b = 0.8F; r.color.a = 0.6F;
-        for (int k = 0; k <= kRingPoints; ++k) {
-          const double a = 2.0 * M_PI * k / kRingPoints;
-          r.points.push_back(pt(centre + f.config().radius_m * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0)));
-        }
-        array.markers.push_back(r);
-      }
-    }
-    marker_pub_.publish(array);
+    std::vector<const Formation*> formations;
+    for (const auto& e : entries_) formations.push_back(e->formation.get());
+    marker_pub_.publish(formation_markers::build(formations, positions_, world_frame_, stamp,
+                                                 [this](const std::string& d) { return droneIndex(d); }));
   }
 
   std::size_t droneIndex(const std::string& name) const {
