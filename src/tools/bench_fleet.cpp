@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -29,6 +30,9 @@ struct Row {
   double us_per_drone_step = 0.0;
   int infeasible = 0;
   double wall_s = 0.0;
+  // per drone: the time after which it stays within 1 m of its slot (the swap done) [s]
+  double settle_median_s = 0.0, settle_p90_s = 0.0, settle_max_s = 0.0;
+  int never_settled = 0;  // still > 1 m from its slot at the last step
 };
 
 Row run(int n, double separation_bound_m) {
@@ -47,6 +51,28 @@ Row run(int n, double separation_bound_m) {
   row.slot_max_m = r.slot_error_max_m;
   row.us_per_drone_step = 1e6 * r.controller_cpu_s / static_cast<double>(std::max(1L, r.controller_steps));
   row.infeasible = r.infeasible_steps;
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < s.drones.size(); ++i) index[s.drones[i].name] = i;
+  std::vector<double> settle;
+  for (std::size_t f = 0; f < r.slot_paths.size(); ++f) {
+    std::map<std::string, double> last_out;
+    for (std::size_t k = 0; k < r.slot_paths[f].size(); ++k) {
+      for (const auto& m : r.slot_paths[f][k]) {
+        last_out.emplace(m.first, 0.0);
+        if ((r.paths[index[m.first]][k] - m.second).norm() > 1.0) last_out[m.first] = k / s.control_rate_hz;
+      }
+    }
+    for (const auto& kv : last_out) {
+      settle.push_back(kv.second);
+      if (kv.second >= s.duration_s - 2.0 / s.control_rate_hz) ++row.never_settled;
+    }
+  }
+  std::sort(settle.begin(), settle.end());
+  if (!settle.empty()) {
+    row.settle_median_s = settle[settle.size() / 2];
+    row.settle_p90_s = settle[settle.size() * 9 / 10];
+    row.settle_max_s = settle.back();
+  }
   return row;
 }
 }  // namespace
@@ -83,13 +109,15 @@ int main(int argc, char** argv) {
   const double hungarian_ms = 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - h0).count() / reps;
 
   std::printf("\n| drones | control steps | min separation [m] | steps < %.2f m | min ellipsoid [m] | min to a person [m] | "
-              "infeasible steps | slot RMS / max [m] | us per drone step | ratio to 5 drones | 100 drones @ 100 Hz [%% core] | run [s] |\n",
+              "infeasible steps | slot RMS / max [m] | within 1 m of its slot for good after: median / 90 %% / slowest [s] | "
+              "not there at the end | us per drone step | ratio to 5 drones | 100 drones @ 100 Hz [%% core] | run [s] |\n",
               bound);
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Row& r : rows) {
-    std::printf("| %d | %ld | %.3f | %ld | %.3f | %.3f | %d | %.3f / %.3f | %.2f | %.2f | %.1f | %.1f |\n", r.n, r.steps,
-                r.min_separation_m, r.steps_below, r.min_ellipsoid_m, r.min_body_m, r.infeasible, r.slot_rms_m,
-                r.slot_max_m, r.us_per_drone_step, r.us_per_drone_step / base.us_per_drone_step,
+    std::printf("| %d | %ld | %.3f | %ld | %.3f | %.3f | %d | %.3f / %.3f | %.1f / %.1f / %.1f | %d | %.2f | %.2f | %.1f | %.1f |\n",
+                r.n, r.steps, r.min_separation_m, r.steps_below, r.min_ellipsoid_m, r.min_body_m, r.infeasible,
+                r.slot_rms_m, r.slot_max_m, r.settle_median_s, r.settle_p90_s, r.settle_max_s, r.never_settled,
+                r.us_per_drone_step, r.us_per_drone_step / base.us_per_drone_step,
                 100.0 * 100.0 * 100.0 * r.us_per_drone_step * 1e-6, r.wall_s);
   }
   std::printf("slot re-assignment (Hungarian, 100 drones x 100 slots): %.2f ms once per join/leave\n", hungarian_ms);
