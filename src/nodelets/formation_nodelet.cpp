@@ -31,6 +31,7 @@ namespace pf_tracker {
 
 namespace {
 constexpr double kMarkerPeriod_s = 0.1;  // rviz does not need the mocap rate
+constexpr double kPositionStale_s = 0.5;  // a drone's odom older than this is not used [s]
 }  // namespace
 
 class FormationNodelet : public nodelet::Nodelet {
@@ -78,7 +79,13 @@ class FormationNodelet : public nodelet::Nodelet {
 
   void onDroneOdom(const std::string& drone, const nav_msgs::OdometryConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex_);
-    positions_[drone] = Eigen::Vector3d(m->pose.pose.position.x, m->pose.pose.position.y, m->pose.pose.position.z);
+    const Eigen::Vector3d p(m->pose.pose.position.x, m->pose.pose.position.y, m->pose.pose.position.z);
+    if (!p.allFinite()) {
+      NODELET_WARN_THROTTLE(1.0, "formation: %s odom rejected: position not finite", drone.c_str());
+      return;
+    }
+    positions_[drone] = p;
+    position_stamps_[drone] = m->header.stamp;
   }
 
   void onTargetOdom(std::size_t index, const nav_msgs::OdometryConstPtr& m) {
@@ -88,8 +95,11 @@ class FormationNodelet : public nodelet::Nodelet {
     const Eigen::Vector3d v(m->twist.twist.linear.x, m->twist.twist.linear.y, m->twist.twist.linear.z);
     std::vector<Eigen::Vector3d> members;
     for (const std::string& d : f.members()) {
+      // a position older than kPositionStale_s counts as unknown: the assignment waits for it and the
+      // drone's reference is its slot (never a way round computed from where it was long ago)
       const auto it = positions_.find(d);
-      members.push_back(it != positions_.end() ? it->second : Eigen::Vector3d::Constant(std::nan("")));
+      const bool fresh = it != positions_.end() && (m->header.stamp - position_stamps_[d]).toSec() <= kPositionStale_s;
+      members.push_back(fresh ? it->second : Eigen::Vector3d::Constant(std::nan("")));
     }
     try {
       if (f.update(p, v, m->header.stamp.toSec(), members)) {
@@ -211,6 +221,7 @@ class FormationNodelet : public nodelet::Nodelet {
   std::map<std::string, ros::Publisher> slot_pubs_;
   std::vector<ros::Subscriber> odom_subs_;
   std::map<std::string, Eigen::Vector3d> positions_;
+  std::map<std::string, ros::Time> position_stamps_;
   ros::Publisher marker_pub_;
   ros::ServiceServer join_srv_, leave_srv_;
   ros::Time last_markers_;
