@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# libFuzzer harnesses (test/fuzz/) for the AT decoder, the navdata parser and the YAML loaders, built
-# with clang, AddressSanitizer and UndefinedBehaviorSanitizer, seeded from the repository's own files.
+# libFuzzer harnesses (test/fuzz/) for the AT decoder, the navdata parser, the YAML loaders and the
+# service requests (map and controller), built with clang, AddressSanitizer and UndefinedBehaviorSanitizer,
+# and an atheris harness (libFuzzer for Python) for the fleet YAML loader; seeded from the repository's
+# own files.
 #
 #   scripts/fuzz.sh [--budget S] [--junit FILE] [--work DIR]
 #
@@ -35,8 +37,28 @@ declare -A SOURCES=(
   [navdata]="test/fuzz/fuzz_navdata.cpp src/core/ardrone/navdata.cpp src/core/util/validation.cpp"
   [yaml_loaders]="test/fuzz/fuzz_yaml_loaders.cpp src/core/map/map_config.cpp src/core/mocap/body_config.cpp
                   src/core/faults/link_faults.cpp src/core/faults/mocap_faults.cpp src/core/util/validation.cpp"
+  [service_requests]="test/fuzz/fuzz_service_requests.cpp $(echo src/core/{control,safety,map,util}/*.cpp)"
 )
-declare -A LIBS=([at_decoder]="" [navdata]="" [yaml_loaders]="-lyaml-cpp")
+declare -A LIBS=([at_decoder]="" [navdata]="" [yaml_loaders]="-lyaml-cpp"
+                 [service_requests]="-loctomap -loctomath -lfcl -lyaml-cpp")
+PYTHON_HARNESSES=(fleet_yaml)  # test/fuzz/fuzz_<name>.py, atheris from the workspace (install_deps.sh)
+THIRD_PARTY_PY="${PF_THIRD_PARTY_DIR:-$(pwd)/.ws/third_party}/python"
+
+# Compiles a harness's sources in parallel (one object per source, as many jobs as cores), then links.
+build() {
+  local name=$1 bin=$2 objdir="$WORK/obj/$1" jobs
+  jobs=$(nproc)
+  rm -rf "$objdir" && mkdir -p "$objdir"
+  local pids=() src
+  for src in ${SOURCES[$name]}; do
+    "$CXX" "${FLAGS[@]}" -c "$src" -o "$objdir/$(echo "$src" | tr / _).o" &
+    pids+=($!)
+    if [[ ${#pids[@]} -ge $jobs ]]; then wait "${pids[0]}"; pids=("${pids[@]:1}"); fi
+  done
+  for p in "${pids[@]}"; do wait "$p"; done
+  # shellcheck disable=SC2086
+  "$CXX" "${FLAGS[@]}" "$objdir"/*.o ${LIBS[$name]} -o "$bin"
+}
 
 seed() {
   local name=$1 dir="$WORK/corpus/$1"
@@ -51,20 +73,28 @@ seed() {
       printf '\x88\x77\x66\x55\x00\x00\x00\x00\x01\x00\x00\x00\x00\x00\x00\x00' > "$dir/seed_header" ;;
     yaml_loaders)
       for f in config/*.yaml config/scenarios/*.yaml config/faults/*.yaml; do cp "$f" "$dir/seed_$(basename "$f")"; done ;;
+    fleet_yaml)
+      for f in config/fleet*.yaml config/faults/fleet*.yaml; do [[ -f "$f" ]] && cp "$f" "$dir/seed_$(basename "$f")"; done ;;
+    service_requests)
+      head -c 4096 /dev/zero > "$dir/seed_zeros" ;;
   esac
 }
 
 results=()
 status=0
-for name in at_decoder navdata yaml_loaders; do
-  bin="$WORK/bin/fuzz_$name"
-  # shellcheck disable=SC2086
-  "$CXX" "${FLAGS[@]}" ${SOURCES[$name]} ${LIBS[$name]} -o "$bin"
+for name in at_decoder navdata yaml_loaders service_requests "${PYTHON_HARNESSES[@]}"; do
   seed "$name"
   mkdir -p "$WORK/findings/$name"
   log="$WORK/fuzz_$name.log"
+  if [[ -f "test/fuzz/fuzz_$name.py" ]]; then
+    run=(env PYTHONPATH="$THIRD_PARTY_PY" /usr/bin/python3 "test/fuzz/fuzz_$name.py")
+  else
+    bin="$WORK/bin/fuzz_$name"
+    build "$name" "$bin"
+    run=("$bin")
+  fi
   set +e
-  "$bin" -max_total_time="$BUDGET" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  "${run[@]}" -max_total_time="$BUDGET" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="$WORK/findings/$name/" "$WORK/corpus/$name" > "$log" 2>&1
   code=$?
   set -e
@@ -73,7 +103,7 @@ for name in at_decoder navdata yaml_loaders; do
   verdict=pass
   if [[ $code -ne 0 || $findings -ne 0 ]]; then verdict=FINDING; status=1; fi
   results+=("$name|$BUDGET|$runs|$findings|$verdict|$log")
-  printf 'fuzz %-14s %4s s  %10s runs  %d findings  %s\n' "$name" "$BUDGET" "$runs" "$findings" "$verdict"
+  printf 'fuzz %-16s %4s s  %10s runs  %d findings  %s\n' "$name" "$BUDGET" "$runs" "$findings" "$verdict"
 done
 
 echo

@@ -57,6 +57,12 @@ install_third_party() {
       >/tmp/pf_tracker_pip.log 2>&1 || {
       echo "install_deps: ERROR: pip install pyardrone failed; see /tmp/pf_tracker_pip.log" >&2; exit 1; }
   fi
+  if [[ ! -f "$dir/python/atheris/__init__.py" ]]; then  # coverage-guided fuzzing of the Python fleet loader
+    echo "install_deps: pip install atheris==3.0.0 into $dir/python"
+    /usr/bin/python3 -m pip install --quiet --no-deps --target "$dir/python" atheris==3.0.0 \
+      >/tmp/pf_tracker_pip.log 2>&1 || {
+      echo "install_deps: ERROR: pip install atheris failed; see /tmp/pf_tracker_pip.log" >&2; exit 1; }
+  fi
   if [[ ! -f "$dir/python/av/__init__.py" ]]; then  # FFmpeg (bundled in the wheel) decodes the emulator's video
     echo "install_deps: pip install av==18.1.1 into $dir/python"
     /usr/bin/python3 -m pip install --quiet --no-deps --target "$dir/python" av==18.1.1 \
