@@ -11,6 +11,7 @@ install(TARGETS pf_tracker_controller_nodelets
 install(PROGRAMS scripts/fleet_manager.py scripts/fleet_launch.py scripts/demo.sh
   scripts/metrics_node.py scripts/run_experiments.py scripts/fault_check.py scripts/junit_unittest.py
   scripts/scenario_check.py scripts/run_scenarios.py scripts/qp_oracle.py
+  scripts/remote_stack.py scripts/remote_machine_check.py scripts/loopback_sshd.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # Latency benchmark (make bench): mocap stamp -> AT*PCMD datagram leaving the driver, in the full stack.
@@ -25,6 +26,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones
             experiment_1_drag_minus30 experiment_3_drag_minus30  # sweep corners (make sweep)
             fleet_transaction
+            remote_machines  # two drones' stacks on a second machine through ssh (scripts/remote_stack.py)
             safety_head_on safety_person_crossing safety_u_shape)  # safety scenarios (make scenarios)
     pf_add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
   endforeach()

@@ -19,6 +19,7 @@ Fleet YAML (top-level keys; the same file configures the simulated world, see do
     controller: {...}           # optional parameters common to every drone (per-drone ones win)
     machines:                   # optional: other ground PCs (roslaunch <machine>); a drone with
       - {name: ground2, address: 192.168.1.20, env_loader: /opt/pf_tracker/env.sh, user: lab}
+                                # (optional ssh_port, timeout: roslaunch's ssh-port and timeout)
                                 # `machine: ground2` runs its driver and controller there, in a
                                 # nodelet manager of its own (a manager cannot span machines)
 
@@ -60,7 +61,7 @@ def load_fleet(path):
     return parse_fleet(doc, path)
 
 
-MACHINE_KEYS = {"name", "address", "env_loader", "user", "timeout"}
+MACHINE_KEYS = {"name", "address", "env_loader", "user", "timeout", "ssh_port"}
 
 
 def parse_machines(doc, where="fleet"):
@@ -153,7 +154,7 @@ def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_i
         if spec and spec["name"] not in declared:
             declared.add(spec["name"])
             attrs = " ".join("%s=%s" % (k.replace("_", "-"), q(str(spec[k])))
-                             for k in ("name", "address", "env_loader", "user", "timeout") if k in spec)
+                             for k in ("name", "address", "env_loader", "user", "ssh_port", "timeout") if k in spec)
             lines.append("  <machine %s/>" % attrs)
     for d in drones:
         if sim:

@@ -25,6 +25,10 @@ PACKAGES=(
   python3-nav-msgs python3-visualization-msgs python3-std-srvs python3-pil qtbase5-dev
   # third-party AR.Drone clients flown against the emulator (test_third_party_clients)
   nodejs python3-pip
+  # the remote <machine> test (test/integration/remote_machines.test): a private sshd on a loopback
+  # address, reached by roslaunch through paramiko. On a host with systemd the package also enables
+  # the system sshd; the test never uses it (own port, config and keys).
+  openssh-server openssh-client python3-paramiko
 )
 
 missing=()

@@ -8,7 +8,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import fleet_launch  # noqa: E402
 
 FLEET = {
-    "machines": [{"name": "ground2", "address": "192.168.1.20", "env_loader": "/opt/pf/env.sh", "user": "lab"}],
+    "machines": [{"name": "ground2", "address": "192.168.1.20", "env_loader": "/opt/pf/env.sh", "user": "lab",
+                  "ssh_port": 2222}],
     "drones": [
         {"name": "a", "ip": "127.0.0.20", "target": "person"},
         {"name": "b", "ip": "127.0.0.21", "target": "person", "machine": "ground2"},
@@ -26,6 +27,7 @@ class FleetLaunchTest(unittest.TestCase):
         self.assertEqual(machines[0].get("address"), "192.168.1.20")
         self.assertEqual(machines[0].get("env-loader"), "/opt/pf/env.sh")
         self.assertEqual(machines[0].get("user"), "lab")
+        self.assertEqual(machines[0].get("ssh-port"), "2222")
         includes = {inc.find("arg[@name='drone']").get("value"): {a.get("name"): a.get("value") for a in inc}
                     for inc in root.findall("include")}
         self.assertEqual(includes["b"]["machine"], "ground2")
