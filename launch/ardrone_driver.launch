@@ -22,9 +22,12 @@
   <arg name="tf_prefix" default=""/>               <!-- ardrone_autonomy's tf_prefix; give each drone of a fleet its own -->
   <arg name="output" default="screen"/>
   <arg name="machine" default=""/>                <!-- a <machine> of the launch; "" = this one -->
+  <arg name="respawn" default="false"/>            <!-- restart the driver (or its loader) when it dies -->
+  <arg name="respawn_delay" default="1.0"/>        <!-- [s] -->
 
   <group ns="$(arg drone)">
     <node pkg="nodelet" type="nodelet" name="ardrone_driver" output="$(arg output)" machine="$(arg machine)"
+          respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)"
           args="$(eval ('standalone pf_tracker/ArdroneDriverNodelet' if manager == '' else 'load pf_tracker/ArdroneDriverNodelet ' + manager))">
       <param name="drone_ip" value="$(arg drone_ip)"/>
       <param name="looprate" value="$(arg looprate)" type="double"/>

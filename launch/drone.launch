@@ -16,14 +16,19 @@
   <arg name="control_vz_max" default="700"/>      <!-- [mm/s] -->
   <arg name="control_yaw" default="1.75"/>        <!-- [rad/s] -->
   <arg name="output" default="log"/>
+  <!-- a crashed manager or nodelet loader comes back after respawn_delay: safe, because a restarted
+       controller starts LANDED and a restarted driver's first REF is "land" (doc/readme/faults.md,
+       "Process faults"); false = it stays down (the firmware hovers, then may land on its own) -->
+  <arg name="respawn" default="true"/>
+  <arg name="respawn_delay" default="1.0"/>  <!-- [s] -->
 
   <arg name="_manager" value="$(eval manager if manager != '' else '/' + drone + '/manager')"/>
 
   <group ns="$(arg drone)">
     <node if="$(eval manager == '')" pkg="nodelet" type="nodelet" name="manager" args="manager"
-          output="$(arg output)" machine="$(arg machine)"/>
+          output="$(arg output)" machine="$(arg machine)" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)"/>
     <node pkg="nodelet" type="nodelet" name="controller" output="$(arg output)" machine="$(arg machine)"
-          args="load pf_tracker/ControllerNodelet $(arg _manager)">
+          args="load pf_tracker/ControllerNodelet $(arg _manager)" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
       <param name="mapping" value="$(arg mapping)"/>
       <param name="euler_angle_max" value="$(arg euler_angle_max)" type="double"/>
       <param name="control_vz_max" value="$(arg control_vz_max)" type="double"/>
@@ -42,5 +47,7 @@
     <arg name="control_yaw" value="$(arg control_yaw)"/>
     <arg name="output" value="$(arg output)"/>
     <arg name="machine" value="$(arg machine)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
   </include>
 </launch>

@@ -30,6 +30,8 @@ CFG = os.path.join(PKG, "config", "faults")
 STOP_PATH_KNOWN_RATE_M = 0.85
 # Rate unknown: detection 0.2 s + a 20 Hz watchdog tick (0.05 s): + 0.21 m.
 STOP_PATH_UNKNOWN_RATE_M = 1.06
+# No AT at all (a killed manager): the 0.25 s com watchdog instead of the detection (see the rows).
+STOP_PATH_MANAGER_KILL_M = 1.06
 
 ROWS = [
     dict(name="mocap_loss", fleet="fleet_fault_one.yaml", mocap="mocap_off_drone.yaml",
@@ -61,6 +63,39 @@ ROWS = [
          deadline="speed <= 0.3 m/s within the 1.5 s cut; standoff error <= 0.15 m at the end; not landed",
          expect=dict(min_speed_in_window_max_mps=0.3, final_standoff_error_max_m=0.15, landed=False),
          observe_s=12.0, window_s=1.5),
+    # Process faults (doc/readme/faults.md, "Process faults"): the drone's driver and controller in a manager
+    # of their own (respawned). Killing it stops every AT command: the emulated firmware keeps the last
+    # PCMD for its 0.25 s com watchdog, then hovers (dv/dt = -2 v): 1.0 x (0.25 + 0.1 latency + 0.1 tilt)
+    # + 0.5 = 0.95 m, 1.06 m with the stand threshold and the trigger speed. Respawn after 1 s; the new
+    # driver's first REF says "land" (the drone was not taken off by it) and the new controller starts
+    # LANDED (or LANDING when it first sees the drone airborne): it lands, and never TRACKs or HOVERs.
+    dict(name="process_manager_kill", fleet="fleet_fault_own_manager.yaml", kill_node="/drone_f/manager",
+         reaction="firmware hover at once (no AT); manager respawned; the new stack lands the drone, never resumes",
+         deadline="stop path <= %.2f m; altitude kept >= 0.6 m; back <= 10 s in LANDED/LANDING, never TRACK/HOVER; down <= 15 s"
+                  % STOP_PATH_MANAGER_KILL_M,
+         expect=dict(stop_path_max_m=STOP_PATH_MANAGER_KILL_M, outage_min_z_m=0.6, restart_max_s=10.0,
+                     restart_mode_in=["LANDED", "LANDING"], never_after_restart=["TRACK", "HOVER", "TAKING_OFF"],
+                     landed_max_s=15.0),
+         observe_s=16.0),
+    # std::terminate (an exception no nodelet callback caught) aborts the manager: SIGABRT, the same for the drone.
+    dict(name="process_manager_abort", fleet="fleet_fault_own_manager.yaml", kill_node="/drone_f/manager",
+         kill_signal="ABRT",
+         reaction="as a kill: the manager aborts (what an uncaught nodelet exception does), respawned, lands",
+         deadline="stop path <= %.2f m; back <= 10 s in LANDED/LANDING, never TRACK/HOVER; down <= 15 s"
+                  % STOP_PATH_MANAGER_KILL_M,
+         expect=dict(stop_path_max_m=STOP_PATH_MANAGER_KILL_M, outage_min_z_m=0.6, restart_max_s=10.0,
+                     restart_mode_in=["LANDED", "LANDING"], never_after_restart=["TRACK", "HOVER", "TAKING_OFF"],
+                     landed_max_s=15.0),
+         observe_s=16.0),
+    # Only the controller's loader dies: the manager unloads the controller when its bond times out, the
+    # driver (alive, still "taken off") hovers the drone 0.3 s after the last cmd_vel; the respawned
+    # controller sees the drone airborne first: LANDING.
+    dict(name="process_controller_loader_kill", fleet="fleet_fault_own_manager.yaml", kill_node="/drone_f/controller",
+         reaction="controller unloaded (bond), driver hovers the drone; respawned controller lands it",
+         deadline="back <= 15 s in LANDED/LANDING, never TRACK/HOVER; down <= 20 s",
+         expect=dict(restart_max_s=15.0, restart_mode_in=["LANDED", "LANDING"], outage_min_z_m=0.6,
+                     never_after_restart=["TRACK", "HOVER", "TAKING_OFF"], landed_max_s=20.0),
+         observe_s=21.0),
     # Reported, not asserted: no detector for a frozen pose or a pose jump exists yet (issue 15).
     dict(name="mocap_stuck_1.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
          reaction="(none yet: a frozen pose with fresh stamps is not detected)", deadline="reported",
@@ -84,6 +119,8 @@ def run_row(row, report_dir, log_dir):
         args.append("mocap_faults:=%s" % os.path.join(CFG, row["mocap"]))
     if row.get("link"):
         args.append("link_faults:=%s" % os.path.join(CFG, row["link"]))
+    if row.get("kill_node"):
+        args += ["kill_node:=%s" % row["kill_node"], "kill_signal:=%s" % row.get("kill_signal", "KILL")]
     # fault_row.launch is a launch file with a <test>: rostest runs it like a .test file
     cmd = [sys.executable, os.path.join(HERE, "rostest_isolated.py"), ROW_LAUNCH] + args
     log = os.path.join(log_dir, "fault_%s.log" % row["name"])
@@ -118,6 +155,14 @@ def measured_text(m, expect):
         parts.append("down at %.2f s" % m["landed_time_s"])
     if "min_speed_in_window_mps" in m:
         parts.append("min speed in the fault %.2f m/s" % m["min_speed_in_window_mps"])
+    if m.get("killed"):
+        parts.append("altitude >= %.2f m while down" % m.get("outage_min_z_m", -1))
+        if m.get("restart_time_s", -1) >= 0:
+            parts.append("back at %.2f s in %s (then %s), top speed after %.2f m/s" % (
+                m["restart_time_s"], m["restart_mode"], "/".join(m["modes_after_restart"]),
+                m["max_speed_after_restart_mps"]))
+        else:
+            parts.append("never came back")
     if "final_standoff_error_max_m" in expect:  # only where the drone is meant to be tracking at the end
         parts.append("standoff error %.2f m at the end" % m.get("final_standoff_error_m", -1))
     return "; ".join(parts)

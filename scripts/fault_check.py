@@ -12,15 +12,25 @@ steady cruise, not a transient) the fault starts (/mocap_fault_injector/start, o
   landed_time_s    when it was down (true z < 0.1 m), -1 if never
   final_standoff_error_m  | true horizontal distance to the target - standoff_m | at the end of the watch
   min_speed_in_window_mps the lowest true speed within window_s of the trigger (a fault of known length)
+Process faults (trigger process: ~kill_node is sent ~kill_signal, KILL by default, at the trigger; the
+pid comes from the node's own XML-RPC getPid):
+  outage_min_z_m   the lowest true altitude between the kill and the restart (the firmware's hover)
+  restart_time_s   when the controller's state came back after a silence of >= 0.5 s (-1: never)
+  restart_mode     the mode of the first state after the restart
+  modes_after_restart  every mode the controller reported after the restart
+  max_speed_after_restart_mps  the highest true horizontal speed after the restart (a replayed
+                   command would fly the drone; a restarted stack that lands it does not)
 Parameters (private): drone, fault (name for the report), trigger_speed_mps (1.0), trigger (mocap | link |
-none: the fault runs on its own schedule), link_start_file, observe_s (how long to watch after the trigger, 8),
+process | none: the fault runs on its own schedule), kill_node, kill_signal, link_start_file, observe_s (how long to watch after the trigger, 8),
 target (its /sim/<target>/truth, "target_f"), standoff_m (1.0),
-expect: {stop_path_max_m, land_time_min_s, land_time_max_s, landed: true|false, final_standoff_error_max_m},
+expect: {stop_path_max_m, land_time_min_s, land_time_max_s, landed: true|false, final_standoff_error_max_m,
+        restart_max_s, restart_mode_in: [modes], never_after_restart: [modes], outage_min_z_m, landed_max_s},
 output_dir, test (run as rostest).
 """
 import json
 import math
 import os
+import signal
 import sys
 import threading
 import time
@@ -43,6 +53,7 @@ class Watch:
         self.truth = []  # (t, x, y, z, speed_xy)
         self.mode = None
         self.mode_times = {}  # mode name -> first time entered (wall clock)
+        self.states = []  # (wall time, mode name) of every controller state
         rospy.Subscriber("/sim/%s/truth" % drone, Odometry, self.on_truth, queue_size=100)
         rospy.Subscriber("/%s/controller/state" % drone, ControllerState, self.on_state, queue_size=100)
 
@@ -60,6 +71,7 @@ class Watch:
         with self.lock:
             self.mode = msg.mode_name
             self.mode_times.setdefault(msg.mode_name, time.time())
+            self.states.append((time.time(), msg.mode_name))
 
     def speed(self):
         with self.lock:
@@ -98,6 +110,41 @@ def measure(samples, t0):
         else:
             stand_since = None
     return path, stand_time
+
+
+def node_pid(node):
+    """The pid of a running ROS node, from its own XML-RPC API."""
+    import xmlrpc.client
+    import rosgraph
+    uri = rosgraph.Master("/fault_check").lookupNode(node)
+    code, msg, pid = xmlrpc.client.ServerProxy(uri).getPid("/fault_check")
+    if code != 1:
+        raise RuntimeError("getPid of %s: %s" % (node, msg))
+    return pid
+
+
+def restart_figures(states, samples, t0, gap_s=0.5):
+    """What a process fault did: when the controller came back (first state after a silence of
+    gap_s), in which mode, which modes followed, the lowest altitude before and the top speed after."""
+    after = [s for s in states if s[0] >= t0]
+    restart = None
+    prev = t0
+    for t, mode in after:
+        if t - prev >= gap_s:
+            restart = t
+            break
+        prev = t
+    out = {"restart_time_s": -1.0, "restart_mode": "", "modes_after_restart": [], "max_speed_after_restart_mps": -1.0}
+    end = restart if restart is not None else (samples[-1][0] if samples else t0)
+    out["outage_min_z_m"] = round(min((x[3] for x in samples if t0 <= x[0] <= end), default=-1.0), 3)
+    if restart is None:
+        return out
+    out["restart_time_s"] = round(restart - t0, 3)
+    modes = [m for t, m in after if t >= restart]
+    out["restart_mode"] = modes[0]
+    out["modes_after_restart"] = sorted(set(modes))
+    out["max_speed_after_restart_mps"] = round(max((x[4] for x in samples if x[0] >= restart), default=-1.0), 3)
+    return out
 
 
 def run_fault():
@@ -145,6 +192,16 @@ def run_fault():
     if trigger == "link":
         with open(rospy.get_param("~link_start_file"), "w") as f:  # ardrone_link_proxy --start-file
             f.write("start\n")
+    if trigger == "process":
+        node = rospy.get_param("~kill_node")
+        sig = getattr(signal, "SIG" + rospy.get_param("~kill_signal", "KILL"))
+        try:
+            pid = node_pid(node)
+        except Exception as e:  # noqa: BLE001 - reported as the row's error
+            result["error"] = "cannot find the pid of %s: %s" % (node, e)
+            return result
+        os.kill(pid, sig)  # the process this row is about, by its id
+        result["killed"] = "%s (pid %d) with %s" % (node, pid, sig.name)
     time.sleep(observe_s)
     with watch.lock:
         samples = list(watch.truth)
@@ -163,6 +220,10 @@ def run_fault():
     final_error = -1.0
     if target is not None:
         final_error = abs(math.hypot(last[1] - target[0], last[2] - target[1]) - rospy.get_param("~standoff_m", 1.0))
+    if trigger == "process":
+        with watch.lock:
+            states = list(watch.states)
+        result.update(restart_figures(states, samples, t0))
     result.update({
         "final_standoff_error_m": round(final_error, 3),
         "stop_path_m": round(path, 3), "stand_time_s": round(stand, 3),
@@ -184,6 +245,18 @@ def check(tc, result, expect):
         tc.assertLessEqual(result["final_standoff_error_m"], expect["final_standoff_error_max_m"], result)
     if "min_speed_in_window_max_mps" in expect:
         tc.assertLessEqual(result.get("min_speed_in_window_mps", 1e9), expect["min_speed_in_window_max_mps"], result)
+    if "restart_max_s" in expect:
+        tc.assertGreaterEqual(result.get("restart_time_s", -1.0), 0.0, "the stack never came back: %s" % result)
+        tc.assertLessEqual(result["restart_time_s"], expect["restart_max_s"], result)
+    if "restart_mode_in" in expect:
+        tc.assertIn(result.get("restart_mode"), expect["restart_mode_in"], result)
+    for mode in expect.get("never_after_restart", []):
+        tc.assertNotIn(mode, result.get("modes_after_restart", []), "a restarted controller entered %s: %s" % (mode, result))
+    if "outage_min_z_m" in expect:
+        tc.assertGreaterEqual(result.get("outage_min_z_m", -1.0), expect["outage_min_z_m"], result)
+    if "landed_max_s" in expect:
+        tc.assertGreaterEqual(result["landed_time_s"], 0.0, "never landed: %s" % result)
+        tc.assertLessEqual(result["landed_time_s"], expect["landed_max_s"], result)
     if expect.get("landed") is True:
         tc.assertGreaterEqual(result["landed_time_s"], 0.0, "never landed: %s" % result)
     if expect.get("landed") is False:

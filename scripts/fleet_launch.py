@@ -16,6 +16,9 @@ Fleet YAML (top-level keys; the same file configures the simulated world, see do
         target: person          # mocap body this drone tracks
         mapping: model          # paper | model
         controller: {...}       # optional ControllerNodelet parameters (gains, geofence, ...)
+        own_manager: true       # optional: driver and controller in a nodelet manager of their own
+                                # (/<name>/manager, respawned) instead of the shared one: a crash of
+                                # this drone's nodelets takes down nothing else (doc/readme/faults.md)
     controller: {...}           # optional parameters common to every drone (per-drone ones win)
     machines:                   # optional: other ground PCs (roslaunch <machine>); a drone with
       - {name: ground2, address: 192.168.1.20, env_loader: /opt/pf_tracker/env.sh, user: lab}
@@ -33,7 +36,7 @@ import xml.sax.saxutils as su
 import yaml
 
 DRONE_KEYS = {"name", "ip", "real_ip", "driver_ip", "x", "y", "z", "yaw", "target", "mapping", "controller",
-              "machine", "plant"}  # plant: the emulator's airframe/link parameters of this drone (sim only)
+              "machine", "plant", "own_manager"}  # plant: the emulator's airframe/link parameters of this drone (sim only)
 
 
 def in_loopback_net(ip):
@@ -120,6 +123,8 @@ def parse_fleet(doc, where="fleet"):
         merged = dict(common)
         merged.update(d.get("controller", {}))
         d["controller"] = merged
+        if "own_manager" in d and not isinstance(d["own_manager"], bool):
+            raise FleetError("%s.own_manager must be true or false" % field)
         if d.get("machine"):
             if d["machine"] not in machines:
                 raise FleetError("%s.machine '%s' is not in the fleet's machines list %s" %
@@ -171,6 +176,8 @@ def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_i
         if d.get("machine"):
             args["machine"] = d["machine"]
             args["manager"] = ""  # its own manager, on its machine
+        if d.get("own_manager"):
+            args["manager"] = ""
         args.update(extra_args or {})
         for k, v in args.items():
             lines.append("    <arg name=%s value=%s/>" % (q(k), q(str(v))))

@@ -208,6 +208,17 @@ Transition MissionMachine::request(ModeRequest request, const MissionInputs& in)
 
 Transition MissionMachine::update(const MissionInputs& in) {
   const Transition none = go(mode_, DriverAction::None, "", in.now_s);
+  if (!flight_seen_ && in.flight != FlightState::Unknown) {
+    flight_seen_ = true;
+    const bool airborne = in.flight == FlightState::Flying || in.flight == FlightState::Hovering ||
+                          in.flight == FlightState::TakingOff;
+    if (mode_ == MissionMode::Landed && airborne) {
+      // Started under a flying drone: whatever it was doing is unknown here (no stale mission is
+      // resumed); the firmware holds it meanwhile. Landing is the one action safe without that memory.
+      return go(MissionMode::Landing, DriverAction::Land, "started with the drone airborne (restart?): landing",
+                in.now_s);
+    }
+  }
   if (reset_pending_ && in.flight != FlightState::Emergency && in.flight != FlightState::Unknown) {
     reset_pending_ = false;  // the drone has left its emergency state
   }

@@ -354,3 +354,36 @@ TEST(MissionModes, OwnStateThatComesBackInTimeRestartsTheFailsafeClock) {
   bad.own_lost_land_after_s = 0.0;
   EXPECT_THROW(MissionMachine{bad}, std::invalid_argument);
 }
+
+// A controller restarted under a flying drone (a crashed and respawned manager or nodelet) must not
+// resume anything: it lands, and says why.
+TEST(MissionModes, StartedUnderAnAirborneDroneLands) {
+  for (FlightState airborne : {FlightState::Flying, FlightState::Hovering, FlightState::TakingOff}) {
+    MissionMachine m;
+    MissionInputs in = healthy(5.0);
+    in.flight = FlightState::Unknown;  // no navdata yet: nothing to decide
+    EXPECT_FALSE(m.update(in).changed);
+    in.flight = airborne;
+    const Transition t = m.update(in);
+    EXPECT_TRUE(t.changed);
+    EXPECT_EQ(m.mode(), MissionMode::Landing);
+    EXPECT_EQ(t.action, DriverAction::Land);
+    EXPECT_NE(t.reason.find("airborne"), std::string::npos) << t.reason;
+    const Transition track = m.request(ModeRequest::Track, in);
+    EXPECT_FALSE(track.accepted) << "TRACK must not follow a restart";
+  }
+}
+
+TEST(MissionModes, OnlyTheFirstFlightStateCountsAsARestart) {
+  MissionMachine m;
+  MissionInputs in = healthy(0.0);  // starts on the ground, as in a normal start
+  EXPECT_FALSE(m.update(in).changed);
+  in.flight = FlightState::Flying;  // later airborne while LANDED (another client flew it): no action here
+  in.now_s = 1.0;
+  const Transition t = m.update(in);
+  EXPECT_FALSE(t.changed);
+  EXPECT_EQ(m.mode(), MissionMode::Landed);
+  MissionMachine fresh;  // a normal takeoff is unaffected
+  toHover(fresh);
+  EXPECT_EQ(fresh.mode(), MissionMode::Hover);
+}

@@ -124,7 +124,9 @@ class MissionMachine {
   /// LANDING -> LANDED once it reports landed (or on timeout); airborne and battery at or below
   /// battery_land_percent -> LANDING; navdata emergency -> EMERGENCY; drone reports landed while
   /// HOVER/TRACK -> LANDED; own state stale or invalid for own_lost_land_after_s in HOVER/TRACK ->
-  /// LANDING (the hover in between is holdReason's).
+  /// LANDING (the hover in between is holdReason's); LANDED and the first known flight state says
+  /// airborne (this controller was restarted under a flying drone: a crashed manager, a respawned
+  /// nodelet) -> LANDING: a restart never resumes a mission it does not remember.
   Transition update(const MissionInputs& in);
 
   /// Why the drone must be in its own hover (all-zero cmd_vel) right now, "" when a computed
@@ -143,6 +145,7 @@ class MissionMachine {
   bool reset_pending_ = false;   // RESET sent, the drone's emergency flag not seen clear yet
   double own_bad_since_s_ = -1.0;  // since when the own state is stale/invalid while airborne; < 0: fine
   double reset_sent_s_ = 0.0;
+  bool flight_seen_ = false;  // a known flight state has reached update() since construction
 };
 
 }  // namespace pf_tracker
