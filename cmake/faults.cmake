@@ -14,6 +14,8 @@ install(TARGETS mocap_fault_injector RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DE
 if(CATKIN_ENABLE_TESTING)
   pf_add_rostest(test/integration/fault_mocap_loss.test
     DEPENDENCIES mocap_fault_injector pf_tracker_controller_nodelets)
+  pf_add_rostest(test/integration/fault_process_manager.test  # kill -9 of a drone's manager (process faults)
+    DEPENDENCIES pf_tracker_controller_nodelets)
 endif()
 
 # ---- fuzz smoke: every libFuzzer harness (test/fuzz/, clang + ASan/UBSan) for 10 s; `make fuzz` runs 60 s each ----

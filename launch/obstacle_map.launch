@@ -14,9 +14,13 @@
   <arg name="bodies_topic" default="bodies"/>
   <arg name="manager" default="obstacle_map_manager"/>
   <arg name="start_manager" default="true"/>
+  <!-- a dead map comes back: safe, it reloads its YAML and serves fresh obstacles; meanwhile every
+       controller that requires obstacles holds (its own hover) -->
+  <arg name="respawn" default="true"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
-  <node pkg="nodelet" type="nodelet" name="obstacle_map" args="load pf_tracker/ObstacleMapNodelet $(arg manager)" output="screen">
+  <node pkg="nodelet" type="nodelet" name="obstacle_map" args="load pf_tracker/ObstacleMapNodelet $(arg manager)" output="screen"
+        respawn="$(arg respawn)" respawn_delay="1.0">
     <param name="config_file" value="$(arg config_file)"/>
     <rosparam param="drones" subst_value="true">$(arg drones)</rosparam>
     <rosparam param="drone_targets" subst_value="true">$(arg drone_targets)</rosparam>

@@ -96,6 +96,13 @@ ROWS = [
          expect=dict(restart_max_s=15.0, restart_mode_in=["LANDED", "LANDING"], outage_min_z_m=0.6,
                      never_after_restart=["TRACK", "HOVER", "TAKING_OFF"], landed_max_s=20.0),
          observe_s=21.0),
+    # The map's loader dies (the map nodelet in the shared /pf_manager is unloaded when the bond times
+    # out): the controller, which requires obstacles, holds in its own hover once they are stale; the
+    # respawned map serves fresh ones and TRACK goes on (the mode never left TRACK; nothing old is sent).
+    dict(name="process_map_loader_kill", fleet="fleet_fault_one.yaml", kill_node="/obstacle_map",
+         reaction="obstacles stale: own hover; map respawned; tracking goes on from fresh data; no landing",
+         deadline="not landed; standoff error <= 0.15 m at the end",
+         expect=dict(landed=False, final_standoff_error_max_m=0.15), observe_s=20.0),
     # Reported, not asserted: no detector for a frozen pose or a pose jump exists yet (issue 15).
     dict(name="mocap_stuck_1.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
          reaction="(none yet: a frozen pose with fresh stamps is not detected)", deadline="reported",
@@ -155,7 +162,7 @@ def measured_text(m, expect):
         parts.append("down at %.2f s" % m["landed_time_s"])
     if "min_speed_in_window_mps" in m:
         parts.append("min speed in the fault %.2f m/s" % m["min_speed_in_window_mps"])
-    if m.get("killed"):
+    if m.get("killed") and "restart_max_s" in expect:
         parts.append("altitude >= %.2f m while down" % m.get("outage_min_z_m", -1))
         if m.get("restart_time_s", -1) >= 0:
             parts.append("back at %.2f s in %s (then %s), top speed after %.2f m/s" % (

@@ -1,26 +1,31 @@
 #!/usr/bin/env python3
-"""rostest: the drones' stacks really run on the second machine, launched through ssh.
+"""rostest: the drones' stacks really run on the second machine, launched through ssh, and the fleet
+flies from there (two test cases in one stack: rostest would bring the whole stack up again for a
+second <test>).
 
 For every drone of ~drones (the fleet YAML loaded into this node's namespace) whose `machine` is set:
-its nodelet manager, controller and driver are registered with the master at a URI on the machine's
-address (they advertise ROS_IP of the env-loader), and each process descends from the sshd that
-remote_stack.py started (roslaunch's remote child ran them in an ssh session), and sshd's log shows the
-key login. The first side's /pf_manager (map, mocap) is *not* on that address.
+its nodelet manager, controller and driver are registered with the master, each process descends from
+the sshd that remote_stack.py started (roslaunch's remote child ran them in an ssh session) and its
+environment's SSH_CONNECTION names the machine's address as the server's; sshd's log shows the key
+login. The first side's /pf_manager (map, mocap) is *not* under that sshd.
 
-Parameters: ~drones, ~stack (the remote_stack node's name, default /remote_stack), ~timeout_s (60).
+Then the fleet flies: metrics_node's experiment (TAKEOFF, TRACK, targets started, ~experiment's
+checks on ground truth, /sim/<name>/truth), written to ~output_dir like every experiment.
+
+Parameters: ~drones, ~experiment, ~controller, ~output_dir, ~stack (the remote_stack node's name, default /remote_stack), ~timeout_s (60).
 """
 import os
 import sys
 import time
 import unittest
 import xmlrpc.client
-from urllib.parse import urlparse
 
 import rosgraph
 import rospy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import junit_unittest  # noqa: E402
+import metrics_node  # noqa: E402
 
 
 def ancestors(pid):
@@ -33,6 +38,15 @@ def ancestors(pid):
             break
         out.append(pid)
     return out
+
+
+def ssh_connection(pid):
+    """SSH_CONNECTION of a process (client address, client port, server address, server port), [] if none."""
+    with open("/proc/%d/environ" % pid, "rb") as f:
+        for item in f.read().split(b"\0"):
+            if item.startswith(b"SSH_CONNECTION="):
+                return item.decode().split("=", 1)[1].split()
+    return []
 
 
 class RemoteMachineTest(unittest.TestCase):
@@ -51,12 +65,16 @@ class RemoteMachineTest(unittest.TestCase):
                 time.sleep(0.5)
         self.fail("%s never registered with the master" % node)
 
-    def test_drone_stacks_run_on_the_second_machine_through_ssh(self):
+    def pid(self, uri):
+        code, msg, pid = xmlrpc.client.ServerProxy(uri).getPid("/remote_machine_check")
+        self.assertEqual(code, 1, msg)
+        return pid
+
+    def test_1_drone_stacks_run_on_the_second_machine_through_ssh(self):
         stack = rospy.get_param("~stack", "/remote_stack")
         deadline = time.time() + float(rospy.get_param("~timeout_s", 60.0))
         address = self.wait_param(stack + "/address", deadline)
         sshd_pid = self.wait_param(stack + "/sshd_pid", deadline)
-        first = self.wait_param(stack + "/first_address", deadline)
         remote = [d["name"] for d in rospy.get_param("~drones") if d.get("machine")]
         self.assertGreaterEqual(len(remote), 2, "the test fleet must put two drones on the machine")
         master = rosgraph.Master("/remote_machine_check")
@@ -64,20 +82,25 @@ class RemoteMachineTest(unittest.TestCase):
             for node in ("manager", "controller", "ardrone_driver"):
                 name = "/%s/%s" % (drone, node)
                 uri = self.lookup(master, name, deadline)
-                self.assertEqual(urlparse(uri).hostname, address, "%s is at %s, not on the machine" % (name, uri))
-                code, msg, pid = xmlrpc.client.ServerProxy(uri).getPid("/remote_machine_check")
-                self.assertEqual(code, 1, msg)
+                pid = self.pid(uri)
                 self.assertIn(sshd_pid, ancestors(pid), "%s (pid %d) was not started under sshd %d"
                               % (name, pid, sshd_pid))
-        pf_manager = self.lookup(master, "/pf_manager", deadline)
-        self.assertEqual(urlparse(pf_manager).hostname, first, "the map and mocap stay on the first address")
+                ssh = ssh_connection(pid)
+                self.assertEqual(ssh[2:3], [address], "%s: SSH_CONNECTION %s does not name %s" % (name, ssh, address))
+        pf_manager = self.pid(self.lookup(master, "/pf_manager", deadline))
+        self.assertNotIn(sshd_pid, ancestors(pf_manager), "the map and mocap stay on the first side")
         log = open(rospy.get_param(stack + "/sshd_log")).read()
         self.assertIn("Accepted publickey for", log)
+
+    def test_2_the_fleet_flies_from_the_second_machine(self):
+        exp = metrics_node.Experiment()
+        result = exp.run()
+        metrics_node.check_result(self, result, exp.specs)
 
 
 def main():
     rospy.init_node("remote_machine_check")
-    junit_unittest.rosrun("pf_tracker", "remote_machine_check", RemoteMachineTest, sys.argv)
+    junit_unittest.rosrun("pf_tracker", "remote_machines", RemoteMachineTest, sys.argv)
 
 
 if __name__ == "__main__":

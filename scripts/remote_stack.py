@@ -12,10 +12,12 @@ Parameters:
   ~machine_host    last byte of the second address (default 2)
   ~launch_args     extra full_stack.launch arguments (default "headless:=true targets_autostart:=false")
 Publishes on the parameter server, for the checks: ~address (the second address), ~sshd_pid,
-~sshd_log (path of sshd's log), ~first_address.
+~sshd_log (path of sshd's log).
 
-The first side runs with ROS_IP=<net>.1, the second (through the env-loader) with ROS_IP=<net>.2, so
-every node's URI says where it runs. On shutdown: the stack is stopped (the fleet node stops the remote
+ROS_IP is not set to the loopback addresses: roscpp binds its TCPROS server to 127.0.0.1 only when
+ROS_IP starts with "127." (TransportTCP, "only localhost allowed"), so a node advertising 127.77.K.2
+could not be reached. Both sides keep the environment's ROS_IP/hostname; where a node runs is proven
+by its process instead (under this sshd, SSH_CONNECTION naming the second address). On shutdown: the stack is stopped (the fleet node stops the remote
 roslaunch child over ssh), then sshd, then any process still left under that sshd (by pid).
 """
 import os
@@ -66,7 +68,6 @@ def main():
     rospy.init_node("remote_stack", disable_signals=True)
     net = os.environ.get("PF_LOOPBACK_NET", "127.0.0")
     address = "%s.%d" % (net, int(rospy.get_param("~machine_host", 2)))
-    first_address = "%s.1" % net
     workdir = tempfile.mkdtemp(prefix="pf_remote_")
     sshd = loopback_sshd.LoopbackSshd(address, workdir)
     sshd.start()
@@ -74,7 +75,8 @@ def main():
 
     ros_home = os.environ.get("ROS_HOME", os.path.join(os.environ.get("HOME", "/root"), ".ros"))
     loader = sshd.write_env_loader(os.path.join(workdir, "env_loader.sh"), workspace_env_sh(),
-                                   {"ROS_IP": address, "ROS_HOME": ros_home, "PF_LOOPBACK_NET": net})
+                                   dict({"ROS_HOME": ros_home, "PF_LOOPBACK_NET": net},
+                                        **{k: os.environ[k] for k in ("ROS_IP", "ROS_HOSTNAME") if k in os.environ}))
     with open(rospy.get_param("~fleet_template")) as f:
         fleet = yaml.safe_load(f)
     for m in fleet.get("machines", []):
@@ -84,13 +86,10 @@ def main():
         yaml.safe_dump(fleet, f)
 
     env = sshd.client_env(os.environ)
-    env["ROS_IP"] = first_address
-    env.pop("ROS_HOSTNAME", None)
     args = rospy.get_param("~launch_args", "headless:=true targets_autostart:=false").split()
     launch = subprocess.Popen(["roslaunch", "pf_tracker", "full_stack.launch", "fleet:=" + fleet_file] + args,
                               env=env)
     rospy.set_param("~address", address)
-    rospy.set_param("~first_address", first_address)
     rospy.set_param("~sshd_pid", sshd.proc.pid)
     rospy.set_param("~sshd_log", sshd.log_file)
 
