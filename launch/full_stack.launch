@@ -25,7 +25,11 @@
 
   <!-- one manager for mocap, map and every drone's controller and driver: the path from a mocap sample
        to the UDP datagram passes pointers, no copies, no timers -->
-  <node pkg="nodelet" type="nodelet" name="pf_manager" args="manager" output="$(arg output)" required="true">
+  <!-- respawned when it dies (kill -9, an exception no callback caught): its nodelets' loaders respawn
+       and load again, and every drone in it lands (a restarted controller starts LANDED, a restarted
+       driver's first REF is "land"); doc/readme/faults.md, "Process faults" -->
+  <node pkg="nodelet" type="nodelet" name="pf_manager" args="manager" output="$(arg output)" respawn="true"
+        respawn_delay="1.0">
     <param name="num_worker_threads" value="4"/>
   </node>
 
@@ -47,7 +51,11 @@
 
   <!-- the fleet node: starts drone.launch once per drone of the fleet YAML and the obstacle map for
        those drones (in /pf_manager), and offers /fleet/set_mode -->
-  <node pkg="pf_tracker" type="fleet_manager.py" name="fleet" output="$(arg output)" required="true">
+  <!-- respawned when it dies: it launches every drone's part again, whose new nodes replace the old
+       ones (same names), so every drone lands; a fleet YAML it refuses makes it exit and retry every 2 s
+       with the same error in its log -->
+  <node pkg="pf_tracker" type="fleet_manager.py" name="fleet" output="$(arg output)" respawn="true"
+        respawn_delay="2.0">
     <param name="fleet_file" value="$(arg fleet)"/>
     <param name="sim" value="$(arg sim)"/>
     <param name="manager" value="/pf_manager"/>

@@ -13,8 +13,9 @@
   <arg name="standalone" value="$(eval manager == '')"/>
   <arg name="manager_name" value="$(eval 'mocap_manager' if manager == '' else manager)"/>
   <node if="$(arg standalone)" pkg="nodelet" type="nodelet" name="mocap_manager" args="manager" output="screen"/>
+  <!-- respawned: a new MocapNodelet starts with empty filters (stale until min_samples), nothing old -->
   <node pkg="nodelet" type="nodelet" name="mocap" args="load pf_tracker/MocapNodelet $(arg manager_name)"
-        output="screen">
+        output="screen" respawn="true" respawn_delay="1.0">
     <param name="bodies_file" value="$(arg bodies_file)"/>
     <param name="world_frame" value="$(arg world_frame)"/>
     <param name="stale_after" value="$(arg stale_after)"/>

@@ -97,12 +97,31 @@ ROWS = [
                      never_after_restart=["TRACK", "HOVER", "TAKING_OFF"], landed_max_s=20.0),
          observe_s=21.0),
     # The map's loader dies (the map nodelet in the shared /pf_manager is unloaded when the bond times
-    # out): the controller, which requires obstacles, holds in its own hover once they are stale; the
-    # respawned map serves fresh ones and TRACK goes on (the mode never left TRACK; nothing old is sent).
+    # out): the controller, which requires obstacles, holds once they are older than 0.3 s (its hover
+    # after 0.8 s); the respawned map serves fresh ones and TRACK goes on (the mode never left TRACK;
+    # every command is computed from fresh obstacles).
     dict(name="process_map_loader_kill", fleet="fleet_fault_one.yaml", kill_node="/obstacle_map",
-         reaction="obstacles stale: own hover; map respawned; tracking goes on from fresh data; no landing",
+         reaction="map unloaded when its bond times out, respawned: tracking goes on from fresh obstacles (a gap > 0.3 s gives the controller's avoiding hold); no landing",
          deadline="not landed; standoff error <= 0.15 m at the end",
          expect=dict(landed=False, final_standoff_error_max_m=0.15), observe_s=20.0),
+    # The shared manager (mocap, map, this drone's controller and driver) dies: the same for the drone as
+    # its own manager dying, and everything in it comes back (respawn) and lands the drone.
+    dict(name="process_pf_manager_kill", fleet="fleet_fault_one.yaml", kill_node="/pf_manager",
+         reaction="firmware hover at once; /pf_manager respawned with mocap, map, controller, driver; lands",
+         deadline="stop path <= %.2f m; back <= 12 s in LANDED/LANDING, never TRACK/HOVER; down <= 18 s"
+                  % STOP_PATH_MANAGER_KILL_M,
+         expect=dict(stop_path_max_m=STOP_PATH_MANAGER_KILL_M, outage_min_z_m=0.6, restart_max_s=12.0,
+                     restart_mode_in=["LANDED", "LANDING"], never_after_restart=["TRACK", "HOVER", "TAKING_OFF"],
+                     landed_max_s=18.0),
+         observe_s=19.0),
+    # The fleet node dies: respawned, it launches the drones' part again; the new nodes replace the old
+    # ones (same names): the drone's stack restarts and lands it.
+    dict(name="process_fleet_kill", fleet="fleet_fault_one.yaml", kill_node="/fleet",
+         reaction="fleet node respawned; it relaunches the drone's part, whose new controller and driver land it",
+         deadline="back <= 15 s in LANDED/LANDING, never TRACK/HOVER; down <= 20 s",
+         expect=dict(restart_max_s=15.0, restart_mode_in=["LANDED", "LANDING"],
+                     never_after_restart=["TRACK", "HOVER", "TAKING_OFF"], landed_max_s=20.0),
+         observe_s=21.0),
     # Reported, not asserted: no detector for a frozen pose or a pose jump exists yet (issue 15).
     dict(name="mocap_stuck_1.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
          reaction="(none yet: a frozen pose with fresh stamps is not detected)", deadline="reported",
