@@ -443,6 +443,10 @@ void print(const RunResult& r) {
     total += s;
   }
   std::sort(cpu.rbegin(), cpu.rend());
+  std::ifstream loadavg("/proc/loadavg");  // other work on the machine moves the tail: say how much there was
+  double load1 = -1.0;
+  loadavg >> load1;
+  std::printf("  machine load average (1 min) at the end: %.1f on %ld cores\n", load1, ::sysconf(_SC_NPROCESSORS_ONLN));
   std::printf("  CPU over the %.0f s window: %.0f %% of one core in all; top:", r.seconds, 100.0 * total / r.seconds);
   for (std::size_t i = 0; i < std::min<std::size_t>(5, cpu.size()); ++i) {
     std::printf(" %s %.0f %%%s", cpu[i].second.c_str(), 100.0 * cpu[i].first / r.seconds, i + 1 < std::min<std::size_t>(5, cpu.size()) ? "," : "\n");
