@@ -35,6 +35,18 @@ class FleetLaunchTest(unittest.TestCase):
         self.assertEqual(includes["a"]["manager"], "/pf_manager")
         self.assertNotIn("machine", includes["a"])
 
+    def test_own_manager_gives_a_drone_its_manager_on_this_machine(self):
+        doc = {"drones": [{"name": "a", "ip": "127.0.0.20", "target": "p", "own_manager": True},
+                          {"name": "b", "ip": "127.0.0.21", "target": "p"}]}
+        root = ET.fromstring(fleet_launch.generate(fleet_launch.parse_fleet(doc), manager="/pf_manager"))
+        includes = {inc.find("arg[@name='drone']").get("value"): {a.get("name"): a.get("value") for a in inc}
+                    for inc in root.findall("include")}
+        self.assertEqual(includes["a"]["manager"], "", "drone.launch starts /a/manager")
+        self.assertNotIn("machine", includes["a"])
+        self.assertEqual(includes["b"]["manager"], "/pf_manager")
+        with self.assertRaisesRegex(fleet_launch.FleetError, r"drones\[0\].own_manager must be true or false"):
+            fleet_launch.parse_fleet({"drones": [{"name": "a", "ip": "1", "target": "p", "own_manager": "yes"}]})
+
     def test_unknown_machine_and_bad_machine_entries_are_named(self):
         bad = {"drones": [{"name": "a", "ip": "127.0.0.20", "target": "p", "machine": "nowhere"}]}
         with self.assertRaisesRegex(fleet_launch.FleetError, "machine 'nowhere' is not in the fleet's machines"):
