@@ -28,6 +28,9 @@ CFG = os.path.join(PKG, "config", "faults")
 # the firmware hover brakes as dv/dt = -2 v: 0.5 m from 1 m/s. At 1 m/s: 0.74 m, rounded up to 0.85 m
 # for the stand threshold (0.05 m/s) and the cruise speed at the trigger (1.0 +- 0.1 m/s).
 STOP_PATH_KNOWN_RATE_M = 0.85
+# A frozen stream: 9 repeats accepted before the 10th is rejected (75 ms), then the 3-frame budget:
+# detection ~0.12 s instead of 0.039 s: + 0.08 m.
+STOP_PATH_FROZEN_M = 0.95
 # Rate unknown: detection 0.2 s + a 20 Hz watchdog tick (0.05 s): + 0.21 m.
 STOP_PATH_UNKNOWN_RATE_M = 1.06
 # No AT at all (a killed manager): the 0.25 s com watchdog instead of the detection (see the rows).
@@ -37,23 +40,27 @@ ROWS = [
     dict(name="mocap_loss", fleet="fleet_fault_one.yaml", mocap="mocap_off_drone.yaml",
          reaction="own hover after 3 missed frames; LANDING after 3 s; down",
          deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_loss_rate_unknown", fleet="fleet_fault_rate_unknown.yaml", mocap="mocap_off_drone.yaml",
          reaction="own hover after 0.2 s (rate unknown); LANDING after 3 s",
          deadline="stop path <= %.2f m; LANDING at 3.2-3.7 s" % STOP_PATH_UNKNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, land_time_min_s=3.2, land_time_max_s=3.7, landed=True)),
+         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, land_time_min_s=3.2, land_time_max_s=3.7, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_garbage", fleet="fleet_fault_one.yaml", mocap="mocap_garbage_drone.yaml",
          reaction="NaN rejected at the mocap boundary = loss: own hover, LANDING after 3 s",
          deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_delayed_0.1s", fleet="fleet_fault_one.yaml", mocap="mocap_delayed_drone.yaml",
          reaction="older samples than the 3-frame budget: own hover, LANDING after 3 s",
          deadline="LANDING at 3.0-3.5 s",
-         expect=dict(land_time_min_s=3.0, land_time_max_s=3.5, landed=True)),
+         expect=dict(land_time_min_s=3.0, land_time_max_s=3.5, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_target_off", fleet="fleet_fault_one.yaml", mocap="mocap_target_off.yaml",
          reaction="target stale: hold (no chase of a stale target), no landing",
          deadline="stands; stop path <= %.2f m; not landed in 9 s" % STOP_PATH_UNKNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, landed=False)),
+         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, landed=False, fleet_failsafe_prefixes=["hold:"])),
     dict(name="link_lossy_20pct", fleet="fleet_fault_proxied.yaml", link="link_lossy.yaml",
          reaction="flies on: resent CONFIGs, PCMD every 20 ms outlasts the loss",
          deadline="standoff error <= 0.15 m at the end",
@@ -63,6 +70,12 @@ ROWS = [
          deadline="speed <= 0.3 m/s within the 1.5 s cut; standoff error <= 0.15 m at the end; not landed",
          expect=dict(min_speed_in_window_max_mps=0.3, final_standoff_error_max_m=0.15, landed=False),
          observe_s=12.0, window_s=1.5),
+    # A fresh but wrong pose: the frozen-stream test in the mocap filter and the controller's
+    # cross-check against the navdata velocity (core/control/odometry_crosscheck.hpp).
+    dict(name="mocap_stuck_2.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
+         reaction="frozen pose rejected from the 10th identical frame = loss: own hover; tracks again when it thaws",
+         deadline="stop path <= %.2f m; not landed" % STOP_PATH_FROZEN_M,
+         expect=dict(stop_path_max_m=STOP_PATH_FROZEN_M, landed=False, fleet_failsafe_prefixes=["hover:"])),
     # Process faults (doc/readme/faults.md, "Process faults"): the drone's driver and controller in a manager
     # of their own (respawned). Killing it stops every AT command: the emulated firmware keeps the last
     # PCMD for its 0.25 s com watchdog, then hovers (dv/dt = -2 v): 1.0 x (0.25 + 0.1 latency + 0.1 tilt)
@@ -122,13 +135,11 @@ ROWS = [
          expect=dict(restart_max_s=15.0, restart_mode_in=["LANDED", "LANDING"],
                      never_after_restart=["TRACK", "HOVER", "TAKING_OFF"], landed_max_s=20.0),
          observe_s=21.0),
-    # Reported, not asserted: no detector for a frozen pose or a pose jump exists yet (issue 15).
-    dict(name="mocap_stuck_1.5s", fleet="fleet_fault_one.yaml", mocap="mocap_stuck_drone.yaml",
-         reaction="(none yet: a frozen pose with fresh stamps is not detected)", deadline="reported",
-         expect={}, reported_only=True),
     dict(name="mocap_jump_0.5m", fleet="fleet_fault_one.yaml", mocap="mocap_jump_drone.yaml",
-         reaction="jump gate rejects, then the filter re-initialises on the offset pose", deadline="reported",
-         expect={}, reported_only=True),
+         reaction="jump gate, then the navdata cross-check declares the offset pose wrong: own hover, LANDING after 3 s",
+         deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
+         expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True,
+                     fleet_failsafe_prefixes=["hover:", "land:"])),
 ]
 
 
@@ -191,6 +202,12 @@ def measured_text(m, expect):
             parts.append("never came back")
     if "final_standoff_error_max_m" in expect:  # only where the drone is meant to be tracking at the end
         parts.append("standoff error %.2f m at the end" % m.get("final_standoff_error_m", -1))
+    if "fleet_failsafe_prefixes" in expect:
+        rungs = []
+        for t, text in m.get("fleet_failsafes", []):  # the first time each rung showed
+            if text.split(":")[0] not in [r for _, r in rungs]:
+                rungs.append((t, text.split(":")[0]))
+        parts.append("/fleet/state: " + (", ".join("%s at %.2f s" % (r, t) for t, r in rungs) or "nothing"))
     return "; ".join(parts)
 
 
