@@ -135,6 +135,14 @@ ROWS = [
          expect=dict(restart_max_s=15.0, restart_mode_in=["LANDED", "LANDING"],
                      never_after_restart=["TRACK", "HOVER", "TAKING_OFF"], landed_max_s=20.0),
          observe_s=21.0),
+    # The rviz panel closes mid-command: a HOVER request reaches the fleet node and its caller is gone
+    # before the answer. The request runs to its end (HOVER for the whole fleet, the panel holds no
+    # flight state), the answer is lost, the fleet node serves the next request.
+    dict(name="panel_closes_mid_hover", fleet="fleet_fault_one.yaml", abort_mode="HOVER",
+         reaction="the request runs to its end (HOVER: holds where it was); the lost answer changes nothing; fleet serves on",
+         deadline="stands; stop path <= %.2f m; HOVER at the end; not landed; next request answered" % STOP_PATH_UNKNOWN_RATE_M,
+         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, mode_at_end="HOVER", landed=False,
+                     fleet_answers_after=True)),
     dict(name="mocap_jump_0.5m", fleet="fleet_fault_one.yaml", mocap="mocap_jump_drone.yaml",
          reaction="jump gate, then the navdata cross-check declares the offset pose wrong: own hover, LANDING after 3 s",
          deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
@@ -158,6 +166,8 @@ def run_row(row, report_dir, log_dir):
         args.append("link_faults:=%s" % os.path.join(CFG, row["link"]))
     if row.get("kill_node"):
         args += ["kill_node:=%s" % row["kill_node"], "kill_signal:=%s" % row.get("kill_signal", "KILL")]
+    if row.get("abort_mode"):
+        args.append("abort_mode:=%s" % row["abort_mode"])
     # fault_row.launch is a launch file with a <test>: rostest runs it like a .test file
     cmd = [sys.executable, os.path.join(HERE, "rostest_isolated.py"), ROW_LAUNCH] + args
     log = os.path.join(log_dir, "fault_%s.log" % row["name"])
@@ -200,6 +210,9 @@ def measured_text(m, expect):
                 m["max_speed_after_restart_mps"]))
         else:
             parts.append("never came back")
+    if "mode_at_end" in m:
+        parts.append("%s at the end; fleet answered the next request: %s" % (m["mode_at_end"],
+                                                                          "yes" if m.get("fleet_answers_after") else "no"))
     if "final_standoff_error_max_m" in expect:  # only where the drone is meant to be tracking at the end
         parts.append("standoff error %.2f m at the end" % m.get("final_standoff_error_m", -1))
     if "fleet_failsafe_prefixes" in expect:

@@ -21,10 +21,12 @@ pid comes from the node's own XML-RPC getPid):
   max_speed_after_restart_mps  the highest true horizontal speed after the restart (a replayed
                    command would fly the drone; a restarted stack that lands it does not)
 Parameters (private): drone, fault (name for the report), trigger_speed_mps (1.0), trigger (mocap | link |
-process | none: the fault runs on its own schedule), kill_node, kill_signal, link_start_file, observe_s (how long to watch after the trigger, 8),
+process | panel_abort: a /fleet/set_mode ~abort_mode request whose caller vanishes before the answer |
+none: the fault runs on its own schedule), kill_node, kill_signal, abort_mode, link_start_file, observe_s (how long to watch after the trigger, 8),
 target (its /sim/<target>/truth, "target_f"), standoff_m (1.0),
 expect: {stop_path_max_m, land_time_min_s, land_time_max_s, landed: true|false, final_standoff_error_max_m,
         restart_max_s, restart_mode_in: [modes], never_after_restart: [modes], outage_min_z_m, landed_max_s,
+        mode_at_end, fleet_answers_after,
         fleet_failsafe_prefixes: the failsafe texts /fleet/state must show for the drone, in order, e.g. ["hover:", "land:"]},
 output_dir, test (run as rostest).
 """
@@ -135,6 +137,27 @@ def node_pid(node):
     return pid
 
 
+def call_and_vanish(service, mode):
+    """What a GUI that closes mid-command does to a service: connects over TCPROS, sends one
+    pf_tracker/SetMode request and closes the socket without reading the answer (the rviz panel's
+    process ending while its call is in flight)."""
+    import socket
+    import struct
+    from urllib.parse import urlparse
+    import rosgraph
+    import rosgraph.network
+    uri = urlparse(rosgraph.Master("/fault_check").lookupService(service))
+    sock = socket.create_connection((uri.hostname, uri.port), timeout=2.0)
+    header = {"callerid": "/vanishing_panel", "service": service, "md5sum": SetMode._md5sum,
+              "persistent": "0"}
+    sock.sendall(rosgraph.network.encode_ros_handshake_header(header))
+    size = struct.unpack("<I", sock.recv(4, socket.MSG_WAITALL))[0]
+    sock.recv(size, socket.MSG_WAITALL)  # the server's header: it accepted the connection
+    body = mode.encode()
+    sock.sendall(struct.pack("<II", 4 + len(body), len(body)) + body)
+    sock.close()  # gone before the answer
+
+
 def restart_figures(states, samples, t0, gap_s=0.5):
     """What a process fault did: when the controller came back (first state after a silence of
     gap_s), in which mode, which modes followed, the lowest altitude before and the top speed after."""
@@ -204,6 +227,10 @@ def run_fault():
     if trigger == "link":
         with open(rospy.get_param("~link_start_file"), "w") as f:  # ardrone_link_proxy --start-file
             f.write("start\n")
+    if trigger == "panel_abort":
+        call_and_vanish("/fleet/set_mode", rospy.get_param("~abort_mode", "HOVER"))
+        result["killed"] = "a /fleet/set_mode %s caller that vanished before the answer" % rospy.get_param(
+            "~abort_mode", "HOVER")
     if trigger == "process":
         node = rospy.get_param("~kill_node")
         sig = getattr(signal, "SIG" + rospy.get_param("~kill_signal", "KILL"))
@@ -237,6 +264,15 @@ def run_fault():
         with watch.lock:
             states = list(watch.states)
         result.update(restart_figures(states, samples, t0))
+    if trigger == "panel_abort":
+        with watch.lock:
+            result["mode_at_end"] = watch.mode
+        try:  # the fleet node is still there and takes the next request (HOVER: nothing moves)
+            answer = rospy.ServiceProxy("/fleet/set_mode", SetMode)("HOVER")
+            result["fleet_answers_after"] = bool(answer.success)
+        except rospy.ServiceException as e:
+            result["fleet_answers_after"] = False
+            result["error"] = "/fleet/set_mode after the vanished caller: %s" % e
     result.update({
         "final_standoff_error_m": round(final_error, 3),
         "stop_path_m": round(path, 3), "stand_time_s": round(stand, 3),
@@ -259,6 +295,10 @@ def check(tc, result, expect):
         tc.assertLessEqual(result["final_standoff_error_m"], expect["final_standoff_error_max_m"], result)
     if "min_speed_in_window_max_mps" in expect:
         tc.assertLessEqual(result.get("min_speed_in_window_mps", 1e9), expect["min_speed_in_window_max_mps"], result)
+    if "mode_at_end" in expect:
+        tc.assertEqual(result.get("mode_at_end"), expect["mode_at_end"], result)
+    if expect.get("fleet_answers_after"):
+        tc.assertTrue(result.get("fleet_answers_after"), result)
     if "restart_max_s" in expect:
         tc.assertGreaterEqual(result.get("restart_time_s", -1.0), 0.0, "the stack never came back: %s" % result)
         tc.assertLessEqual(result["restart_time_s"], expect["restart_max_s"], result)

@@ -10,7 +10,8 @@
   <arg name="link_faults" default=""/>             <!-- needs a fleet with driver_ip 127.0.0.61 -->
   <arg name="kill_node" default=""/>               <!-- a process fault: this node is sent kill_signal at the trigger -->
   <arg name="kill_signal" default="KILL"/>
-  <arg name="trigger" default="$(eval 'mocap' if mocap_faults else ('link' if link_faults else ('process' if kill_node else 'none')))"/>
+  <arg name="abort_mode" default=""/>              <!-- a /fleet/set_mode request whose caller vanishes (the rviz panel closing) -->
+  <arg name="trigger" default="$(eval 'mocap' if mocap_faults else ('link' if link_faults else ('process' if kill_node else ('panel_abort' if abort_mode else 'none'))))"/>
   <!-- the link proxy passes datagrams untouched until fault_check.py creates this file -->
   <arg name="link_start_file" default="$(optenv ROS_HOME /tmp)/link_faults_start_$(arg fault)"/>
   <arg name="expect" default="{}"/>
@@ -37,6 +38,7 @@
     <param name="trigger" value="$(arg trigger)"/>
     <param name="kill_node" value="$(arg kill_node)"/>
     <param name="kill_signal" value="$(arg kill_signal)"/>
+    <param name="abort_mode" value="$(arg abort_mode)"/>
     <param name="link_start_file" value="$(arg link_start_file)"/>
     <param name="trigger_speed_mps" value="1.0"/>
     <param name="observe_s" value="$(arg observe_s)"/>
