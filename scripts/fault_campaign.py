@@ -33,6 +33,8 @@ STOP_PATH_KNOWN_RATE_M = 0.85
 STOP_PATH_FROZEN_M = 0.95
 # Rate unknown: detection 0.2 s + a 20 Hz watchdog tick (0.05 s): + 0.21 m.
 STOP_PATH_UNKNOWN_RATE_M = 1.06
+# No AT at all (a killed manager): the 0.25 s com watchdog instead of the detection (see the rows).
+STOP_PATH_MANAGER_KILL_M = 1.06
 
 ROWS = [
     dict(name="mocap_loss", fleet="fleet_fault_one.yaml", mocap="mocap_off_drone.yaml",
@@ -74,6 +76,73 @@ ROWS = [
          reaction="frozen pose rejected from the 10th identical frame = loss: own hover; tracks again when it thaws",
          deadline="stop path <= %.2f m; not landed" % STOP_PATH_FROZEN_M,
          expect=dict(stop_path_max_m=STOP_PATH_FROZEN_M, landed=False, fleet_failsafe_prefixes=["hover:"])),
+    # Process faults (doc/readme/faults.md, "Process faults"): the drone's driver and controller in a manager
+    # of their own (respawned). Killing it stops every AT command: the emulated firmware keeps the last
+    # PCMD for its 0.25 s com watchdog, then hovers (dv/dt = -2 v): 1.0 x (0.25 + 0.1 latency + 0.1 tilt)
+    # + 0.5 = 0.95 m, 1.06 m with the stand threshold and the trigger speed. Respawn after 1 s; the new
+    # driver's first REF says "land" (the drone was not taken off by it) and the new controller starts
+    # LANDED (or LANDING when it first sees the drone airborne): it lands, and never TRACKs or HOVERs.
+    dict(name="process_manager_kill", fleet="fleet_fault_own_manager.yaml", kill_node="/drone_f/manager",
+         reaction="firmware hover at once (no AT); manager respawned; the new stack lands the drone, never resumes",
+         deadline="stop path <= %.2f m; altitude kept >= 0.6 m; back <= 10 s in LANDED/LANDING, never TRACK/HOVER; down <= 15 s"
+                  % STOP_PATH_MANAGER_KILL_M,
+         expect=dict(stop_path_max_m=STOP_PATH_MANAGER_KILL_M, outage_min_z_m=0.6, restart_max_s=10.0,
+                     restart_mode_in=["LANDED", "LANDING"], never_after_restart=["TRACK", "HOVER", "TAKING_OFF"],
+                     landed_max_s=15.0),
+         observe_s=16.0),
+    # std::terminate (an exception no nodelet callback caught) aborts the manager: SIGABRT, the same for the drone.
+    dict(name="process_manager_abort", fleet="fleet_fault_own_manager.yaml", kill_node="/drone_f/manager",
+         kill_signal="ABRT",
+         reaction="as a kill: the manager aborts (what an uncaught nodelet exception does), respawned, lands",
+         deadline="stop path <= %.2f m; back <= 10 s in LANDED/LANDING, never TRACK/HOVER; down <= 15 s"
+                  % STOP_PATH_MANAGER_KILL_M,
+         expect=dict(stop_path_max_m=STOP_PATH_MANAGER_KILL_M, outage_min_z_m=0.6, restart_max_s=10.0,
+                     restart_mode_in=["LANDED", "LANDING"], never_after_restart=["TRACK", "HOVER", "TAKING_OFF"],
+                     landed_max_s=15.0),
+         observe_s=16.0),
+    # Only the controller's loader dies: the manager unloads the controller when its bond times out, the
+    # driver (alive, still "taken off") hovers the drone 0.3 s after the last cmd_vel; the respawned
+    # controller sees the drone airborne first: LANDING.
+    dict(name="process_controller_loader_kill", fleet="fleet_fault_own_manager.yaml", kill_node="/drone_f/controller",
+         reaction="controller unloaded (bond), driver hovers the drone; respawned controller lands it",
+         deadline="back <= 15 s in LANDED/LANDING, never TRACK/HOVER; down <= 20 s",
+         expect=dict(restart_max_s=15.0, restart_mode_in=["LANDED", "LANDING"], outage_min_z_m=0.6,
+                     never_after_restart=["TRACK", "HOVER", "TAKING_OFF"], landed_max_s=20.0),
+         observe_s=21.0),
+    # The map's loader dies (the map nodelet in the shared /pf_manager is unloaded when the bond times
+    # out): the controller, which requires obstacles, holds once they are older than 0.3 s (its hover
+    # after 0.8 s); the respawned map serves fresh ones and TRACK goes on (the mode never left TRACK;
+    # every command is computed from fresh obstacles).
+    dict(name="process_map_loader_kill", fleet="fleet_fault_one.yaml", kill_node="/obstacle_map",
+         reaction="map unloaded when its bond times out, respawned: tracking goes on from fresh obstacles (a gap > 0.3 s gives the controller's avoiding hold); no landing",
+         deadline="not landed; standoff error <= 0.15 m at the end",
+         expect=dict(landed=False, final_standoff_error_max_m=0.15), observe_s=20.0),
+    # The shared manager (mocap, map, this drone's controller and driver) dies: the same for the drone as
+    # its own manager dying, and everything in it comes back (respawn) and lands the drone.
+    dict(name="process_pf_manager_kill", fleet="fleet_fault_one.yaml", kill_node="/pf_manager",
+         reaction="firmware hover at once; /pf_manager respawned with mocap, map, controller, driver; lands",
+         deadline="stop path <= %.2f m; back <= 12 s in LANDED/LANDING, never TRACK/HOVER; down <= 18 s"
+                  % STOP_PATH_MANAGER_KILL_M,
+         expect=dict(stop_path_max_m=STOP_PATH_MANAGER_KILL_M, outage_min_z_m=0.6, restart_max_s=12.0,
+                     restart_mode_in=["LANDED", "LANDING"], never_after_restart=["TRACK", "HOVER", "TAKING_OFF"],
+                     landed_max_s=18.0),
+         observe_s=19.0),
+    # The fleet node dies: respawned, it launches the drones' part again; the new nodes replace the old
+    # ones (same names): the drone's stack restarts and lands it.
+    dict(name="process_fleet_kill", fleet="fleet_fault_one.yaml", kill_node="/fleet",
+         reaction="fleet node respawned; it relaunches the drone's part, whose new controller and driver land it",
+         deadline="back <= 15 s in LANDED/LANDING, never TRACK/HOVER; down <= 20 s",
+         expect=dict(restart_max_s=15.0, restart_mode_in=["LANDED", "LANDING"],
+                     never_after_restart=["TRACK", "HOVER", "TAKING_OFF"], landed_max_s=20.0),
+         observe_s=21.0),
+    # The rviz panel closes mid-command: a HOVER request reaches the fleet node and its caller is gone
+    # before the answer. The request runs to its end (HOVER for the whole fleet, the panel holds no
+    # flight state), the answer is lost, the fleet node serves the next request.
+    dict(name="panel_closes_mid_hover", fleet="fleet_fault_one.yaml", abort_mode="HOVER",
+         reaction="the request runs to its end (HOVER: holds where it was); the lost answer changes nothing; fleet serves on",
+         deadline="stands; stop path <= %.2f m; HOVER at the end; not landed; next request answered" % STOP_PATH_UNKNOWN_RATE_M,
+         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, mode_at_end="HOVER", landed=False,
+                     fleet_answers_after=True)),
     dict(name="mocap_jump_0.5m", fleet="fleet_fault_one.yaml", mocap="mocap_jump_drone.yaml",
          reaction="jump gate, then the navdata cross-check declares the offset pose wrong: own hover, LANDING after 3 s",
          deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
@@ -95,6 +164,10 @@ def run_row(row, report_dir, log_dir):
         args.append("mocap_faults:=%s" % os.path.join(CFG, row["mocap"]))
     if row.get("link"):
         args.append("link_faults:=%s" % os.path.join(CFG, row["link"]))
+    if row.get("kill_node"):
+        args += ["kill_node:=%s" % row["kill_node"], "kill_signal:=%s" % row.get("kill_signal", "KILL")]
+    if row.get("abort_mode"):
+        args.append("abort_mode:=%s" % row["abort_mode"])
     # fault_row.launch is a launch file with a <test>: rostest runs it like a .test file
     cmd = [sys.executable, os.path.join(HERE, "rostest_isolated.py"), ROW_LAUNCH] + args
     log = os.path.join(log_dir, "fault_%s.log" % row["name"])
@@ -129,6 +202,17 @@ def measured_text(m, expect):
         parts.append("down at %.2f s" % m["landed_time_s"])
     if "min_speed_in_window_mps" in m:
         parts.append("min speed in the fault %.2f m/s" % m["min_speed_in_window_mps"])
+    if m.get("killed") and "restart_max_s" in expect:
+        parts.append("altitude >= %.2f m while down" % m.get("outage_min_z_m", -1))
+        if m.get("restart_time_s", -1) >= 0:
+            parts.append("back at %.2f s in %s (then %s), top speed after %.2f m/s" % (
+                m["restart_time_s"], m["restart_mode"], "/".join(m["modes_after_restart"]),
+                m["max_speed_after_restart_mps"]))
+        else:
+            parts.append("never came back")
+    if "mode_at_end" in m:
+        parts.append("%s at the end; fleet answered the next request: %s" % (m["mode_at_end"],
+                                                                          "yes" if m.get("fleet_answers_after") else "no"))
     if "final_standoff_error_max_m" in expect:  # only where the drone is meant to be tracking at the end
         parts.append("standoff error %.2f m at the end" % m.get("final_standoff_error_m", -1))
     if "fleet_failsafe_prefixes" in expect:

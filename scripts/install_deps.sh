@@ -25,6 +25,10 @@ PACKAGES=(
   python3-nav-msgs python3-visualization-msgs python3-std-srvs python3-pil qtbase5-dev
   # third-party AR.Drone clients flown against the emulator (test_third_party_clients)
   nodejs python3-pip
+  # the remote <machine> test (test/integration/remote_machines.test): a private sshd on a loopback
+  # address, reached by roslaunch through paramiko. On a host with systemd the package also enables
+  # the system sshd; the test never uses it (own port, config and keys).
+  openssh-server openssh-client python3-paramiko
 )
 
 missing=()
@@ -56,6 +60,12 @@ install_third_party() {
     /usr/bin/python3 -m pip install --quiet --no-deps --target "$dir/python" pyardrone==0.6.1 \
       >/tmp/pf_tracker_pip.log 2>&1 || {
       echo "install_deps: ERROR: pip install pyardrone failed; see /tmp/pf_tracker_pip.log" >&2; exit 1; }
+  fi
+  if [[ ! -f "$dir/python/atheris/__init__.py" ]]; then  # coverage-guided fuzzing of the Python fleet loader
+    echo "install_deps: pip install atheris==3.0.0 into $dir/python"
+    /usr/bin/python3 -m pip install --quiet --no-deps --target "$dir/python" atheris==3.0.0 \
+      >/tmp/pf_tracker_pip.log 2>&1 || {
+      echo "install_deps: ERROR: pip install atheris failed; see /tmp/pf_tracker_pip.log" >&2; exit 1; }
   fi
   if [[ ! -f "$dir/python/av/__init__.py" ]]; then  # FFmpeg (bundled in the wheel) decodes the emulator's video
     echo "install_deps: pip install av==18.1.1 into $dir/python"
