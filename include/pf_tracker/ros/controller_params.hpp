@@ -122,6 +122,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
     c.own_stale_after_s = kMissedMocapFrames / rate_hz + mocap_latency_s;
   }
   get(pnh, "target_stale_after_s", c.target_stale_after_s);
+  get(pnh, "slot_stale_after_s", c.slot_stale_after_s);  // formation slot (FormationNodelet)
   get(pnh, "infeasible_hold_after_s", c.infeasible_hold_after_s);
   get(pnh, "infeasible_release_after_s", c.infeasible_release_after_s);
   get(pnh, "navdata_stale_after_s", c.navdata_stale_after_s);
