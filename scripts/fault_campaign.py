@@ -24,26 +24,30 @@ ROW_LAUNCH = os.path.join(PKG, "test", "integration", "fault_row.launch")
 CFG = os.path.join(PKG, "config", "faults")
 
 # Physics of the deadlines (emulator defaults): detection after 3 missed 120 Hz frames + 10 ms mocap
-# latency allowance + one 240 Hz watchdog tick = 0.039 s; command latency 0.1 s; tilt lag ~0.1 s;
-# the firmware hover brakes as dv/dt = -2 v: 0.5 m from 1 m/s. At 1 m/s: 0.74 m, rounded up to 0.85 m
-# for the stand threshold (0.05 m/s) and the cruise speed at the trigger (1.0 +- 0.1 m/s).
-STOP_PATH_KNOWN_RATE_M = 0.85
+# latency allowance + one 240 Hz watchdog tick = 0.039 s; command latency 0.1 s; tilt lag ~0.1 s; then
+# the controller's navdata brake at full tilt (g tan 0.21 rad = 2.1 m/s^2: 0.24 m from 1 m/s) down to
+# 0.15 m/s, and the firmware hover (dv/dt = -2 v) for the rest (0.04 m). At 1 m/s: 0.52 m, bounded by
+# the goal of 0.6 m (stand threshold 0.05 m/s, cruise 1.0 +- 0.1 m/s at the trigger).
+STOP_PATH_KNOWN_RATE_M = 0.60
 # A frozen stream: 9 repeats accepted before the 10th is rejected (75 ms), then the 3-frame budget:
 # detection ~0.12 s instead of 0.039 s: + 0.08 m.
-STOP_PATH_FROZEN_M = 0.95
+STOP_PATH_FROZEN_M = 0.70
 # Rate unknown: detection 0.2 s + a 20 Hz watchdog tick (0.05 s): + 0.21 m.
-STOP_PATH_UNKNOWN_RATE_M = 1.06
+STOP_PATH_UNKNOWN_RATE_M = 0.80
+# A stale target is a hold that still avoids (no brake: the field holds the last goal): the field's own
+# deceleration from 1 m/s after the 0.3 s target timeout.
+STOP_PATH_TARGET_HOLD_M = 1.06
 # No AT at all (a killed manager): the 0.25 s com watchdog instead of the detection (see the rows).
 STOP_PATH_MANAGER_KILL_M = 1.06
 
 ROWS = [
     dict(name="mocap_loss", fleet="fleet_fault_one.yaml", mocap="mocap_off_drone.yaml",
-         reaction="own hover after 3 missed frames; LANDING after 3 s; down",
+         reaction="after 3 missed frames: brake on the navdata velocity, then own hover; LANDING after 3 s; down",
          deadline="stop path <= %.2f m; LANDING at 3.0-3.5 s" % STOP_PATH_KNOWN_RATE_M,
          expect=dict(stop_path_max_m=STOP_PATH_KNOWN_RATE_M, land_time_min_s=3.0, land_time_max_s=3.5, landed=True,
                      fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_loss_rate_unknown", fleet="fleet_fault_rate_unknown.yaml", mocap="mocap_off_drone.yaml",
-         reaction="own hover after 0.2 s (rate unknown); LANDING after 3 s",
+         reaction="after 0.2 s (rate unknown): navdata brake, own hover; LANDING after 3 s",
          deadline="stop path <= %.2f m; LANDING at 3.2-3.7 s" % STOP_PATH_UNKNOWN_RATE_M,
          expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, land_time_min_s=3.2, land_time_max_s=3.7, landed=True,
                      fleet_failsafe_prefixes=["hover:", "land:"])),
@@ -59,8 +63,8 @@ ROWS = [
                      fleet_failsafe_prefixes=["hover:", "land:"])),
     dict(name="mocap_target_off", fleet="fleet_fault_one.yaml", mocap="mocap_target_off.yaml",
          reaction="target stale: hold (no chase of a stale target), no landing",
-         deadline="stands; stop path <= %.2f m; not landed in 9 s" % STOP_PATH_UNKNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, landed=False, fleet_failsafe_prefixes=["hold:"])),
+         deadline="stands; stop path <= %.2f m; not landed in 9 s" % STOP_PATH_TARGET_HOLD_M,
+         expect=dict(stop_path_max_m=STOP_PATH_TARGET_HOLD_M, landed=False, fleet_failsafe_prefixes=["hold:"])),
     dict(name="link_lossy_20pct", fleet="fleet_fault_proxied.yaml", link="link_lossy.yaml",
          reaction="flies on: resent CONFIGs, PCMD every 20 ms outlasts the loss",
          deadline="standoff error <= 0.15 m at the end",
@@ -140,8 +144,8 @@ ROWS = [
     # flight state), the answer is lost, the fleet node serves the next request.
     dict(name="panel_closes_mid_hover", fleet="fleet_fault_one.yaml", abort_mode="HOVER",
          reaction="the request runs to its end (HOVER: holds where it was); the lost answer changes nothing; fleet serves on",
-         deadline="stands; stop path <= %.2f m; HOVER at the end; not landed; next request answered" % STOP_PATH_UNKNOWN_RATE_M,
-         expect=dict(stop_path_max_m=STOP_PATH_UNKNOWN_RATE_M, mode_at_end="HOVER", landed=False,
+         deadline="stands; stop path <= %.2f m; HOVER at the end; not landed; next request answered" % STOP_PATH_TARGET_HOLD_M,
+         expect=dict(stop_path_max_m=STOP_PATH_TARGET_HOLD_M, mode_at_end="HOVER", landed=False,
                      fleet_answers_after=True)),
     dict(name="mocap_jump_0.5m", fleet="fleet_fault_one.yaml", mocap="mocap_jump_drone.yaml",
          reaction="jump gate, then the navdata cross-check declares the offset pose wrong: own hover, LANDING after 3 s",

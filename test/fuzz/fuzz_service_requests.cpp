@@ -183,7 +183,7 @@ void controllerRequests(FuzzedDataProvider& in) {
         for (double v : {f.linear_x, f.linear_y, f.linear_z, f.angular_z}) {
           if (!std::isfinite(v) || std::abs(v) > 1.0) finding("a computed command is not finite or beyond [-1, 1]");
         }
-        if (!s.computed && !f.isHover()) finding("a command was sent that was not computed");
+        if (!s.computed && !f.isHover() && !s.navdata_brake) finding("a command was sent that was not computed");
       }
     }
   }

@@ -122,6 +122,10 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
     c.own_stale_after_s = kMissedMocapFrames / rate_hz + mocap_latency_s;
   }
   get(pnh, "target_stale_after_s", c.target_stale_after_s);
+  get(pnh, "navdata_brake", c.navdata_brake);
+  get(pnh, "navdata_brake_full_tilt_mps", c.navdata_brake_full_tilt_mps);
+  get(pnh, "navdata_brake_until_mps", c.navdata_brake_until_mps);
+  get(pnh, "navdata_brake_max_age_s", c.navdata_brake_max_age_s);
   get(pnh, "infeasible_hold_after_s", c.infeasible_hold_after_s);
   get(pnh, "infeasible_release_after_s", c.infeasible_release_after_s);
   get(pnh, "navdata_stale_after_s", c.navdata_stale_after_s);

@@ -24,6 +24,9 @@ void ControllerConfig::validate() const {
   requirePositive("obstacles_stale_after_s", obstacles_stale_after_s);
   requirePositive("obstacles_hover_after_s", obstacles_hover_after_s);
   requirePositive("waypoint_stale_after_s", waypoint_stale_after_s);
+  requirePositive("navdata_brake_full_tilt_mps", navdata_brake_full_tilt_mps);
+  requireNonNegative("navdata_brake_until_mps", navdata_brake_until_mps);
+  requirePositive("navdata_brake_max_age_s", navdata_brake_max_age_s);
   requirePositive("infeasible_hold_after_s", infeasible_hold_after_s);
   requirePositive("infeasible_release_after_s", infeasible_release_after_s);
   if (obstacles_hover_after_s < obstacles_stale_after_s) {
@@ -125,6 +128,11 @@ void ControllerCore::setOwnState(const DroneState& drone, double stamp_s) {
 
 void ControllerCore::setNavdataVelocity(const Eigen::Vector2d& velocity_B, double stamp_s) {
   crosscheck_.addNavdataVelocity(stamp_s, velocity_B);
+  if (velocity_B.allFinite() && std::isfinite(stamp_s)) {
+    navdata_velocity_B_ = velocity_B;
+    navdata_velocity_stamp_s_ = stamp_s;
+    have_navdata_velocity_ = true;
+  }
 }
 
 void ControllerCore::setTarget(const TargetState& target, double stamp_s) {
@@ -282,10 +290,26 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   }
   if (out.hold_reason.empty() && out.mode == MissionMode::Hover && !hold_valid_) captureHoldPoint(in);
 
+  if (in.own.ok) brake_done_ = false;
   if (!out.hold_reason.empty()) {
     was_holding_ = true;
     infeasible_since_s_ = feasible_since_s_ = -1.0;
-    return out;  // all-zero command
+    // Own state lost in flight: brake on the drone's own (fresh) navdata velocity first.
+    const bool navdata_fresh = have_navdata_velocity_ && now_s - navdata_velocity_stamp_s_ >= -1e-9 &&
+                               now_s - navdata_velocity_stamp_s_ <= config_.navdata_brake_max_age_s;
+    if (flying_mode && !in.own.ok && config_.navdata_brake && !brake_done_ && navdata_fresh) {
+      if (navdata_velocity_B_.norm() < config_.navdata_brake_until_mps) {
+        brake_done_ = true;
+      } else {
+        const Eigen::Vector2d f =
+            (-navdata_velocity_B_ / config_.navdata_brake_full_tilt_mps).cwiseMax(-1.0).cwiseMin(1.0);
+        out.mapping.command.linear_x = f.x();  // forward fraction: nose down accelerates forward
+        out.mapping.command.linear_y = f.y();  // left fraction
+        out.navdata_brake = true;
+        out.hold_reason += "; braking on the navdata velocity";
+      }
+    }
+    return out;  // all-zero command, or the navdata brake
   }
   // Degraded but steerable: hold with avoidance.
   const bool tracking = out.mode == MissionMode::Track && in.target.ok;

@@ -164,18 +164,70 @@ TEST(ControllerCore, StaleOwnStateGivesZeroAtOnceWithReason) {
   ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
   for (int k = 0; k < 25; ++k) l.tick();
   l.own_fresh = false;
-  // the first step after the stale limit (0.2 s) gives zero
-  bool zero_seen = false;
-  for (int k = 0; k < 15; ++k) {
+  // From the first step after the stale limit (0.2 s) the field no longer steers: the navdata brake,
+  // then the all-zero command (the firmware's hover) once the speed is down.
+  bool hold_seen = false, zero_seen = false;
+  for (int k = 0; k < 60; ++k) {
     const ControlStep s = l.tick();
-    if (s.mapping.command.isHover()) {
-      zero_seen = true;
+    if (!s.hold_reason.empty()) {
+      hold_seen = true;
       EXPECT_NE(s.hold_reason.find("own odom stale"), std::string::npos) << s.hold_reason;
       EXPECT_FALSE(s.computed);
+      EXPECT_TRUE(s.mapping.command.isHover() || s.navdata_brake) << "a command that is neither zero nor the brake";
+      if (s.mapping.command.isHover()) zero_seen = true;
+      if (zero_seen) {
+        EXPECT_TRUE(s.mapping.command.isHover()) << "the brake came back after the hand-over";
+      }
     }
   }
+  EXPECT_TRUE(hold_seen);
   EXPECT_TRUE(zero_seen);
   EXPECT_EQ(l.core.mode(), MissionMode::Track);
+}
+
+namespace {
+/// Flies TRACK toward a far target until cruising at >= speed, then the own state stops; returns the
+/// true path flown from that moment until the drone stands (< 0.05 m/s).
+double stopPathAfterOwnLoss(bool navdata_brake, double speed_mps, double* peak_tilt_fraction) {
+  ControllerConfig c = baseConfig();
+  c.navdata_brake = navdata_brake;
+  c.own_stale_after_s = 0.04;  // a known mocap rate: 3 missed 120 Hz frames + 10 ms
+  Loop l(c, Eigen::Vector3d(-5.0, 0.0, 1.0));
+  l.target.position_W = Eigen::Vector3d(5.5, 0.0, 1.0);
+  l.takeoffToHover();
+  EXPECT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+  for (int k = 0; k < 300 && l.dyn.state().velocity_W.norm() < speed_mps; ++k) l.tick();
+  EXPECT_GE(l.dyn.state().velocity_W.norm(), speed_mps);
+  l.own_fresh = false;
+  double path = 0.0;
+  *peak_tilt_fraction = 0.0;
+  Eigen::Vector3d last = l.dyn.state().position_W;
+  for (int k = 0; k < 250 && (k < 5 || l.dyn.state().velocity_W.norm() > 0.05); ++k) {
+    const ControlStep s = l.tick();
+    if (!s.hold_reason.empty()) {
+      *peak_tilt_fraction = std::max(*peak_tilt_fraction, std::abs(s.mapping.command.linear_x));
+    }
+    if (s.navdata_brake) {
+      // the brake opposes the drone's velocity, in its body frame
+      EXPECT_LT(s.mapping.command.linear_x * l.dyn.state().velocity_W.x(), 0.0);
+    }
+    path += (l.dyn.state().position_W - last).norm();
+    last = l.dyn.state().position_W;
+  }
+  return path;
+}
+}  // namespace
+
+TEST(ControllerCore, NavdataBrakeShortensTheStopAfterAnOwnStateLoss) {
+  double tilt_brake = 0.0, tilt_none = 0.0;
+  const double with_brake = stopPathAfterOwnLoss(true, 1.0, &tilt_brake);
+  const double firmware_only = stopPathAfterOwnLoss(false, 1.0, &tilt_none);
+  std::printf("stop path from 1 m/s after an own-state loss: %.2f m with the navdata brake, %.2f m firmware hover only\n",
+              with_brake, firmware_only);
+  EXPECT_GT(tilt_brake, 0.9) << "the brake tilts fully at 1 m/s";
+  EXPECT_EQ(tilt_none, 0.0) << "without it the command is all zero";
+  EXPECT_LT(with_brake, firmware_only - 0.15);
+  EXPECT_LT(with_brake, 0.6);
 }
 
 TEST(ControllerCore, StuckMocapPoseIsCaughtByTheOdometryCrosscheckHoversAndLands) {
@@ -194,7 +246,7 @@ TEST(ControllerCore, StuckMocapPoseIsCaughtByTheOdometryCrosscheckHoversAndLands
     if (hover_at < 0.0 && !s.hold_reason.empty()) {
       hover_at = s.stamp_s - t_fault;
       EXPECT_NE(s.hold_reason.find("mocap disagrees"), std::string::npos) << s.hold_reason;
-      EXPECT_TRUE(s.mapping.command.isHover());
+      EXPECT_TRUE(s.mapping.command.isHover() || s.navdata_brake);
       EXPECT_FALSE(s.own_state_ok);
       EXPECT_EQ(l.core.failsafe(s).rfind("hover: mocap disagrees", 0), 0u) << l.core.failsafe(s);
     }

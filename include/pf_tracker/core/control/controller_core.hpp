@@ -55,6 +55,15 @@ struct ControllerConfig {
   /// walks at it faster than the field alone reacts (a velocity barrier, like the geofence's) [m].
   double target_keepout_m = 0.7;
   double target_keepout_gain_per_s = 2.0;  ///< [1/s]
+  /// Own state lost in flight: before handing over to the firmware hover (which brakes only as
+  /// dv/dt = -2 v: 0.5 m from 1 m/s), brake at full tilt on the drone's own navdata velocity (fresh,
+  /// from its optical flow; never the stale mocap): fractions -v_B / navdata_brake_full_tilt_mps,
+  /// until the speed is below navdata_brake_until_mps once, or the navdata velocity is older than
+  /// navdata_brake_max_age_s. false: the all-zero command at once.
+  bool navdata_brake = true;
+  double navdata_brake_full_tilt_mps = 0.5;  ///< [m/s]
+  double navdata_brake_until_mps = 0.15;     ///< [m/s]
+  double navdata_brake_max_age_s = 0.1;      ///< [s]
   /// Failsafe ladder: the safety filter infeasible without a break for this long in TRACK -> a hold
   /// at the drone's position that still avoids (degraded_reason and failsafe say so): the attraction
   /// stops pushing into a conflict the filter cannot resolve. Tracking resumes once the filter has
@@ -82,7 +91,9 @@ struct ControlStep {
   bool own_state_ok = false;
   bool target_ok = false;
   bool navdata_ok = false;
-  std::string hold_reason;          ///< why the command is all zero ("" when computed)
+  std::string hold_reason;          ///< why the drone is not steered by the field ("" when computed)
+  /// The own state is lost and the command is the navdata brake (not all zero; hold_reason says so).
+  bool navdata_brake = false;
   std::string degraded_reason;      ///< computed, but holding with avoidance because of this ("" if not)
   bool computed = false;            ///< the field ran and the command below came from it
   FieldOutput field;                ///< field terms (zero when not computed); goal_W = what it attracts to
@@ -177,6 +188,10 @@ class ControllerCore {
   std::unique_ptr<SafetyFilter> safety_;
   EscapeLatch escape_latch_;
   OdometryCrosscheck crosscheck_;
+  bool have_navdata_velocity_ = false;
+  Eigen::Vector2d navdata_velocity_B_ = Eigen::Vector2d::Zero();
+  double navdata_velocity_stamp_s_ = 0.0;
+  bool brake_done_ = false;  // this loss's brake has brought the speed down (the firmware hovers now)
   bool have_waypoint_ = false, waypoint_direct_ = true;
   Eigen::Vector3d waypoint_W_ = Eigen::Vector3d::Zero();
   double waypoint_stamp_s_ = 0.0;
