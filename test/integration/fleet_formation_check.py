@@ -67,6 +67,7 @@ class FormationTest(unittest.TestCase):
         cls.min_separation, cls.min_target_distance = float("inf"), float("inf")
         cls.separation_samples, cls.person_path, cls.last_person = 0, 0.0, None
         cls.judging_safety = False
+        cls.started, cls.phase, cls.min_target_where = time.time(), "start", ""
         cls.fleet_state = None
         rospy.Subscriber("/fleet/state", FleetState, cls.on_fleet, queue_size=5)
         for name in DRONES + (TARGET,):
@@ -115,7 +116,11 @@ class FormationTest(unittest.TestCase):
                     cls.min_separation = min(cls.min_separation, math.dist(me, cls.truth[other]))
             person = cls.truth[TARGET]
             if cls.modes.get(name) == "TRACK":  # a landed leaver is walked past on the floor: not a flight
-                cls.min_target_distance = min(cls.min_target_distance, math.hypot(me[0] - person[0], me[1] - person[1]))
+                d = math.hypot(me[0] - person[0], me[1] - person[1])
+                if d < cls.min_target_distance:
+                    cls.min_target_distance = d
+                    cls.min_target_where = "%s at z %.2f m, %.1f s into the check, phase %s" % (
+                        name, me[2], time.time() - cls.started, cls.phase)
             cls.separation_samples += 1
             w = cls.window
             if w is None or name not in cls.members:
@@ -172,6 +177,7 @@ class FormationTest(unittest.TestCase):
         self.assertLess(w.spacing_max, 30.0, report)
         self.assertLess(w.radius_max, 0.6, report)
 
+        type(self).phase = "leave"
         r = self.leave("drone3", "")
         self.assertTrue(r.success, r.message)
         with self.lock:
@@ -190,6 +196,7 @@ class FormationTest(unittest.TestCase):
         self.assertLess(w.as_dict()["spacing_error_median_deg"], 20.0, report)
         self.assertEqual(self.modes.get("drone3"), "LANDED")
 
+        type(self).phase = "join"
         r = self.join("drone3", "")  # takes off, gets a slot, TRACK (the call returns once it tracks)
         self.assertTrue(r.success, r.message)
         with self.lock:
@@ -206,6 +213,7 @@ class FormationTest(unittest.TestCase):
         with self.lock:
             type(self).judging_safety = False
             report.update(min_separation_m=self.min_separation, min_target_distance_m=self.min_target_distance,
+                          min_target_where=self.min_target_where,
                           safety_samples=self.separation_samples, person_path_m=self.person_path)
         rospy.loginfo("formation safety: %s", report)
         out = rospy.get_param("~report", "")
