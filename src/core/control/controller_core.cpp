@@ -399,8 +399,11 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
       f = field_->hold(own_, hold_point_W_, hold_yaw_rad_, obstacles, &escape_latch_);
       goal_valid_ = false;
     }
-    // The keep-out toward a fresh target holds in the infeasibility hold too (the target still moves).
-    const bool keepout = tracking && (out.degraded_reason.empty() || infeasible_hold_);
+    // The keep-out toward a fresh target holds in the infeasibility hold too (the target still moves),
+    // and in HOVER: the drone's own target is in no one's obstacle list for it (the map leaves it out
+    // for the drone that tracks it), so a person walking at a hovering drone must still be kept out.
+    const bool keepout = in.target.ok && ((tracking && (out.degraded_reason.empty() || infeasible_hold_)) ||
+                                          out.mode == MissionMode::Hover);
     f.v_command_W = arbitrate(f, keepout, std::max(0.0, obstacle_age_s), obstacles, &out);
     if (out.safety.status != SafetyStatus::Infeasible) {
       infeasible_since_s_ = -1.0;

@@ -489,6 +489,23 @@ TEST(ControllerCore, KeepOutBarrierIsNeverEntered) {
   EXPECT_GT(closest, 0.55);
 }
 
+TEST(ControllerCore, HoveringDroneKeepsItsOwnTargetOut) {
+  // A hovering drone's own target (a person) walks straight at it: the map leaves the target out of
+  // this drone's obstacles (it is the one tracking it), so the keep-out must hold in HOVER too.
+  Loop l(baseConfig(), Eigen::Vector3d(0.0, 0.0, 1.0));
+  l.target.position_W = Eigen::Vector3d(3.0, 0.0, 1.0);
+  l.target.velocity_W = Eigen::Vector3d(-1.0, 0.0, 0.0);
+  l.takeoffToHover();
+  double closest = 1e9;
+  for (int k = 0; k < 250; ++k) {
+    l.tick();
+    if (l.target.position_W.x() < -3.0) l.target.velocity_W.setZero();
+    closest = std::min(closest, horizontalDistance(l.dyn.state().position_W, l.target.position_W));
+  }
+  EXPECT_EQ(l.core.mode(), MissionMode::Hover);
+  EXPECT_GT(closest, l.core.config().target_keepout_m - 0.1) << "the person walked into the hovering drone";
+}
+
 // The fleet's two-phase mode change asks check() first: it answers exactly what request() would, and
 // changes nothing.
 TEST(ControllerCore, CheckAnswersLikeRequestWithoutChangingTheMode) {
