@@ -43,10 +43,11 @@ test: build
 demo: build
 	@$(SETUP) && bash scripts/demo.sh
 
-# The safety scenario suite, judged on ground truth: the core-only simulation (seconds), then the
-# full-stack scenarios as rostests (~40 s each): report/scenarios.{json,md,png}.
+# The safety scenario suite, judged on ground truth: every scenario on the core-only simulation
+# (a minute), then every one on the full stack in real time (~25 min): report/scenarios.{json,md,png}.
+# SCENARIOS=name,name flies only those.
 scenarios: build
-	$(SETUP) && /usr/bin/python3 scripts/run_scenarios.py --report $(CURDIR)/report --full-stack
+	$(SETUP) && /usr/bin/python3 scripts/run_scenarios.py --report $(CURDIR)/report $(if $(SCENARIOS),--only $(SCENARIOS))
 
 bench: build
 	@$(SETUP) && bash scripts/bench.sh $(WS)/devel/lib/pf_tracker

@@ -7,6 +7,14 @@ flew on). Per scenario: smallest drone separation in the downwash ellipsoid's me
 (|diag(1, 1, h/v) dp| - peer_horizontal_m), smallest hull clearance to every person (the other drones'
 targets, vertical cylinders), whether each drone ends within reach_band_m of its standoff circle.
 Asserts no contact, every margin kept and every drone arrived; writes <output_dir>/<name>.json.
+Optional parameters of ~safety_scenario (the generated scenarios of scripts/full_stack_scenario.py):
+people [{name, radius_m}] (default: every target body, person_radius_m), poles [[x, y, r]] (static
+vertical cylinders), feasible (false: contact and margin are reported, not asserted), expect_reached
+(false: asserts it did not arrive), tracking_altitude_m (arrival also in height, as the core suite),
+body_start_s (the people start this long after every drone tracks).
+Also measured, per drone, while tracking: the controller's rate (ControllerState messages per second,
+longest gap) and the age of each state on arrival here (now - header.stamp, the mocap stamp it was
+computed from: an upper bound of the controller's latency, including the hop to this node).
 (The core-only suite is `make scenarios`; this one runs the real pipeline over UDP.)
 """
 import json
@@ -31,7 +39,13 @@ class Scenario:
         self.drones = rospy.get_param("~drones")
         bodies = rospy.get_param("~bodies", [])
         # every target body is a person: an obstacle for every drone except the one tracking it
-        self.people = [b["name"] for b in bodies if b.get("role") == "target"]
+        people = self.cfg.get("people")
+        if people is None:
+            people = [{"name": b["name"], "radius_m": self.cfg["person_radius_m"]} for b in bodies
+                      if b.get("role") == "target"]
+        self.people = [p["name"] for p in people]
+        self.person_radius = {p["name"]: p["radius_m"] for p in people}
+        self.state_log = {d["name"]: [] for d in self.drones}  # (arrival, stamp) of TRACK states
         self.output_dir = rospy.get_param("~output_dir", "/tmp/pf_tracker_report")
         self.lock = threading.Lock()
         self.truth = {n: [] for n in [d["name"] for d in self.drones] + self.people}
@@ -55,6 +69,9 @@ class Scenario:
 
     def on_state(self, msg, name):
         self.modes[name] = msg.mode
+        if self.recording and msg.mode == TRACK:
+            with self.lock:
+                self.state_log[name].append((rospy.get_time(), msg.header.stamp.to_sec()))
         if self.recording and msg.safety_status:
             with self.lock:
                 self.safety[name][msg.safety_status] = self.safety[name].get(msg.safety_status, 0) + 1
@@ -90,8 +107,12 @@ class Scenario:
         self.recording = True
         if not self.until("TRACK", TRACK, 10.0):
             return {"error": "TRACK refused: modes %s" % self.modes}
+        self.track_start = rospy.get_time()
+        delay = self.cfg.get("body_start_s", 0.0)
+        if delay > 0.0:
+            rospy.sleep(delay)
         self.start_targets()
-        rospy.sleep(self.cfg["duration_s"])
+        rospy.sleep(self.cfg["duration_s"] - delay)
         self.recording = False
         for d in self.drones:
             self.set_mode(d["name"], "LAND")
@@ -103,8 +124,13 @@ class Scenario:
         names = [d["name"] for d in self.drones]
         with self.lock:
             truth = {n: list(v) for n, v in self.truth.items()}
+            states = {n: list(v) for n, v in self.state_log.items()}
         res = {"name": c["name"], "layer": "full stack", "samples": {n: len(v) for n, v in truth.items()},
-               "safety_status_counts": self.safety}
+               "safety_status_counts": self.safety, "drones": len(names),
+               "feasible": c.get("feasible", True), "expect_reached": c.get("expect_reached", True),
+               "duration_s": c["duration_s"]}
+        res["infeasible_steps"] = sum(v.get("infeasible", 0) for v in self.safety.values())
+        res["controller"] = self.controller_timing(states)
         def pairs(sa, sb):
             """(a, b) samples nearest in time (truth comes at the emulator's / target_sim's rate)."""
             k = 0
@@ -129,7 +155,7 @@ class Scenario:
                 if person == d["target"]:
                     continue  # its own target: the standoff and the keep-out hold it off
                 for pa, pb in pairs(truth[d["name"]], truth[person]):
-                    min_person = min(min_person, math.hypot(pa[1] - pb[1], pa[2] - pb[2]) - c["person_radius_m"]
+                    min_person = min(min_person, math.hypot(pa[1] - pb[1], pa[2] - pb[2]) - self.person_radius[person]
                                      - c["hull_radius_m"])
         res["min_person_clearance_m"] = min_person if math.isfinite(min_person) else None
         # the map's boxes (vertical, [x0, y0, x1, y1]): hull clearance from every ground-truth sample
@@ -141,25 +167,81 @@ class Scenario:
                     inside = dx == 0.0 and dy == 0.0
                     dist = -min(x - x0, x1 - x, y - y0, y1 - y) if inside else math.hypot(dx, dy)
                     min_static = min(min_static, dist - c["hull_radius_m"])
+        for (px, py, pr) in c.get("poles", []):
+            for d in self.drones:
+                for (_, x, y, _) in truth[d["name"]]:
+                    min_static = min(min_static, math.hypot(x - px, y - py) - pr - c["hull_radius_m"])
         res["min_static_clearance_m"] = min_static if math.isfinite(min_static) else None
-        reached = {}
+        alt = c.get("tracking_altitude_m")
+
+        def goal_error(p, t):
+            e = abs(math.hypot(p[1] - t[1], p[2] - t[2]) - c["standoff_m"])
+            return e if alt is None else math.hypot(e, p[3] - alt)
+
+        reached, last_outside = {}, self.track_start
         for d in self.drones:
             tgt = truth.get(d["target"])
             if not tgt or not truth[d["name"]]:
                 reached[d["name"]] = False
                 continue
-            _, x, y, _ = truth[d["name"]][-1]
-            _, tx, ty, _ = tgt[-1]
-            reached[d["name"]] = abs(math.hypot(x - tx, y - ty) - c["standoff_m"]) <= c["reach_band_m"]
+            reached[d["name"]] = goal_error(truth[d["name"]][-1], tgt[-1]) <= c["reach_band_m"]
+            for pa, pb in pairs(truth[d["name"]], tgt):
+                if goal_error(pa, pb) > c["reach_band_m"]:
+                    last_outside = max(last_outside, pa[0])
         res["reached"] = reached
+        res["all_reached"] = all(reached.values()) and bool(reached)
+        res["reach_time_s"] = (last_outside - self.track_start) if res["all_reached"] else None
         res["contact"] = (min_ell < 0.0) or (min_person < 0.0) or (min_static < 0.0)
         res["margin_kept"] = (min_ell >= c["peer_margin_m"] and min_person >= c["body_margin_m"]
                               and min_static >= c.get("static_margin_m", 0.5))
+        # x-y paths every ~0.1 s for the plot of `make scenarios`
+        def thin(samples):
+            out, last = [], -1e9
+            for (t, x, y, _) in samples:
+                if t - last >= 0.1:
+                    out.append([round(x, 3), round(y, 3)])
+                    last = t
+            return out
+        res["paths"] = [thin(truth[n]) for n in names]
+        res["body_paths"] = [thin(truth[p]) for p in self.people]
+        # the margins are asserted only where the scenario is physically feasible (scenario_check.py doc)
+        res["verdict"] = self.problems(res)
         os.makedirs(self.output_dir, exist_ok=True)
         with open(os.path.join(self.output_dir, c["name"] + ".json"), "w") as f:
             json.dump(res, f, indent=1)
-        rospy.loginfo("%s: %s", c["name"], json.dumps(res))
+        rospy.loginfo("%s: %s", c["name"], json.dumps({k: v for k, v in res.items() if "paths" not in k}))
         return res
+
+
+    @staticmethod
+    def controller_timing(states):
+        """Per drone: TRACK states per second, longest gap, and their age on arrival (p50, p99, max) [s]."""
+        out = {}
+        for n, log in states.items():
+            if len(log) < 2:
+                out[n] = {"rate_hz": 0.0, "max_gap_s": None, "age_p50_s": None, "age_p99_s": None, "age_max_s": None}
+                continue
+            arrivals = [a for a, _ in log]
+            ages = sorted(a - st for a, st in log)
+            gaps = [b - a for a, b in zip(arrivals, arrivals[1:])]
+            out[n] = {"rate_hz": (len(log) - 1) / (arrivals[-1] - arrivals[0]), "max_gap_s": max(gaps),
+                      "age_p50_s": ages[len(ages) // 2], "age_p99_s": ages[min(len(ages) - 1, int(0.99 * len(ages)))],
+                      "age_max_s": ages[-1]}
+        return out
+
+    @staticmethod
+    def problems(res):
+        p = []
+        if res["feasible"]:
+            if res["contact"]:
+                p.append("contact")
+            elif not res["margin_kept"]:
+                p.append("margin entered")
+        if res["expect_reached"] and not res["all_reached"]:
+            p.append("not reached: " + ", ".join(n for n, ok in sorted(res["reached"].items()) if not ok))
+        if not res["expect_reached"] and res["all_reached"]:
+            p.append("reached though it is not expected to")
+        return p
 
 
 class SafetyScenarioTest(unittest.TestCase):
@@ -168,10 +250,14 @@ class SafetyScenarioTest(unittest.TestCase):
         self.assertNotIn("error", res, res.get("error"))
         for n, count in res["samples"].items():
             self.assertGreater(count, 100, "too few ground-truth samples of %s" % n)
-        self.assertFalse(res["contact"], res)
-        self.assertTrue(res["margin_kept"], res)
-        for n, ok in res["reached"].items():
-            self.assertTrue(ok, "%s did not arrive: %s" % (n, res))
+        if res["feasible"]:
+            self.assertFalse(res["contact"], res)
+            self.assertTrue(res["margin_kept"], res)
+        if res["expect_reached"]:
+            for n, ok in res["reached"].items():
+                self.assertTrue(ok, "%s did not arrive: %s" % (n, res))
+        else:
+            self.assertFalse(res["all_reached"], "arrived though it is not expected to: %s" % res)
 
 
 def main():
