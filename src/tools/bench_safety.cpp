@@ -113,7 +113,7 @@ int main() {
   std::printf("  of which feasible (%zu):   p50 %.2f us  p99 %.2f us\n", feasible_us.size(), feas.p50, feas.p99);
   if (!infeasible_us.empty()) {
     const Stats is = stats(infeasible_us);
-    std::printf("  of which infeasible (%zu, relaxation by bisection): p50 %.2f us  p99 %.2f us\n", infeasible_us.size(),
+    std::printf("  of which infeasible (%zu, relaxation by Farkas cuts): p50 %.2f us  p99 %.2f us\n", infeasible_us.size(),
                 is.p50, is.p99);
   }
   std::printf("ratio filter / field:       p50 %.2f  p99 %.2f\n", ss.p50 / fs.p50, ss.p99 / fs.p99);

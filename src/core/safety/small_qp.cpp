@@ -103,8 +103,20 @@ QpResult enumerate(const Eigen::Vector3d& v_des, const UnitRows& rows) {
   return best;
 }
 
+/// Goldfarb-Idnani's proof of infeasibility: when row p depends on the active rows with no multiplier
+/// that can shrink (a_p = sum r_j a_j, every r_j <= 0), y = (1 for p, -r_j for the active) >= 0 gives
+/// sum y_i a_i = 0 and sum y_i b_i > 0 (Farkas): no v satisfies those <= 4 rows.
+struct FarkasCertificate {
+  bool valid = false;
+  int count = 0;
+  std::array<int, 4> row{{-1, -1, -1, -1}};
+  std::array<double, 4> y{{0.0, 0.0, 0.0, 0.0}};
+};
+
 // Goldfarb-Idnani with H = I (J = I, so the "QR of J^T N" is N's own Gram matrix, at most 3 x 3).
-QpResult goldfarbIdnani(const Eigen::Vector3d& v_des, const UnitRows& rows, bool enumerate_on_cap = true) {
+QpResult goldfarbIdnani(const Eigen::Vector3d& v_des, const UnitRows& rows, bool enumerate_on_cap = true,
+                        FarkasCertificate* certificate = nullptr) {
+  if (certificate) *certificate = FarkasCertificate();
   QpResult res;
   res.v = v_des;
   const int m = static_cast<int>(rows.a.size());
@@ -175,6 +187,16 @@ QpResult goldfarbIdnani(const Eigen::Vector3d& v_des, const UnitRows& rows, bool
       // Three active rows span R^3: any z left is rounding, never a primal direction.
       const double t2 = (q < 3 && zz > kDependentSq) ? -s_p / zz : kInf;
       if (t1 == kInf && t2 == kInf) {
+        if (certificate) {
+          certificate->valid = true;
+          certificate->count = q + 1;
+          for (int j = 0; j < q; ++j) {
+            certificate->row[j] = act[j];
+            certificate->y[j] = std::max(0.0, -r[j]);
+          }
+          certificate->row[q] = p;
+          certificate->y[q] = 1.0;
+        }
         res.status = QpStatus::Infeasible;
         res.active_count = q;
         for (int j = 0; j < 3; ++j) {
@@ -230,7 +252,8 @@ QpResult solveProjectionQpByEnumeration(const Eigen::Vector3d& v_des, const std:
 QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& rows) {
   if (!v_des.allFinite()) throw std::invalid_argument("QP v_des must be finite");
   const UnitRows unit = normalised(rows);
-  QpResult full = goldfarbIdnani(v_des, unit);
+  FarkasCertificate cert;  // of the unshifted rows: the relaxation's first cut
+  QpResult full = goldfarbIdnani(v_des, unit, /*enumerate_on_cap=*/true, &cert);
   if (full.status == QpStatus::Optimal) return full;
 
   // Which rows stay fixed: first everything but Soft, then everything but Soft and Body, then Hard only.
@@ -259,22 +282,63 @@ QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& ro
     if (isRelaxed(rows[i].tier, relax)) t_hi = std::max(t_hi, unit.b[i] - unit.a[i].dot(anchor.v));
   }
   t_hi += kQpTolerance;
-  double t_lo = 0.0;
   UnitRows shifted = unit;
   auto shift = [&](double t) {
     for (std::size_t i = 0; i < rows.size(); ++i) shifted.b[i] = unit.b[i] - (isRelaxed(rows[i].tier, relax) ? t : 0.0);
   };
-  while (t_hi - t_lo > kRelaxationTolerance) {
-    const double mid = 0.5 * (t_lo + t_hi);
-    shift(mid);
-    if (goldfarbIdnani(v_des, shifted, /*enumerate_on_cap=*/false).status == QpStatus::Optimal) {
-      t_hi = mid;
-    } else {
-      t_lo = mid;
+  // t* = min t such that the relaxed rows shifted by t and the fixed rows have a common point (a linear
+  // program in (v, t)), by Farkas cuts: an infeasible probe at t proves its <= 4 certificate rows
+  // contradict each other, and sum y_i (b_i - t [i relaxed]) <= 0 must hold for a feasible shift, so
+  // t* >= sum y_i b_i / sum_{relaxed} y_i. Probing at that bound either is feasible (then it is t*,
+  // exactly: a lower bound that is feasible) or yields a certificate of a strictly larger bound; the
+  // certificates are finitely many subsets, so this ends (typically after 1-3 probes). A cut that
+  // moves t by less than kRelaxationTolerance is rounded up to it, so the result stays within that of
+  // t*, as the bisection's did. Should a probe give no certificate (the iteration cap), bisection on
+  // the bracket that is left decides (it has not happened in the random tests).
+  double t_lo = 0.0;
+  double t = 0.0;
+  QpResult probe;
+  bool exact = false;
+  const int max_cuts = 4 * static_cast<int>(rows.size()) + 8;
+  for (int cut = 0; cut < max_cuts; ++cut) {
+    if (cut > 0) {  // t = 0 is the unshifted problem solved above
+      shift(t);
+      probe = goldfarbIdnani(v_des, shifted, /*enumerate_on_cap=*/false, &cert);
+      if (probe.status == QpStatus::Optimal) {
+        t_hi = t;
+        exact = true;
+        break;
+      }
+    }
+    t_lo = t;
+    if (!cert.valid) break;
+    double num = 0.0, den = 0.0;
+    for (int j = 0; j < cert.count; ++j) {
+      const int i = cert.row[j];
+      num += cert.y[j] * unit.b[i];
+      if (isRelaxed(rows[i].tier, relax)) den += cert.y[j];
+    }
+    if (!(den > 1e-12)) break;  // the fixed rows alone contradict each other: only rounding can say so
+    const double bound = num / den;
+    if (!(bound < t_hi)) break;  // t_hi is feasible: rounding, let the bracket decide
+    t = std::max(bound, t + kRelaxationTolerance);
+  }
+  if (!exact) {
+    while (t_hi - t_lo > kRelaxationTolerance) {
+      const double mid = 0.5 * (t_lo + t_hi);
+      shift(mid);
+      if (goldfarbIdnani(v_des, shifted, /*enumerate_on_cap=*/false).status == QpStatus::Optimal) {
+        t_hi = mid;
+      } else {
+        t_lo = mid;
+      }
     }
   }
-  shift(t_hi);
-  QpResult out = goldfarbIdnani(v_des, shifted);
+  QpResult out = probe;
+  if (!exact) {
+    shift(t_hi);
+    out = goldfarbIdnani(v_des, shifted);
+  }
   if (out.status != QpStatus::Optimal) out.v = anchor.v;  // rounding at the bracket's end: a feasible point
   out.status = QpStatus::Relaxed;
   out.relaxation = t_hi;

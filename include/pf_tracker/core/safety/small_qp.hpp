@@ -17,8 +17,9 @@
 // rows of tier Hard are never relaxed (the speed polygon: v = 0 always satisfies it), rows of tier
 // Firm (map, geofence) only when the Firm and Hard rows alone are infeasible; before that, Soft rows
 // (other drones) alone, then Soft and Body rows (people, moving bodies). The relaxation minimises the largest violation t >= 0 of the relaxed
-// rows, then returns the exact projection of v_des onto {a_i . v >= b_i - t*} so the command is
-// unique and continuous.
+// rows (a linear program in (v, t), solved exactly by Farkas cuts from the same solver's
+// infeasibility certificates, see solveRelaxed), then returns the exact projection of v_des onto
+// {a_i . v >= b_i - t*} so the command is unique and continuous.
 #pragma once
 
 #include <Eigen/Core>
@@ -74,9 +75,12 @@ QpResult solveProjectionQp(const Eigen::Vector3d& v_des, const std::vector<QpRow
 QpResult solveProjectionQpByEnumeration(const Eigen::Vector3d& v_des, const std::vector<QpRow>& rows);
 
 /// solveProjectionQp, and when infeasible the tiered relaxation described at the top of this file.
-/// t* is found by bisection to kRelaxationTolerance (each probe an exact feasibility verdict of the
-/// dual active-set solver; a probe that hits the iteration cap counts as infeasible, which only moves
-/// t* up); the returned v is the exact projection at the feasible end of the bracket.
+/// t* by Farkas cuts: each infeasible probe's certificate (<= 4 rows, sum y_i a_i = 0) bounds t* from
+/// below by sum y_i b_i / sum_relaxed y_i; the next probe is at that bound, and the first feasible
+/// bound is t* (typically 1-3 probes; a cut shorter than kRelaxationTolerance is rounded up to it).
+/// Only if a probe hits the iteration cap (no certificate) does bisection finish the bracket (a probe
+/// at the cap counts as infeasible, which only moves t* up). The returned v is the exact projection
+/// at t*.
 QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& rows);
 
 constexpr double kRelaxationTolerance = 1e-9;  ///< [unit of b]
