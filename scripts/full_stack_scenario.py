@@ -27,6 +27,7 @@ What differs from the core-only simulation, and why:
   ~navigation/min, max from the .test).
 
   scripts/full_stack_scenario.py NAME --dir DIR [--report DIR] [--bin pf_scenarios] [--write-only]
+  scripts/full_stack_scenario.py NAME --package --write-only [--duration S]   # (re)writes the rostest safety_NAME
 """
 import argparse
 import json
@@ -60,9 +61,25 @@ def body_path(c, duration_s):
     return [x, y, PERSON_Z_M], [x + vx * walk_s, y + vy * walk_s, PERSON_Z_M], math.hypot(vx, vy)
 
 
-def write(desc, out_dir, report_dir):
-    os.makedirs(out_dir, exist_ok=True)
+def write(desc, out_dir, report_dir, package=False):
+    """The three files into out_dir (package=False: absolute paths, for `make scenarios`), or, with
+    package=True, as a rostest of the package: ROOT/config/scenarios/safety_NAME.yaml and
+    map_safety_NAME.yaml, ROOT/test/integration/safety_NAME.test, referenced through $(find pf_tracker)."""
     name = desc["name"]
+    test_name = ("safety_" + name).replace(".", "_") if package else name
+    if package:
+        fleet = os.path.join(ROOT, "config", "scenarios", test_name + ".yaml")
+        map_file = os.path.join(ROOT, "config", "scenarios", "map_" + test_name + ".yaml")
+        test_file = os.path.join(ROOT, "test", "integration", test_name + ".test")
+        fleet_ref = "$(find pf_tracker)/config/scenarios/%s.yaml" % test_name
+        map_ref = "$(find pf_tracker)/config/scenarios/map_%s.yaml" % test_name
+        report_ref = "$(optenv PF_REPORT_DIR /tmp/pf_tracker_report)"
+    else:
+        os.makedirs(out_dir, exist_ok=True)
+        fleet = os.path.join(out_dir, "fleet.yaml")
+        map_file = os.path.join(out_dir, "map.yaml")
+        test_file = os.path.join(out_dir, name + ".test")
+        fleet_ref, map_ref, report_ref = fleet, map_file, report_dir
     drones = desc["drones"]
     if len(drones) > 9:
         raise ValueError("%s: %d drones; the emulator addresses 127.0.0.20.. leave room for 9" % (name, len(drones)))
@@ -96,7 +113,7 @@ def write(desc, out_dir, report_dir):
     poles = [[c["center"][0], c["center"][1], c["radius_m"]] for c in desc["cylinders"] if not c["body"]]
     boxes = [[b["min"][0], b["min"][1], b["max"][0], b["max"][1]] for b in desc["boxes"]]
     check = {
-        "name": name, "description": desc["description"], "duration_s": desc["duration_s"],
+        "name": test_name, "description": desc["description"], "duration_s": desc["duration_s"],
         "feasible": desc["feasible"], "expect_reached": desc["expect_reached"],
         "standoff_m": desc["standoff_m"], "tracking_altitude_m": desc["tracking_altitude_m"],
         "reach_band_m": desc["reach_band_m"], "hull_radius_m": desc["hull_radius_m"],
@@ -107,7 +124,6 @@ def write(desc, out_dir, report_dir):
     }
     # JSON is YAML: the check's parameters verbatim
     lines.append("safety_scenario: " + json.dumps(check))
-    fleet = os.path.join(out_dir, "fleet.yaml")
     with open(fleet, "w") as f:
         f.write("\n".join(lines) + "\n")
 
@@ -125,7 +141,6 @@ def write(desc, out_dir, report_dir):
         m[2] = "primitives: []"
     m += ["query:", "  max_range_m: 2.5", "  field_padding_m: 1.0", "  separation_angle_deg: 50.0",
           "  max_obstacles: 8"]
-    map_file = os.path.join(out_dir, "map.yaml")
     with open(map_file, "w") as f:
         f.write("\n".join(m) + "\n")
 
@@ -144,14 +159,13 @@ def write(desc, out_dir, report_dir):
        is +-10 m: a wall ending at the geofence would have a way around it outside the room) -->
   <rosparam param="/obstacle_map/navigation/min">%(nav_min)s</rosparam>
   <rosparam param="/obstacle_map/navigation/max">%(nav_max)s</rosparam>
-  <test test-name="%(name)s" pkg="pf_tracker" type="scenario_check.py" name="scenario_check" time-limit="%(limit)d">
+  <test test-name="%(test_name)s" pkg="pf_tracker" type="scenario_check.py" name="scenario_check" time-limit="%(limit)d">
     <rosparam command="load" file="%(fleet)s"/>
     <param name="output_dir" value="%(report)s"/>
   </test>
 </launch>
-""" % {"name": name, "fleet": fleet, "map": map_file, "limit": limit, "report": report_dir,
+""" % {"name": name, "test_name": test_name, "fleet": fleet_ref, "map": map_ref, "limit": limit, "report": report_ref,
            "nav_min": yaml_list(desc["geofence_min"][:2]), "nav_max": yaml_list(desc["geofence_max"][:2])}
-    test_file = os.path.join(out_dir, name + ".test")
     with open(test_file, "w") as f:
         f.write(test)
     return test_file
@@ -160,19 +174,33 @@ def write(desc, out_dir, report_dir):
 def fly(test_file, log_path=None):
     """rostest_isolated.py on the generated .test; returns its exit status."""
     with open(log_path or os.devnull, "w") as log:
-        return subprocess.call(["/usr/bin/python3", os.path.join(HERE, "rostest_isolated.py"), "pf_tracker", test_file],
+        # a .test outside the package: rostest is told the package and where results go
+        name = os.path.splitext(os.path.basename(test_file))[0]
+        return subprocess.call(["/usr/bin/python3", os.path.join(HERE, "rostest_isolated.py"), "--package=pf_tracker",
+                                "--pkgdir=" + ROOT, "--results-filename=full_stack_%s.xml" % name,
+                                "--results-base-dir=" + os.path.join(os.path.dirname(test_file), "results"), test_file],
                                stdout=log, stderr=subprocess.STDOUT)
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("name")
-    ap.add_argument("--dir", required=True)
+    ap.add_argument("--dir", default="")
+    ap.add_argument("--package", action="store_true",
+                    help="write it as the package's rostest test/integration/safety_NAME.test (+ config/scenarios)")
     ap.add_argument("--report", default=os.path.join(ROOT, "report"))
     ap.add_argument("--bin", default=os.path.join(ROOT, ".ws", "devel", "lib", "pf_tracker", "pf_scenarios"))
     ap.add_argument("--write-only", action="store_true")
+    ap.add_argument("--duration", type=float, default=0.0,
+                    help="fly this long instead of the suite's duration_s (a shorter rostest for make test)")
     args = ap.parse_args()
-    test_file = write(describe(args.bin, args.name), os.path.abspath(args.dir), os.path.abspath(args.report))
+    if not args.package and not args.dir:
+        ap.error("--dir DIR or --package")
+    desc = describe(args.bin, args.name)
+    if args.duration > 0.0:
+        desc["duration_s"] = args.duration
+    test_file = write(desc, os.path.abspath(args.dir or "."), os.path.abspath(args.report),
+                      package=args.package)
     print(test_file)
     if args.write_only:
         return 0

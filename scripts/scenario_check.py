@@ -178,17 +178,20 @@ class Scenario:
             e = abs(math.hypot(p[1] - t[1], p[2] - t[2]) - c["standoff_m"])
             return e if alt is None else math.hypot(e, p[3] - alt)
 
-        reached, last_outside = {}, self.track_start
+        reached, last_outside, final_error = {}, self.track_start, {}
         for d in self.drones:
             tgt = truth.get(d["target"])
             if not tgt or not truth[d["name"]]:
                 reached[d["name"]] = False
                 continue
-            reached[d["name"]] = goal_error(truth[d["name"]][-1], tgt[-1]) <= c["reach_band_m"]
+            final_error[d["name"]] = [round(goal_error(truth[d["name"]][-1], tgt[-1]), 3),
+                                      round(truth[d["name"]][-1][3], 3)]  # [goal error, height] [m]
+            reached[d["name"]] = final_error[d["name"]][0] <= c["reach_band_m"]
             for pa, pb in pairs(truth[d["name"]], tgt):
                 if goal_error(pa, pb) > c["reach_band_m"]:
                     last_outside = max(last_outside, pa[0])
         res["reached"] = reached
+        res["final_goal_error_and_height_m"] = final_error
         res["all_reached"] = all(reached.values()) and bool(reached)
         res["reach_time_s"] = (last_outside - self.track_start) if res["all_reached"] else None
         res["contact"] = (min_ell < 0.0) or (min_person < 0.0) or (min_static < 0.0)

@@ -299,10 +299,12 @@ QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& ro
   double t = 0.0;
   QpResult probe;
   bool exact = false;
+  int probes = 0;
   const int max_cuts = 4 * static_cast<int>(rows.size()) + 8;
   for (int cut = 0; cut < max_cuts; ++cut) {
     if (cut > 0) {  // t = 0 is the unshifted problem solved above
       shift(t);
+      ++probes;
       probe = goldfarbIdnani(v_des, shifted, /*enumerate_on_cap=*/false, &cert);
       if (probe.status == QpStatus::Optimal) {
         t_hi = t;
@@ -327,6 +329,7 @@ QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& ro
     while (t_hi - t_lo > kRelaxationTolerance) {
       const double mid = 0.5 * (t_lo + t_hi);
       shift(mid);
+      ++probes;
       if (goldfarbIdnani(v_des, shifted, /*enumerate_on_cap=*/false).status == QpStatus::Optimal) {
         t_hi = mid;
       } else {
@@ -342,6 +345,8 @@ QpResult solveRelaxed(const Eigen::Vector3d& v_des, const std::vector<QpRow>& ro
   if (out.status != QpStatus::Optimal) out.v = anchor.v;  // rounding at the bracket's end: a feasible point
   out.status = QpStatus::Relaxed;
   out.relaxation = t_hi;
+  out.relaxation_probes = probes;
+  out.relaxation_bisected = !exact;
   out.relaxed_tier = relax;
   return out;
 }

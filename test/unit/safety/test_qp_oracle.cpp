@@ -71,6 +71,7 @@ TEST(QpOracle, MatchesIndependentSolverOnRandomProblems) {
   const std::vector<Case> cases = generate(2500, 20261216);
   ASSERT_EQ(cases.size(), 2500u);
   int feasible = 0, infeasible = 0, borderline = 0, enumerated = 0;
+  int probes_total = 0, probes_max = 0, bisected = 0;
   double max_err_feasible = 0.0, max_err_relaxed = 0.0, max_err_t = 0.0;
   for (const Case& c : cases) {
     const QpResult gi = solveProjectionQp(c.v_des, c.rows);
@@ -105,10 +106,16 @@ TEST(QpOracle, MatchesIndependentSolverOnRandomProblems) {
     max_err_relaxed = std::max(max_err_relaxed, err);
     EXPECT_LT(err, 1e-5) << "case " << c.id;
     EXPECT_LT(worstViolation(c.rows, rel.v, rel.relaxation, c.relax_tier), 1e-8) << "case " << c.id;
+    probes_total += rel.relaxation_probes;
+    probes_max = std::max(probes_max, rel.relaxation_probes);
+    bisected += rel.relaxation_bisected ? 1 : 0;
   }
   std::printf("qp oracle: %d feasible (max |dv| %.2e), %d infeasible (max |dt| %.2e, max |dv| %.2e), %d borderline, "
               "%d decided by the enumeration fallback\n",
               feasible, max_err_feasible, infeasible, max_err_t, max_err_relaxed, borderline, enumerated);
+  std::printf("relaxation t*: %.2f probes per infeasible problem on average, at most %d (Farkas cuts); "
+              "%d finished by the bisection fallback\n", infeasible ? double(probes_total) / infeasible : 0.0, probes_max,
+              bisected);
   EXPECT_GT(feasible, 500);
   EXPECT_GT(infeasible, 300);
 }

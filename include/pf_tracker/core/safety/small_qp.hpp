@@ -59,6 +59,8 @@ struct QpResult {
   int iterations = 0;            ///< Goldfarb-Idnani steps (primal + dual)
   bool used_enumeration = false;  ///< the iteration cap was hit and the enumeration decided
   double relaxation = 0.0;        ///< t* of solveRelaxed (0 when Optimal) [same unit as b]
+  int relaxation_probes = 0;        ///< solveRelaxed: QP solves after the first to find t* (Farkas cuts)
+  bool relaxation_bisected = false;  ///< a probe gave no certificate and bisection finished t*
   /// The lowest tier relaxed: every row of this tier and above (in relaxation order) was relaxed.
   QpRow::Tier relaxed_tier = QpRow::Tier::Soft;
 };
