@@ -48,7 +48,7 @@ class Scenario:
         self.state_log = {d["name"]: [] for d in self.drones}  # (arrival, stamp) of TRACK states
         self.output_dir = rospy.get_param("~output_dir", "/tmp/pf_tracker_report")
         self.lock = threading.Lock()
-        self.truth = {n: [] for n in [d["name"] for d in self.drones] + self.people}
+        self.truth = {n: [] for n in [d["name"] for d in self.drones] + self.people + [d["target"] for d in self.drones]}
         self.modes = {d["name"]: None for d in self.drones}
         self.safety = {d["name"]: {} for d in self.drones}
         self.recording = False
