@@ -25,7 +25,8 @@ if(CATKIN_ENABLE_TESTING)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones
             experiment_1_drag_minus30 experiment_3_drag_minus30  # sweep corners (make sweep)
             fleet_transaction
-            safety_head_on safety_person_crossing safety_u_shape)  # safety scenarios (make scenarios)
+            safety_head_on safety_person_crossing safety_u_shape  # safety scenarios (make scenarios)
+            safety_swap_4 safety_body_side_2mps)  # generated from the suite: scripts/full_stack_scenario.py --package
     pf_add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)
   endforeach()
   # every launch file of this component parses and resolves its includes and arguments
