@@ -209,7 +209,8 @@ def run_full(binary, names, report):
             os.remove(result)
         t_run = time.time()
         rc = full_stack_scenario.fly(test, os.path.join(d, "rostest.log"))
-        rec = {"passed": rc == 0, "wall_time_s": time.time() - t_run}
+        # the machine's load right after the run (2 cores shared with other work): the context of the rates
+        rec = {"passed": rc == 0, "wall_time_s": time.time() - t_run, "loadavg_1min": os.getloadavg()[0]}
         if os.path.exists(result):
             with open(result) as f:
                 rec.update(json.load(f))
