@@ -117,7 +117,8 @@ def table(rows):
                                                       fmt(b["min_peer_ellipsoid_m"]), "yes" if b["reached"] else "no")
         lines.append("| " + " | ".join([c["name"], str(c["drones"]),
                                          "yes" if c["feasible"] else "**no** (beyond the guarantee)"] + full +
-                                        ["ok" if not fv else "**" + "; ".join(fv) + "**", core, base]) + " |")
+                                        ["-" if f is None else "ok" if not fv else "**" + "; ".join(fv) + "**",
+                                         core, base]) + " |")
     return "\n".join(lines)
 
 

@@ -46,6 +46,7 @@ class Scenario:
         self.people = [p["name"] for p in people]
         self.person_radius = {p["name"]: p["radius_m"] for p in people}
         self.state_log = {d["name"]: [] for d in self.drones}  # (arrival, stamp) of TRACK states
+        self.trace = {d["name"]: [] for d in self.drones} if os.environ.get("PF_SCENARIO_TRACE") else None
         self.output_dir = rospy.get_param("~output_dir", "/tmp/pf_tracker_report")
         self.lock = threading.Lock()
         self.truth = {n: [] for n in [d["name"] for d in self.drones] + self.people + [d["target"] for d in self.drones]}
@@ -72,6 +73,11 @@ class Scenario:
         if self.recording and msg.mode == TRACK:
             with self.lock:
                 self.state_log[name].append((rospy.get_time(), msg.header.stamp.to_sec()))
+                if self.trace is not None:  # PF_SCENARIO_TRACE=1: every state's velocities, for a diagnosis
+                    self.trace[name].append([round(msg.header.stamp.to_sec(), 3), round(msg.v_desired.x, 3),
+                                             round(msg.v_desired.y, 3), round(msg.v_command.x, 3),
+                                             round(msg.v_command.y, 3), msg.safety_status, msg.safety_worst,
+                                             round(msg.safety_worst_distance_m, 3)])
         if self.recording and msg.safety_status:
             with self.lock:
                 self.safety[name][msg.safety_status] = self.safety[name].get(msg.safety_status, 0) + 1
@@ -206,6 +212,10 @@ class Scenario:
                     last = t
             return out
         res["paths"] = [thin(truth[n]) for n in names]
+        if self.trace is not None:
+            res["trace"] = {"t0": self.track_start, "states": self.trace,
+                            "truth": {n: [[round(t, 3), round(x, 3), round(y, 3)] for (t, x, y, _) in v]
+                                      for n, v in truth.items()}}
         res["body_paths"] = [thin(truth[p]) for p in self.people]
         # the margins are asserted only where the scenario is physically feasible (scenario_check.py doc)
         res["verdict"] = self.problems(res)

@@ -268,9 +268,14 @@ SafetyDecision SafetyFilter::filter(const Eigen::Vector3d& position_W, const Eig
   };
   int w = worst(res);
 
-  // Deadlock tie-break: stalled on a row that the wish points straight into -> sidestep right.
+  // Deadlock tie-break: stalled on a row that the wish points straight into -> sidestep right. Only
+  // against another drone or a body: the way around the map is the navigation function's (it plans
+  // with hysteresis and knows which side is open), and a wish straight into a wall is, in a corridor,
+  // the field's push from the opposite wall: sidestepping it ran the drone along the corridor at
+  // 1.5 m/s, into a runner (full-stack corridor_runner_2mps).
   const double wish = v_desired_W.head<2>().norm();
-  if (w >= 0 && wish > kMinStallSpeed_mps && res.v.head<2>().norm() < config_.stall_fraction * wish) {
+  const bool moving_hazard = w >= 0 && d.rows[w].hazard && d.rows[w].kind != SafetyHazard::Kind::Static;
+  if (moving_hazard && wish > kMinStallSpeed_mps && res.v.head<2>().norm() < config_.stall_fraction * wish) {
     Eigen::Vector2d n_h = d.rows[w].row.normal.head<2>();
     if (n_h.norm() > 1e-6) {
       n_h.normalize();

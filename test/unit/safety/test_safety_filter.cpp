@@ -196,12 +196,26 @@ TEST(SafetyFilter, SpeedPolygonBoundsTheCommand) {
 
 TEST(SafetyFilter, HeadOnStallGetsARightHandSidestep) {
   const SafetyFilter f{SafetyConfig()};
-  // A pole straight ahead (+x) at the margin: the wish is exactly into it.
-  const std::vector<SafetyHazard> hz = {wall("pole", 0.5, -Eigen::Vector3d::UnitX())};
-  const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(1.5, 0, 0), hz);
+  // A person standing straight ahead (+x) at the margin: the wish is exactly into them.
+  SafetyHazard person = wall("person", 0.5, -Eigen::Vector3d::UnitX());
+  person.kind = SafetyHazard::Kind::Body;
+  const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(1.5, 0, 0), {person});
   EXPECT_TRUE(d.sidestep);
   EXPECT_LT(d.v_safe_W.y(), -0.5);  // right of +x is -y
   EXPECT_LE(d.v_safe_W.x(), 1e-9);
+}
+
+TEST(SafetyFilter, AWishIntoAWallGetsNoSidestep) {
+  const SafetyFilter f{SafetyConfig()};
+  // A corridor along x (walls at +-y): the field's push from the north wall points into the south
+  // one. A sidestep would run the drone along the corridor; the filter only cuts the push.
+  const std::vector<SafetyHazard> hz = {wall("south", 0.9, Eigen::Vector3d::UnitY()),
+                                        wall("north", 0.75, -Eigen::Vector3d::UnitY())};
+  const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(0, -2.5, 0), hz);
+  EXPECT_EQ(d.status, SafetyStatus::Active);
+  EXPECT_FALSE(d.sidestep);
+  EXPECT_NEAR(d.v_safe_W.x(), 0.0, 1e-9);
+  EXPECT_NEAR(d.v_safe_W.y(), -maxClosingSpeed(0.4, 0.7, 1.5), 1e-6);
 }
 
 TEST(SafetyFilter, MeasuredViolationIsReported) {

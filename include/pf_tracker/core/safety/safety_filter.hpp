@@ -61,7 +61,8 @@ struct SafetyConfig {
   double geofence_stop_margin_m = 0.25;
   /// Deadlock tie-break (SAFETY.md trap 3): when the filter has cut the command to less than
   /// stall_fraction of its speed and the wish points within acos(headon_cos) of straight into the
-  /// most binding row, the wish gets a right-hand sidestep of sidestep_fraction of its speed.
+  /// most binding row, the wish gets a right-hand sidestep of sidestep_fraction of its speed. Only
+  /// when that row is another drone or a body: static obstacles are the navigation function's.
   double stall_fraction = 0.3;
   double headon_cos = 0.9;
   double sidestep_fraction = 0.6;
