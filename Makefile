@@ -44,7 +44,7 @@ demo: build
 	@$(SETUP) && bash scripts/demo.sh
 
 # The safety scenario suite, judged on ground truth: every scenario on the core-only simulation
-# (a minute), then every one on the full stack in real time (~25 min): report/scenarios.{json,md,png}.
+# (seconds), then every one on the full stack in real time (~15 min): report/scenarios.{json,md,png}.
 # SCENARIOS=name,name flies only those.
 scenarios: build
 	$(SETUP) && /usr/bin/python3 scripts/run_scenarios.py --report $(CURDIR)/report $(if $(SCENARIOS),--only $(SCENARIOS))

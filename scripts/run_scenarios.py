@@ -31,9 +31,9 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 import full_stack_scenario  # noqa: E402  (scripts/)
 
-# a full-stack run costs its flight plus launching, takeoff to hover, landing: measured ~35 s + 4 s/drone
-FULL_STACK_OVERHEAD_S = 35.0
-FULL_STACK_PER_DRONE_S = 4.0
+# a full-stack run costs its flight plus launching, takeoff to hover, landing: measured ~12 s + 2.5 s/drone
+FULL_STACK_OVERHEAD_S = 12.0
+FULL_STACK_PER_DRONE_S = 2.5
 
 
 def find_binary(explicit):
@@ -237,7 +237,7 @@ def main():
     ap.add_argument("--report", default=os.path.join(ROOT, "report"))
     ap.add_argument("--only", default="")
     ap.add_argument("--bin", default="")
-    ap.add_argument("--core-only", action="store_true", help="skip the full stack (minutes instead of ~25 min)")
+    ap.add_argument("--core-only", action="store_true", help="skip the full stack (seconds instead of ~15 min)")
     args = ap.parse_args()
     binary = find_binary(args.bin)
     names = subprocess.check_output([binary, "--list"], text=True).split()
