@@ -215,7 +215,7 @@ TEST(SafetyFilter, AWishIntoAWallGetsNoSidestep) {
   EXPECT_EQ(d.status, SafetyStatus::Active);
   EXPECT_FALSE(d.sidestep);
   EXPECT_NEAR(d.v_safe_W.x(), 0.0, 1e-9);
-  EXPECT_NEAR(d.v_safe_W.y(), -maxClosingSpeed(0.4, 0.7, 1.5), 1e-6);
+  EXPECT_NEAR(d.v_safe_W.y(), -maxClosingSpeed(0.4, kT, 1.5), 1e-6);
 }
 
 TEST(SafetyFilter, MeasuredViolationIsReported) {
