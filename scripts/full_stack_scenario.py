@@ -167,7 +167,9 @@ def write(desc, out_dir, report_dir, package=False):
     <param name="output_dir" value="%(report)s"/>
   </test>
 </launch>
-""" % {"name": name, "test_name": test_name, "fleet": fleet_ref, "map": map_ref, "limit": limit, "report": report_ref, "regen": regen.lstrip("# ") or "make scenarios",
+""" % {"name": name, "test_name": test_name, "fleet": fleet_ref, "map": map_ref, "limit": limit, "report": report_ref,
+           # no double dash inside an XML comment: the YAML's header says how to regenerate
+           "regen": "regenerated with the YAML, see its header" if package else "make scenarios",
            "nav_min": yaml_list(desc["geofence_min"][:2]), "nav_max": yaml_list(desc["geofence_max"][:2])}
     with open(test_file, "w") as f:
         f.write(test)
