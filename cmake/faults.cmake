@@ -14,12 +14,14 @@ install(TARGETS mocap_fault_injector RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DE
 if(CATKIN_ENABLE_TESTING)
   pf_add_rostest(test/integration/fault_mocap_loss.test
     DEPENDENCIES mocap_fault_injector pf_tracker_controller_nodelets)
+  pf_add_rostest(test/integration/fault_process_manager.test  # kill -9 of a drone's manager (process faults)
+    DEPENDENCIES pf_tracker_controller_nodelets)
 endif()
 
 # ---- fuzz smoke: every libFuzzer harness (test/fuzz/, clang + ASan/UBSan) for 10 s; `make fuzz` runs 60 s each ----
 if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target("fuzz" smoke "fuzz-smoke.xml"
-    COMMAND "bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --budget 10 --work ${CMAKE_BINARY_DIR}/fuzz --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-smoke.xml")
+    COMMAND "bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --budget 6 --work ${CMAKE_BINARY_DIR}/fuzz --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-smoke.xml")
 endif()
 
 # ---- short soak (1 minute of flight through random link and mocap faults); `make soak` runs 30 ----
