@@ -34,3 +34,18 @@ float64 safety_worst_distance_m      # that row's barrier value: clearance - mar
 float64 safety_min_distance_m        # smallest barrier value over all hazards (negative: inside a margin) [m]
 float64 safety_relaxation_mps        # infeasible: the largest violation left of a body/drone row [m/s]
 bool safety_measured_violation       # the measured velocity already closes faster than any command can recover
+# Adaptation (issue 12): the horizontal model the mapping used in this step, and the identifier.
+bool model_identified                # the identified c1, c2, latency are in use (else the fixed constants)
+float64 model_drag_per_s             # c1 used [1/s]
+float64 model_thrust_speed_mps       # c2 used [m/s]
+float64 model_latency_s              # command latency the predictor used (after the mocap sample's age) [s]
+geometry_msgs/Vector3 trim_bias      # steady acceleration bias estimate cancelled, world frame (zero when off) [m/s^2]
+float64 predicted_yaw_rad            # heading the command was rotated into the body frame with [rad]
+bool ident_enabled                   # the identifier runs (parameter identify)
+bool ident_valid                     # it has an estimate inside its bounds
+float64 ident_drag_per_s             # its c1 estimate (nominal while not valid) [1/s]
+float64 ident_thrust_speed_mps       # its c2 estimate [m/s]
+float64 ident_delay_s                # its best command latency [s]
+float64 ident_confidence             # 0..1 (1 - relative std dev / 10 %); used from identify_min_confidence
+float64 ident_excitation             # smallest eigenvalue of its windowed information [-]
+uint32 ident_updates                 # windows it has learnt from

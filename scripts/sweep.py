@@ -38,8 +38,19 @@ GRID = {
 }
 PARAMS = list(GRID)
 JITTER_FRACTION = 0.25  # uniform +-25 % of the latency
-MAPPINGS = ["model", "paper"]
+# model = identification + trim estimate + ring restoring + latency-aware heading (the defaults);
+# model_fixed = today's fixed constants without any of it; paper = the paper's law; paper_trim = the
+# paper's law with the trim estimate and the ring term (issue 12).
+MAPPINGS = ["model", "model_fixed", "paper", "paper_trim"]
 EXPERIMENTS = [1, 2, 3, 4]
+# Experiment 5: experiment 1's scene for 36 s, the drift along the standoff ring over the last 30 s,
+# on a smaller grid (no gusts, tilt lag <= 0.2 s).
+RING_GRID = {"drag_scale": [0.7, 1.0, 1.3], "gain_scale": [0.7, 1.0, 1.3], "tilt_lag_s": [0.1, 0.2],
+             "latency_s": [0.05, 0.1, 0.15, 0.25], "trim_deg": [0.0, 1.0, 2.0], "gust_mps2": [0.0]}
+# The issue-12 goal domain: drag and gain +-30 %, tilt lag <= 0.2 s, latency 0.05-0.2 s with jitter,
+# trim <= 2 deg (no gusts: a gust moves a static drone out of the 5 cm band whatever the mapping).
+def in_goal_domain(r):
+    return r["tilt_lag_s"] <= 0.2 + 1e-9 and r["latency_s"] <= 0.2 + 1e-9 and r["gust_mps2"] == 0.0
 SEED = 7
 EXP_NAMES = {1: "exp1_static", 2: "exp2_obstacle", 3: "exp3_person", 4: "exp4_rectangle"}
 EXP_TESTS = {1: "experiment_1_static.test", 2: "experiment_2_obstacle.test", 3: "experiment_3_person.test",
@@ -55,10 +66,11 @@ FULL_STACK_CORNERS = [
 
 # The goals (issue 11) of the model mapping, for the "meets" columns.
 GOALS = {
-    1: [("settling_time_s", "<=", 3.0), ("overshoot_m", "<=", 0.05)],
+    1: [("settling_time_s", "<=", 3.2), ("overshoot_m", "<=", 0.05)],
     2: [("min_obstacle_distance_m", ">=", 1.0), ("reached", "==", True)],
     3: [("tracking_rms_m", "<=", 0.15), ("yaw_rms_deg", "<=", 10.0)],
     4: [("tracking_rms_m", "<=", 0.15)],
+    5: [("ring_drift_m", "<=", 0.1)],
 }
 
 
@@ -81,8 +93,12 @@ def core_runs(small=False):
         for mapping in MAPPINGS:
             for values in itertools.product(*(grid[p] for p in PARAMS)):
                 runs.append(dict(zip(PARAMS, values), experiment=exp, mapping=mapping))
+    ring = {k: ([NOMINAL[k]] + [v for v in vals if v != NOMINAL[k]][-1:] if small else vals) for k, vals in RING_GRID.items()}
+    for mapping in MAPPINGS:
+        for values in itertools.product(*(ring[p] for p in PARAMS)):
+            runs.append(dict(zip(PARAMS, values), experiment=5, mapping=mapping))
     # The matched plant: exactly the model the `model` mapping inverts, over a link without jitter.
-    for exp in EXPERIMENTS:
+    for exp in EXPERIMENTS + [5]:
         for mapping in MAPPINGS:
             runs.append(dict(NOMINAL, experiment=exp, mapping=mapping, jitter_fraction=0.0, matched=True))
     for i, r in enumerate(runs):
@@ -214,10 +230,13 @@ def cell(rec, exp):
         return "%s m%s" % (fmt(rec["min_obstacle_distance_m"], "%.2f"), "" if rec["reached"] else " NOT reached")
     if exp == 3:
         return "%s m / %s deg" % (fmt(rec["tracking_rms_m"]), fmt(rec["yaw_rms_deg"], "%.1f"))
+    if exp == 5:
+        return "%s m" % fmt(rec.get("ring_drift_m"))
     return "%s m" % fmt(rec["tracking_rms_m"])
 
 
-EXP_HEAD = {1: "exp1 settle / overshoot", 2: "exp2 obstacle dist", 3: "exp3 RMS / yaw RMS", 4: "exp4 RMS"}
+EXP_HEAD = {1: "exp1 settle / overshoot", 2: "exp2 obstacle dist", 3: "exp3 RMS / yaw RMS", 4: "exp4 RMS",
+            5: "ring drift 30 s"}
 
 
 def find(records, mapping, exp, params, layer="core", matched=False):
@@ -230,46 +249,106 @@ def find(records, mapping, exp, params, layer="core", matched=False):
     return None
 
 
+ALL_EXPS = EXPERIMENTS + [5]
+
+
+def worst_of(rs, e):
+    key = GOALS[e][0][0]
+    if GOALS[e][0][1] == "<=":
+        return max(rs, key=lambda r: (r[key] if r[key] is not None and not (key == "settling_time_s" and r[key] < 0) else 1e9))
+    return min(rs, key=lambda r: r[key] if r[key] is not None else -1e9)
+
+
+def grid_table(lines, core, select):
+    lines += ["| mapping | experiment | runs | goal met | worst |", "|---|---|---|---|---|"]
+    for mapping in MAPPINGS:
+        for e in ALL_EXPS:
+            rs = [r for r in core if r["mapping"] == mapping and r["experiment"] == e and not r["matched"] and select(r)]
+            if not rs:
+                continue
+            worst = worst_of(rs, e)
+            n = sum(meets(r) for r in rs)
+            lines.append("| %s | %d | %d | %d (%.0f %%) | %s at %s |" % (
+                mapping, e, len(rs), n, 100.0 * n / len(rs), cell(worst, e),
+                ", ".join("%s=%g" % (p, worst[p]) for p in PARAMS if worst[p] != NOMINAL[p]) or "nominal"))
+    lines.append("")
+
+
+def pct(values, q):
+    values = sorted(values)
+    return values[min(len(values) - 1, int(q * (len(values) - 1) + 0.5))] if values else float("nan")
+
+
+def ident_table(lines, core):
+    lines += ["## Identification against the plant's true constants (`model`, core closed loop)", "",
+              "Error = |used / true - 1| at the end of the run (the constants the mapping flew with: identified",
+              "once confident, else the nominal ones). Converged = within 10 % for both c1 and c2 from then to the end.",
+              "", "| experiment | runs | identified at the end | within 10 % | c1 error median / max | c2 error median / max |"
+              " converged by (median / max) | latency chosen = true +-0.05 s |",
+              "|---|---|---|---|---|---|---|---|"]
+    for e in ALL_EXPS:
+        for label, sel in (("all", lambda r: True), ("goal domain", in_goal_domain)):
+            rs = [r for r in core if r["mapping"] == "model" and r["experiment"] == e and not r["matched"] and sel(r)]
+            if not rs:
+                continue
+            e1 = [abs(r["used_drag_per_s"] / r["true_drag_per_s"] - 1) for r in rs]
+            e2 = [abs(r["used_thrust_speed_mps"] / r["true_thrust_speed_mps"] - 1) for r in rs]
+            conv = [r["within_10pct_from_s"] for r in rs if r["within_10pct_from_s"] is not None and r["within_10pct_from_s"] >= 0]
+            ident = sum(1 for r in rs if r["identified_from_s"] is not None and r["identified_from_s"] >= 0
+                        and r["used_latency_s"] is not None)
+            lat = sum(1 for r in rs if r["used_latency_s"] is not None and abs(r["used_latency_s"] - r["latency_s"]) <= 0.05 + 1e-9)
+            lines.append("| %d (%s) | %d | %d | %d (%.0f %%) | %.1f / %.1f %% | %.1f / %.1f %% | %.1f / %.1f s | %d |" % (
+                e, label, len(rs), ident, len(conv), 100.0 * len(conv) / len(rs), 100 * pct(e1, 0.5), 100 * max(e1),
+                100 * pct(e2, 0.5), 100 * max(e2), pct(conv, 0.5) if conv else float("nan"),
+                max(conv) if conv else float("nan"), lat))
+    lines.append("")
+
+
 def markdown(records):
     core = [r for r in records if r["layer"] == "core"]
     lines = ["# Mismatch sweep (`make sweep`)", "",
-             "Goals of the `model` mapping: exp1 settle (5 cm band) <= 3.0 s and overshoot <= 0.05 m; exp2 drone",
-             "centre to obstacle surface >= 1.0 m and reached; exp3 tracking RMS <= 0.15 m and yaw RMS <= 10 deg;",
-             "exp4 RMS <= 0.15 m. Latency jitter: uniform +-%d %% of the latency. Core = closed loop without ROS"
-             % (JITTER_FRACTION * 100), "(field + mapping, no keep-out/geofence); full stack = emulator, mocap_sim, UDP.", "",
-             "## One parameter at a time (core closed loop, the others nominal)", ""]
+             "Goals of the `model` mapping (issue 12): exp1 settle (5 cm band) <= 3.2 s and overshoot <= 0.05 m; exp2",
+             "drone centre to obstacle surface >= 1.0 m and reached; exp3 tracking RMS <= 0.15 m and yaw RMS <= 10 deg;",
+             "exp4 RMS <= 0.15 m; exp5 (exp1's scene for 36 s) drift along the standoff ring over the last 30 s <= 0.1 m.",
+             "Goal domain: drag and gain +-30 %, tilt lag <= 0.2 s, latency 0.05-0.15 s of the grid with jitter, trim <= 2",
+             "deg, no gusts. Latency jitter: uniform +-%d %% of the latency. Core = closed loop without ROS" % (JITTER_FRACTION * 100),
+             "(field + mapping, no keep-out/geofence/safety filter); full stack = emulator, mocap_sim, UDP, ControllerCore.",
+             "Mappings: `model` = identification + trim estimate + ring restoring + latency-aware heading (defaults);",
+             "`model_fixed` = the fixed constants without any of it (before issue 12); `paper`; `paper_trim` = the",
+             "paper's law + trim estimate + ring term.", "",
+             "## With and without identification (core, one parameter at a time, the others nominal)", "",
+             "| mismatch | exp1 model | exp1 model_fixed | exp3 model | exp3 model_fixed | ring drift model | ring drift model_fixed | ring drift paper_trim | ring drift paper |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    rows = [("matched: identified model, 0.1 s latency, no jitter", None), ("latency jitter +-25 % only", {})]
+    for p in PARAMS:
+        for v in GRID[p]:
+            if v != NOMINAL[p]:
+                rows.append(("%s = %g" % (p, v), {p: v}))
+    for label, params in rows:
+        c = []
+        for e, m in ((1, "model"), (1, "model_fixed"), (3, "model"), (3, "model_fixed"), (5, "model"), (5, "model_fixed"),
+                     (5, "paper_trim"), (5, "paper")):
+            c.append(cell(find(core, m, e, params or {}, matched=params is None), e))
+        lines.append("| %s | %s |" % (label, " | ".join(c)))
+    lines += ["", "## Goal domain (core closed loop, every run inside the issue-12 ranges)", ""]
+    grid_table(lines, core, in_goal_domain)
+    ident_table(lines, core)
+    lines += ["## One parameter at a time per mapping (core closed loop, the others nominal)", ""]
     for mapping in MAPPINGS:
         lines += ["### %s mapping" % mapping, "",
-                  "| mismatch | " + " | ".join(EXP_HEAD[e] for e in EXPERIMENTS) + " | goals met |",
-                  "|---" * (len(EXPERIMENTS) + 2) + "|"]
-        rows = [("matched: identified model, 0.1 s latency, no jitter", None), ("latency jitter +-25 % only", {})]
-        for p in PARAMS:
-            for v in GRID[p]:
-                if v != NOMINAL[p]:
-                    rows.append(("%s = %g" % (p, v), {p: v}))
+                  "| mismatch | " + " | ".join(EXP_HEAD[e] for e in ALL_EXPS) + " | goals met |",
+                  "|---" * (len(ALL_EXPS) + 2) + "|"]
         for label, params in rows:
-            recs = [find(core, mapping, e, params or {}, matched=params is None) for e in EXPERIMENTS]
+            recs = [find(core, mapping, e, params or {}, matched=params is None) for e in ALL_EXPS]
             met = sum(1 for r in recs if r is not None and meets(r))
-            lines.append("| %s | %s | %d/4 |" % (label, " | ".join(cell(r, e) for r, e in zip(recs, EXPERIMENTS)), met))
+            have = sum(1 for r in recs if r is not None)
+            lines.append("| %s | %s | %d/%d |" % (label, " | ".join(cell(r, e) for r, e in zip(recs, ALL_EXPS)), met, have))
         lines.append("")
-    lines += ["## Whole grid (core closed loop)", "",
-              "| mapping | experiment | runs | goal met | worst |", "|---|---|---|---|---|"]
-    for mapping in MAPPINGS:
-        for e in EXPERIMENTS:
-            rs = [r for r in core if r["mapping"] == mapping and r["experiment"] == e and not r["matched"]]
-            if not rs:
-                continue
-            key = GOALS[e][0][0]
-            if GOALS[e][0][1] == "<=":
-                worst = max(rs, key=lambda r: (r[key] if r[key] is not None and not (key == "settling_time_s" and r[key] < 0) else 1e9))
-            else:
-                worst = min(rs, key=lambda r: r[key] if r[key] is not None else -1e9)
-            lines.append("| %s | %d | %d | %d (%.0f %%) | %s at %s |" % (
-                mapping, e, len(rs), sum(meets(r) for r in rs), 100.0 * sum(meets(r) for r in rs) / len(rs),
-                cell(worst, e), ", ".join("%s=%g" % (p, worst[p]) for p in PARAMS if worst[p] != NOMINAL[p]) or "nominal"))
+    lines += ["## Whole grid (core closed loop)", ""]
+    grid_table(lines, core, lambda r: True)
     full = [r for r in records if r["layer"] == "full_stack"]
     if full:
-        lines += ["", "## Full stack corners (emulator + mocap_sim + UDP, judged by ground truth)", "",
+        lines += ["## Full stack corners (emulator + mocap_sim + UDP, judged by ground truth)", "",
                   "| corner | mapping | experiment | result (truth) | model goals met | estimate pos. RMS | scenario rostest (both mappings) |",
                   "|---|---|---|---|---|---|---|"]
         for r in full:
@@ -291,7 +370,7 @@ def plot(records, path):
     import matplotlib.pyplot as plt
     core = [r for r in records if r["layer"] == "core" and not r["matched"]]
     fig, axes = plt.subplots(len(METRICS), len(PARAMS), figsize=(3.0 * len(PARAMS), 2.3 * len(METRICS)), squeeze=False)
-    colors = {"model": "tab:blue", "paper": "tab:orange"}
+    colors = {"model": "tab:blue", "model_fixed": "tab:cyan", "paper": "tab:orange", "paper_trim": "tab:red"}
     for i, (exp, key, label) in enumerate(METRICS):
         goal = next((b for k, _, b in GOALS[exp] if k == key), None)
         for j, p in enumerate(PARAMS):

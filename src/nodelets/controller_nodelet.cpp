@@ -72,8 +72,10 @@ class ControllerNodelet : public nodelet::Nodelet {
     reconfigure_->setCallback([this](ControllerGainsConfig& g, uint32_t level) { onReconfigure(g, level); });
     watchdog_period_ = ros::Duration(1.0 / watchdog_hz);
     watchdog_ = nh.createTimer(watchdog_period_, &ControllerNodelet::onWatchdog, this);
-    NODELET_INFO("controller for '%s': mapping %s, geofence [%.1f %.1f %.1f]..[%.1f %.1f %.1f]",
-                 drone_.c_str(), toString(config.mapping.kind), config.geofence.min_W.x(),
+    NODELET_INFO("controller for '%s': mapping %s (identify %s, trim %s), geofence [%.1f %.1f %.1f]..[%.1f %.1f %.1f]",
+                 drone_.c_str(), toString(config.mapping.kind), config.mapping.identify ? "on" : "off",
+                 (config.mapping.kind == MappingKind::Model ? config.mapping.trim_compensation : config.mapping.paper_trim) ? "on" : "off",
+                 config.geofence.min_W.x(),
                  config.geofence.min_W.y(), config.geofence.min_W.z(), config.geofence.max_W.x(),
                  config.geofence.max_W.y(), config.geofence.max_W.z());
   }
@@ -254,6 +256,27 @@ class ControllerNodelet : public nodelet::Nodelet {
       m->safety_relaxation_mps = s.safety.relaxation_mps;
       m->safety_measured_violation = s.safety.measured_violation;
     }
+    {
+      const MappingConfig& mc = core_->config().mapping;
+      const MappingModel& model = s.mapping.model;
+      const PlantEstimate& e = s.mapping.estimate;
+      m->model_identified = s.computed && model.identified;
+      m->model_drag_per_s = s.computed ? model.drag_per_s : mc.drag_per_s;
+      m->model_thrust_speed_mps = s.computed ? model.thrust_speed_mps : mc.thrust_speed_mps;
+      m->model_latency_s = s.computed ? model.latency_s : mc.prediction_horizon_s;
+      m->trim_bias.x = model.bias_mps2_W.x();
+      m->trim_bias.y = model.bias_mps2_W.y();
+      m->predicted_yaw_rad = model.predicted_yaw_rad;
+      m->ident_enabled = mc.identify;
+      if (s.computed) last_estimate_ = e;  // between computed steps: the last one
+      m->ident_valid = last_estimate_.valid;
+      m->ident_drag_per_s = last_estimate_.drag_per_s;
+      m->ident_thrust_speed_mps = last_estimate_.thrust_speed_mps;
+      m->ident_delay_s = last_estimate_.delay_s;
+      m->ident_confidence = last_estimate_.confidence;
+      m->ident_excitation = last_estimate_.excitation;
+      m->ident_updates = static_cast<uint32_t>(last_estimate_.updates);
+    }
     m->nearest_clearance_m = s.field.nearest_clearance_m;
     m->cmd_vel = cmd;
     state_pub_.publish(m);
@@ -261,6 +284,7 @@ class ControllerNodelet : public nodelet::Nodelet {
   }
 
   std::unique_ptr<ControllerCore> core_;
+  PlantEstimate last_estimate_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<ControllerGainsConfig>> reconfigure_;
   std::vector<ObstacleSample> obstacles_;

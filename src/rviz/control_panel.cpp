@@ -83,7 +83,7 @@ ControlPanel::ControlPanel(QWidget* parent) : rviz::Panel(parent), nh_("~") {
   fleet_label_ = new QLabel("searching for drones (*/controller/state) ...");
   top->addWidget(fleet_label_);
   grid_ = new QGridLayout();
-  const QStringList headers = {"drone", "mode", "battery", "link", "clearance"};
+  const QStringList headers = {"drone", "mode", "battery", "link", "clearance", "model"};
   for (int c = 0; c < headers.size(); ++c) {
     auto* h = new QLabel("<b>" + headers[c] + "</b>");
     grid_->addWidget(h, 0, c);
@@ -207,18 +207,21 @@ void ControlPanel::buildRow(const std::string& name, Row& row, int grid_row) {
   row.battery = new QLabel("-");
   row.link = new QLabel("-");
   row.clearance = new QLabel("-");
+  row.model = new QLabel("-");
+  row.model->setObjectName("pf_model_" + qname);
   row.mode->setObjectName("pf_mode_" + qname);
   grid_->addWidget(row.name, grid_row, 0);
   grid_->addWidget(row.mode, grid_row, 1);
   grid_->addWidget(row.battery, grid_row, 2);
   grid_->addWidget(row.link, grid_row, 3);
   grid_->addWidget(row.clearance, grid_row, 4);
+  grid_->addWidget(row.model, grid_row, 5);
   // Buttons on the line below the drone's status: the panel stays narrow enough for rviz's side dock.
   auto* buttons = new QWidget();
   auto* line = new QHBoxLayout(buttons);
   line->setContentsMargins(0, 0, 0, 4);
   row.button_line = buttons;
-  grid_->addWidget(buttons, grid_row + 1, 0, 1, 5);
+  grid_->addWidget(buttons, grid_row + 1, 0, 1, 6);
   for (ModeRequest r : kRowButtons) {
     QPushButton* b = makeButton(buttonText(r), buttonObjectName(r, name));
     row.buttons[r] = b;
@@ -260,6 +263,26 @@ void ControlPanel::updateRow(const std::string& /*name*/, Row& row) {
   row.link->setStyleSheet(!silent && s.link_state == "OK" ? "" : "QLabel { color: #c0392b; font-weight: bold; }");
   row.clearance->setText(std::isfinite(s.nearest_clearance_m) ? QString("%1 m").arg(s.nearest_clearance_m, 0, 'f', 2)
                                                               : QString("-"));
+  // The model the mapping flies with: identified (with the identifier's confidence) or the constants.
+  row.model->setText(QString("%1 c1 %2 c2 %3 L %4%5")
+                         .arg(s.model_identified ? "id" : "fixed")
+                         .arg(s.model_drag_per_s, 0, 'f', 2)
+                         .arg(s.model_thrust_speed_mps, 0, 'f', 1)
+                         .arg(s.model_latency_s, 0, 'f', 2)
+                         .arg(s.ident_enabled ? QString(" (%1 %)").arg(100.0 * s.ident_confidence, 0, 'f', 0) : QString()));
+  row.model->setToolTip(
+      QString("identifier %1: c1 %2 /s, c2 %3 m/s, latency %4 s, confidence %5, excitation %6, %7 windows\n"
+              "trim bias %8 %9 m/s^2 (world), heading used %10 deg")
+          .arg(!s.ident_enabled ? "off" : s.ident_valid ? "valid" : "no estimate yet")
+          .arg(s.ident_drag_per_s, 0, 'f', 3)
+          .arg(s.ident_thrust_speed_mps, 0, 'f', 2)
+          .arg(s.ident_delay_s, 0, 'f', 2)
+          .arg(s.ident_confidence, 0, 'f', 2)
+          .arg(s.ident_excitation, 0, 'f', 3)
+          .arg(s.ident_updates)
+          .arg(s.trim_bias.x, 0, 'f', 3)
+          .arg(s.trim_bias.y, 0, 'f', 3)
+          .arg(s.predicted_yaw_rad * 180.0 / M_PI, 0, 'f', 1));
   std::string tip = s.hold_reason.empty() ? "" : "own hover: " + s.hold_reason;
   if (!s.last_refusal.empty()) {
     tip += (tip.empty() ? "" : "\n") + std::string("last refusal: ") + s.last_refusal;

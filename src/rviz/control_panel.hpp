@@ -50,6 +50,7 @@ class ControlPanel : public rviz::Panel {
     QLabel* battery = nullptr;
     QLabel* link = nullptr;
     QLabel* clearance = nullptr;
+    QLabel* model = nullptr;  ///< the horizontal model in use and the identifier's confidence (issue 12)
     QWidget* button_line = nullptr;
     std::map<ModeRequest, QPushButton*> buttons;  ///< Emergency and Reset share one button
     ros::Subscriber sub;

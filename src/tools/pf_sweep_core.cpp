@@ -5,7 +5,11 @@
 //
 // Input line: id exp mapping drag_scale gain_scale tilt_s latency_s jitter_s trim_deg gust_mps2 seed
 //   exp 1..4 (config/scenarios/exp<exp>_*.yaml, the model copy of the scene: drone drone_m),
-//   mapping paper|model, drag_scale / gain_scale multiply the identified drag (0.58 /s) and thrust
+//   exp 5 = the ring-drift run: experiment 1's scene for 36 s, drift measured over the last 30 s,
+//   mapping model|model_fixed|paper|paper_trim: model = identification, trim estimate, ring restoring
+//   and latency-aware heading on (the defaults); model_fixed = today's fixed constants, none of those;
+//   paper = the paper's law as before; paper_trim = the paper's law plus trim estimate and ring term.
+//   drag_scale / gain_scale multiply the identified drag (0.58 /s) and thrust
 //   gain (17.8 m/s), tilt_s the roll/pitch lag, latency_s + uniform jitter +-jitter_s the command
 //   latency, trim_deg the flat-trim bias on roll and pitch, gust_mps2 the wind gust std dev.
 // Output line: one JSON record (parameters and metrics), flushed per run so progress can be shown.
@@ -23,7 +27,28 @@ namespace {
 using namespace pf_tracker;
 
 const std::map<int, std::string> kScenario = {
-    {1, "exp1_static.yaml"}, {2, "exp2_obstacle.yaml"}, {3, "exp3_person.yaml"}, {4, "exp4_rectangle.yaml"}};
+    {1, "exp1_static.yaml"}, {2, "exp2_obstacle.yaml"}, {3, "exp3_person.yaml"}, {4, "exp4_rectangle.yaml"},
+    {5, "exp1_static.yaml"}};
+
+bool knownMapping(const std::string& m) {
+  return m == "paper" || m == "model" || m == "model_fixed" || m == "paper_trim";
+}
+
+// The variant on top of the scenario's defaults (identification etc. on for `model`).
+void applyVariant(const std::string& variant, ClosedLoopConfig* c) {
+  MappingConfig& m = c->mapping;
+  if (variant == "model") return;
+  if (variant == "model_fixed" || variant == "paper") {
+    m.identify = false;
+    m.trim_compensation = false;
+    m.paper_trim = false;
+    m.heading_prediction = false;
+    c->field.ring_restoring_gain = 0.0;
+    return;
+  }
+  // paper_trim: the paper's law, the bias estimate cancelled, the ring term on
+  m.paper_trim = true;
+}
 
 std::string num(double v) {
   if (!std::isfinite(v)) return "null";
@@ -53,13 +78,18 @@ int main(int argc, char** argv) {
     double drag = 1, gain = 1, tilt = 0.1, latency = 0.1, jitter = 0, trim_deg = 0, gust = 0;
     unsigned seed = 1;
     if (!(in >> id >> exp >> mapping >> drag >> gain >> tilt >> latency >> jitter >> trim_deg >> gust >> seed) ||
-        !kScenario.count(exp) || (mapping != "paper" && mapping != "model")) {
+        !kScenario.count(exp) || !knownMapping(mapping)) {
       std::cerr << "pf_sweep_core: line " << line_no << " malformed: '" << line << "'\n";
       return 2;
     }
     try {
-      const MappingKind kind = mapping == "model" ? MappingKind::Model : MappingKind::Paper;
+      const MappingKind kind = mapping.rfind("model", 0) == 0 ? MappingKind::Model : MappingKind::Paper;
       ClosedLoopConfig c = experimentFromScenario(dir + "/" + kScenario.at(exp), "drone_m", kind);
+      applyVariant(mapping, &c);
+      if (exp == 5) {
+        c.duration_s = 36.0;
+        c.tracking_from_s = 6.0;
+      }
       c.dynamics.drag_per_s = identified.drag_per_s * drag;
       c.dynamics.thrust_speed_mps = identified.thrust_speed_mps * gain;
       c.dynamics.tilt_time_constant_s = tilt;
@@ -81,7 +111,20 @@ int main(int argc, char** argv) {
                 << ", \"reached\": " << (r.reached ? "true" : "false") << ", \"final_error_m\": " << num(r.final_error_m)
                 << ", \"tracking_rms_m\": " << num(r.tracking_rms_m) << ", \"tracking_max_m\": " << num(r.tracking_max_m)
                 << ", \"yaw_rms_deg\": " << num(r.yaw_rms_rad * 180.0 / M_PI)
-                << ", \"target_path_m\": " << num(r.target_path_m) << "}" << std::endl;
+                << ", \"target_path_m\": " << num(r.target_path_m) << ", \"ring_drift_m\": " << num(r.ring_drift_m)
+                << ", \"ident_valid\": " << (r.final_estimate.valid ? "true" : "false")
+                << ", \"ident_drag_per_s\": " << num(r.final_estimate.drag_per_s)
+                << ", \"ident_thrust_speed_mps\": " << num(r.final_estimate.thrust_speed_mps)
+                << ", \"ident_delay_s\": " << num(r.final_estimate.delay_s)
+                << ", \"ident_confidence\": " << num(r.final_estimate.confidence)
+                << ", \"ident_bias_x_mps2\": " << num(r.final_estimate.bias_mps2_W.x())
+                << ", \"identified_from_s\": " << num(r.identified_from_s)
+                << ", \"within_10pct_from_s\": " << num(r.within_10pct_from_s)
+                << ", \"used_drag_per_s\": " << num(r.final_model.drag_per_s)
+                << ", \"used_thrust_speed_mps\": " << num(r.final_model.thrust_speed_mps)
+                << ", \"used_latency_s\": " << num(r.final_model.latency_s)
+                << ", \"true_drag_per_s\": " << num(c.dynamics.drag_per_s)
+                << ", \"true_thrust_speed_mps\": " << num(c.dynamics.thrust_speed_mps) << "}" << std::endl;
     } catch (const std::exception& e) {
       std::cerr << "pf_sweep_core: line " << line_no << ": " << e.what() << "\n";
       return 1;

@@ -74,6 +74,9 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "tracking_altitude_m", f.tracking_altitude_m);
   get(pnh, "escape_gain", f.escape_gain);
   get(pnh, "collinear_tolerance", f.collinear_tolerance);
+  get(pnh, "ring_restoring_gain", f.ring_restoring_gain);
+  get(pnh, "ring_restoring_max_rad", f.ring_restoring_max_rad);
+  get(pnh, "ring_restoring_fade_speed_mps", f.ring_restoring_fade_speed_mps);
 
   MappingConfig& m = c.mapping;
   get(pnh, "euler_angle_max", m.limits.euler_angle_max_rad);
@@ -86,6 +89,21 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "paper_climb_per_mps", m.paper_climb_per_mps);
   get(pnh, "velocity_loop_gain_per_s", m.velocity_loop_gain_per_s);
   get(pnh, "prediction_horizon_s", m.prediction_horizon_s);
+  get(pnh, "drag_per_s", m.drag_per_s);
+  get(pnh, "thrust_speed_mps", m.thrust_speed_mps);
+  get(pnh, "tilt_time_constant_s", m.tilt_time_constant_s);
+  // Adaptation (issue 12): identification, trim estimate, latency-aware heading.
+  get(pnh, "identify", m.identify);
+  get(pnh, "identify_min_confidence", m.identify_min_confidence);
+  get(pnh, "trim_compensation", m.trim_compensation);
+  get(pnh, "paper_trim", m.paper_trim);
+  get(pnh, "trim_time_constant_s", m.trim_time_constant_s);
+  get(pnh, "trim_max_mps2", m.trim_max_mps2);
+  get(pnh, "heading_prediction", m.heading_prediction);
+  get(pnh, "identifier/bound_low", m.identifier.bound_low);
+  get(pnh, "identifier/bound_high", m.identifier.bound_high);
+  get(pnh, "identifier/min_excitation", m.identifier.min_excitation);
+  get(pnh, "identifier/forgetting", m.identifier.forgetting);
 
   GeofenceConfig& g = c.geofence;
   getVector(pnh, "geofence/min", g.min_W);
@@ -136,6 +154,11 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "require_obstacles", c.require_obstacles);
   get(pnh, "target_keepout_m", c.target_keepout_m);
   get(pnh, "target_keepout_gain_per_s", c.target_keepout_gain_per_s);
+  if (pnh.hasParam("preferred_bearing_deg")) {  // absent: the bearing at which it entered TRACK
+    double deg = 0.0;
+    get(pnh, "preferred_bearing_deg", deg);
+    c.preferred_bearing_rad = deg * M_PI / 180.0;
+  }
   c.validate();
   return c;
 }

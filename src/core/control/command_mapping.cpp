@@ -35,7 +35,8 @@ namespace pf_tracker {
 namespace {
 
 constexpr double kPredictionStep_s = 0.002;
-constexpr double kMaxEulerAngle_rad = 0.52;  // firmware range of control:euler_angle_max (30 deg)
+constexpr double kMaxEulerAngle_rad = 0.52;
+constexpr double kMaxMeasurementAge_s = 1.0;  // the bound on input.measurement_age_s  // firmware range of control:euler_angle_max (30 deg)
 
 struct Fractions2 {
   double x;
@@ -82,15 +83,82 @@ void MappingConfig::validate() const {
   requirePositive("MappingConfig.vertical_rate_per_s", vertical_rate_per_s);
   requirePositive("MappingConfig.velocity_loop_gain_per_s", velocity_loop_gain_per_s);
   requireInRange("MappingConfig.prediction_horizon_s", prediction_horizon_s, 0.0, 1.0);
+  requireInRange("MappingConfig.identify_min_confidence", identify_min_confidence, 0.0, 1.0);
+  requireInRange("MappingConfig.trim_time_constant_s", trim_time_constant_s, 0.05, 100.0);
+  requireInRange("MappingConfig.trim_max_mps2", trim_max_mps2, 0.0, 5.0);
+  if (identify) identifierConfigFor(*this).validate();
 }
 
-CommandMapper::CommandMapper(const MappingConfig& config) : config_(config) { config_.validate(); }
+PlantIdentifierConfig identifierConfigFor(const MappingConfig& config) {
+  PlantIdentifierConfig c = config.identifier;
+  c.nominal_drag_per_s = config.drag_per_s;
+  c.nominal_thrust_speed_mps = config.thrust_speed_mps;
+  c.tilt_time_constant_s = config.tilt_time_constant_s;
+  return c;
+}
+
+CommandMapper::CommandMapper(const MappingConfig& config) : config_(config) {
+  config_.validate();
+  if (config_.identify) identifier_.emplace(identifierConfigFor(config_));
+}
 
 void CommandMapper::reset() {
   history_.clear();
   tilt_state_W_.setZero();
   has_last_ = false;
+  last_clamped_ = false;
+  if (identifier_) identifier_->resetData();
+  last_identifier_velocity_s_ = -1e300;
 }
+
+void CommandMapper::resetDisturbance() { bias_B_.setZero(); }
+
+PlantEstimate CommandMapper::estimate() const { return identifier_ ? identifier_->estimate() : PlantEstimate(); }
+
+MappingModel CommandMapper::activeModel() const {
+  MappingModel m;
+  m.drag_per_s = config_.drag_per_s;
+  m.thrust_speed_mps = config_.thrust_speed_mps;
+  m.latency_s = config_.prediction_horizon_s;
+  if (identifier_) {
+    const PlantEstimate& e = identifier_->estimate();
+    // Bounded (valid = inside the identifier's bounds) and confident, or not at all.
+    if (e.valid && e.confidence >= config_.identify_min_confidence) {
+      m.drag_per_s = e.drag_per_s;
+      m.thrust_speed_mps = e.thrust_speed_mps;
+      m.latency_s = e.delay_s;
+      m.identified = true;
+    }
+  }
+  return m;
+}
+
+namespace {
+
+// The commands in effect at increasing times t (the one sent at or before t - latency), without
+// rescanning the history from the start for every step of an integration.
+template <class SentT>
+class AppliedCursor {
+ public:
+  AppliedCursor(const std::vector<SentT>& history, double latency_s) : h_(history), latency_s_(latency_s) {}
+  // Index of the command acting at t (-1: none yet). t must not decrease between calls.
+  int at(double t) {
+    while (next_ < h_.size() && h_[next_].stamp_s <= t - latency_s_ + 1e-12) ++next_;
+    return static_cast<int>(next_) - 1;
+  }
+
+ private:
+  const std::vector<SentT>& h_;
+  double latency_s_;
+  std::size_t next_ = 0;
+};
+
+Eigen::Vector2d rotate2(const Eigen::Vector2d& v, double yaw_rad) {
+  const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
+  return Eigen::Vector2d(c * v.x() - s * v.y(), s * v.x() + c * v.y());
+}
+
+}  // namespace
 
 MappingOutput CommandMapper::map(const MappingInput& in) {
   // Validate everything before touching any state: a bad input produces no command.
@@ -99,6 +167,7 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   requireFinite("input.velocity_W", in.velocity_W);
   requireFinite("input.yaw_rad", in.yaw_rad);
   requireFinite("input.stamp_s", in.stamp_s);
+  requireInRange("input.measurement_age_s", in.measurement_age_s, 0.0, kMaxMeasurementAge_s);
   if (has_last_ && in.stamp_s < last_stamp_s_) {
     std::ostringstream msg;
     msg << "input.stamp_s must not go backwards (last " << last_stamp_s_ << "), got " << in.stamp_s;
@@ -106,104 +175,149 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   }
 
   const DroneLimits& lim = config_.limits;
+  const bool model_kind = config_.kind == MappingKind::Model;
+  const bool use_bias = model_kind ? config_.trim_compensation : config_.paper_trim;
   MappingOutput out;
-  out.velocity_command_B = worldToBody(in.velocity_command_W, in.yaw_rad);
-  out.command.angular_z = clampUnit(in.yaw_rate_command_radps / lim.control_yaw_radps, &out.clamped);
-
-  if (config_.kind == MappingKind::Paper) {
-    // The paper's Matlab set-up: body-frame velocity times a constant, straight into tilt fractions.
-    const Fractions2 f = clampKeepingDirection(config_.paper_tilt_per_mps * out.velocity_command_B.x(),
-                                               config_.paper_tilt_per_mps * out.velocity_command_B.y());
-    out.command.linear_x = f.x;
-    out.command.linear_y = f.y;
-    out.clamped = out.clamped || f.clamped;
-    out.command.linear_z = clampUnit(config_.paper_climb_per_mps * in.velocity_command_W.z(), &out.clamped);
-    out.predicted_velocity_W = in.velocity_W;
-    return out;
-  }
-
-  // ---- model ----
-  const double c1 = config_.drag_per_s;
-  const double c2 = config_.thrust_speed_mps;
+  out.model = activeModel();
+  const double c1 = out.model.drag_per_s;
+  const double c2 = out.model.thrust_speed_mps;
   const double tau = config_.tilt_time_constant_s;
-  const double horizon = config_.prediction_horizon_s;
-  // Tilt that acts at time t: the one sent at t - horizon (zero before the first one after reset).
-  auto appliedAt = [&](double t) -> Eigen::Vector2d {
-    Eigen::Vector2d f = Eigen::Vector2d::Zero();
-    for (const Sent& s : history_) {
-      if (s.stamp_s <= t - horizon + 1e-12) f = s.tilt_W;
-      else break;
-    }
-    return f;
-  };
+  const double latency = out.model.latency_s;
+  const double age = in.measurement_age_s;
+  const Eigen::Vector2d v_meas = in.velocity_W.head<2>();
   auto stepTilt = [&](Eigen::Vector2d* f, const Eigen::Vector2d& target, double dt) {
     *f += (target - *f) * (1.0 - std::exp(-dt / tau));
   };
+  auto tiltOf = [&](int i) -> Eigen::Vector2d { return i < 0 ? Eigen::Vector2d::Zero() : history_[i].tilt_W; };
 
-  // 1. Bring the modelled (lagged) tilt from the last step to now.
+  // 1. Bring the modelled (lagged) tilt from the last step to now and, along it, predict the velocity
+  // from the last measurement: the difference to this measurement is the unmodelled acceleration the
+  // bias estimate integrates (a disturbance observer; body frame, since a flat trim turns with the drone).
   if (has_last_) {
-    double t = last_stamp_s_;
     const double gap = in.stamp_s - last_stamp_s_;
+    AppliedCursor<Sent> applied(history_, latency);
     if (gap > 20.0 * tau) {
-      tilt_state_W_ = appliedAt(in.stamp_s);
-    } else {
-      while (t < in.stamp_s - 1e-12) {
+      tilt_state_W_ = tiltOf(applied.at(in.stamp_s));
+    } else if (gap > 0.0) {
+      Eigen::Vector2d v = last_velocity_W_;
+      const Eigen::Vector2d bias_W = rotate2(bias_B_, in.yaw_rad);
+      for (double t = last_stamp_s_; t < in.stamp_s - 1e-12;) {
         const double dt = std::min(kPredictionStep_s, in.stamp_s - t);
-        stepTilt(&tilt_state_W_, appliedAt(t), dt);
+        v += dt * (c1 * (c2 * tilt_state_W_ - v) + (use_bias ? bias_W : Eigen::Vector2d::Zero()));
+        stepTilt(&tilt_state_W_, tiltOf(applied.at(t)), dt);
         t += dt;
+      }
+      // Anti-windup: no update while the last command was clamped (the bias would be asked for tilt
+      // the drone cannot give) or after a gap the observer cannot bridge.
+      if (use_bias && !last_clamped_ && gap < 0.5) {
+        bias_B_ += rotate2(v_meas - v, -in.yaw_rad) / config_.trim_time_constant_s;
+        const double n = bias_B_.norm();
+        if (n > config_.trim_max_mps2) bias_B_ *= config_.trim_max_mps2 / n;
       }
     }
   }
+  const Eigen::Vector2d bias_W = use_bias ? rotate2(bias_B_, in.yaw_rad) : Eigen::Vector2d::Zero();
+  out.model.bias_mps2_W = bias_W;
 
-  // 2. Predict the velocity when the command sent now takes effect.
-  Eigen::Vector2d v = in.velocity_W.head<2>();
+  // 2. Predict velocity and heading at the moment the command sent now takes effect: from the
+  // measurement's stamp (now - age) to now + latency.
+  Eigen::Vector2d v = v_meas;
   Eigen::Vector2d f = tilt_state_W_;
-  for (double t = in.stamp_s; t < in.stamp_s + horizon - 1e-12;) {
-    const double dt = std::min(kPredictionStep_s, in.stamp_s + horizon - t);
-    const Eigen::Vector2d target = appliedAt(t);
-    v += dt * c1 * (c2 * f - v);
-    stepTilt(&f, target, dt);
-    t += dt;
+  double yaw_pred = in.yaw_rad;
+  {
+    const double t_from = in.stamp_s - age, t_to = in.stamp_s + latency;
+    AppliedCursor<Sent> applied(history_, latency);
+    for (double t = t_from; t < t_to - 1e-12;) {
+      const double dt = std::min(kPredictionStep_s, t_to - t);
+      const int i = applied.at(t);
+      if (model_kind) {
+        v += dt * (c1 * (c2 * f - v) + bias_W);
+        stepTilt(&f, tiltOf(i), dt);
+      }
+      if (i >= 0) yaw_pred += dt * history_[i].yaw_rate_radps;
+      t += dt;
+    }
+    // The tilt follows a body-frame command with the lag tau, so under a steady turn the thrust
+    // direction lags by yaw rate x tau: the heading that matters is the one a tau later still.
+    yaw_pred += tau * in.yaw_rate_command_radps;
   }
-  out.predicted_velocity_W << v, in.velocity_W.z();
-
-  // 3. Inner loop with drag feed-forward (derivation above).
-  const Eigen::Vector2d v_des = in.velocity_command_W.head<2>();
-  const Eigen::Vector2d f_W = (c1 * v + config_.velocity_loop_gain_per_s * (v_des - v)) / (c1 * c2);
-  Eigen::Vector3d f_B = worldToBody(Eigen::Vector3d(f_W.x(), f_W.y(), 0.0), in.yaw_rad);
-
-  // 4. Invert f_B = (cos(roll) sin(pitch), -sin(roll)) and divide by e_max. A request beyond the tilt
-  // limit is first scaled down as a vector (so the direction of flight is kept), then the fractions
-  // are clamped together (the cos(roll) factor can push pitch a hair past the limit).
+  yaw_pred = wrapAngle(yaw_pred);
+  const double yaw_cmd = model_kind && config_.heading_prediction ? yaw_pred : in.yaw_rad;
+  out.model.predicted_yaw_rad = yaw_cmd;
+  out.velocity_command_B = worldToBody(in.velocity_command_W, yaw_cmd);
+  out.command.angular_z = clampUnit(in.yaw_rate_command_radps / lim.control_yaw_radps, &out.clamped);
   const double e_max = lim.euler_angle_max_rad;
-  const double f_limit = std::sin(e_max);
-  const double f_peak = std::max(std::abs(f_B.x()), std::abs(f_B.y()));
-  if (f_peak > f_limit) {
-    f_B *= f_limit / f_peak;
-    out.clamped = true;
-  }
-  const double roll = -std::asin(std::max(-1.0, std::min(1.0, f_B.y())));
-  const double pitch = std::asin(std::max(-1.0, std::min(1.0, f_B.x() / std::cos(roll))));
-  const Fractions2 frac = clampKeepingDirection(pitch / e_max, -roll / e_max);
-  out.command.linear_x = frac.x;
-  out.command.linear_y = frac.y;
-  out.clamped = out.clamped || frac.clamped;
-  out.command.linear_z = clampUnit(in.velocity_command_W.z() / lim.control_vz_max_mps, &out.clamped);
 
-  // 5. Remember the tilt actually sent (after the clamp), in the world frame.
+  if (!model_kind) {
+    // The paper's Matlab set-up: body-frame velocity times a constant, straight into tilt fractions;
+    // with paper_trim the bias estimate is cancelled as a tilt offset (-b / (c1 c2), small angles).
+    Eigen::Vector2d offset = Eigen::Vector2d::Zero();
+    if (use_bias) offset = rotate2(-bias_W / (c1 * c2), -in.yaw_rad) / e_max;
+    const Fractions2 fr = clampKeepingDirection(config_.paper_tilt_per_mps * out.velocity_command_B.x() + offset.x(),
+                                                config_.paper_tilt_per_mps * out.velocity_command_B.y() + offset.y());
+    out.command.linear_x = fr.x;
+    out.command.linear_y = fr.y;
+    out.clamped = out.clamped || fr.clamped;
+    out.command.linear_z = clampUnit(config_.paper_climb_per_mps * in.velocity_command_W.z(), &out.clamped);
+    out.predicted_velocity_W = in.velocity_W;
+  } else {
+    out.predicted_velocity_W << v, in.velocity_W.z();
+
+    // 3. Inner loop with drag feed-forward (derivation above), the bias cancelled.
+    const Eigen::Vector2d v_des = in.velocity_command_W.head<2>();
+    const Eigen::Vector2d f_W = (c1 * v + config_.velocity_loop_gain_per_s * (v_des - v) - bias_W) / (c1 * c2);
+    Eigen::Vector3d f_B = worldToBody(Eigen::Vector3d(f_W.x(), f_W.y(), 0.0), yaw_cmd);
+
+    // 4. Invert f_B = (cos(roll) sin(pitch), -sin(roll)) and divide by e_max. A request beyond the tilt
+    // limit is first scaled down as a vector (so the direction of flight is kept), then the fractions
+    // are clamped together (the cos(roll) factor can push pitch a hair past the limit).
+    const double f_limit = std::sin(e_max);
+    const double f_peak = std::max(std::abs(f_B.x()), std::abs(f_B.y()));
+    if (f_peak > f_limit) {
+      f_B *= f_limit / f_peak;
+      out.clamped = true;
+    }
+    const double roll = -std::asin(std::max(-1.0, std::min(1.0, f_B.y())));
+    const double pitch = std::asin(std::max(-1.0, std::min(1.0, f_B.x() / std::cos(roll))));
+    const Fractions2 frac = clampKeepingDirection(pitch / e_max, -roll / e_max);
+    out.command.linear_x = frac.x;
+    out.command.linear_y = frac.y;
+    out.clamped = out.clamped || frac.clamped;
+    out.command.linear_z = clampUnit(in.velocity_command_W.z() / lim.control_vz_max_mps, &out.clamped);
+  }
+
+  // 5. Remember the tilt actually sent (after the clamp), in the world frame at the heading it will
+  // be flown with, and the yaw rate; feed the identifier the command and the measurement.
   const double sent_pitch = out.command.linear_x * e_max;
   const double sent_roll = -out.command.linear_y * e_max;
   const Eigen::Vector3d sent_B(std::cos(sent_roll) * std::sin(sent_pitch), -std::sin(sent_roll), 0.0);
-  const Eigen::Vector3d sent_W = bodyToWorld(sent_B, in.yaw_rad);
-  history_.push_back({in.stamp_s, sent_W.head<2>()});
-  // Keep the newest entry at or before now - horizon (it is still acting) and everything after it.
-  const double cutoff = in.stamp_s - horizon;
+  const Eigen::Vector3d sent_W = bodyToWorld(sent_B, yaw_cmd);
+  history_.push_back({in.stamp_s, sent_W.head<2>(), out.command.angular_z * lim.control_yaw_radps});
+  if (identifier_) {
+    identifier_->addCommand(in.stamp_s, sent_W.head<2>());
+    const double measured_at = in.stamp_s - age;
+    if (measured_at > last_identifier_velocity_s_) {
+      identifier_->addVelocity(measured_at, v_meas);
+      last_identifier_velocity_s_ = measured_at;
+    }
+    out.estimate = identifier_->estimate();
+  }
+  // Keep the newest entry at or before the oldest time a prediction can start from, minus the longest
+  // latency a model can have, and everything after it.
+  double max_latency = config_.prediction_horizon_s;
+  if (identifier_) {
+    for (double d : identifier_->config().delays_s) max_latency = std::max(max_latency, d);
+  }
+  const double cutoff = in.stamp_s - kMaxMeasurementAge_s - max_latency;
   std::size_t first_needed = 0;
   for (std::size_t i = 0; i < history_.size(); ++i) {
     if (history_[i].stamp_s <= cutoff) first_needed = i;
+    else break;
   }
   history_.erase(history_.begin(), history_.begin() + static_cast<std::ptrdiff_t>(first_needed));
   last_stamp_s_ = in.stamp_s;
+  last_velocity_W_ = v_meas;
+  last_clamped_ = out.clamped;
   has_last_ = true;
   return out;
 }

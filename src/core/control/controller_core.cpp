@@ -34,6 +34,7 @@ void ControllerConfig::validate() const {
                                 ") must be >= obstacles_hover_after_s (" + std::to_string(obstacles_hover_after_s) +
                                 ")");
   }
+  if (!std::isnan(preferred_bearing_rad)) requireFinite("preferred_bearing_rad", preferred_bearing_rad);
   requireNonNegative("target_keepout_m", target_keepout_m);
   requirePositive("target_keepout_gain_per_s", target_keepout_gain_per_s);
   if (target_keepout_m >= field.standoff_radius_m && field.standoff_radius_m > 0.0) {
@@ -231,6 +232,21 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   out.transition = machine_.update(in);
   if (out.transition.changed && machine_.mode() == MissionMode::Hover) captureHoldPoint(in);
   out.mode = machine_.mode();
+  if (out.mode != last_mode_) {
+    // A mode change starts the bias estimate afresh (a new phase of flight, maybe after a landing);
+    // entering TRACK fixes the preferred bearing on the ring (the configured one, or this one).
+    mapper_->resetDisturbance();
+    track_bearing_rad_ = std::numeric_limits<double>::quiet_NaN();
+    if (out.mode == MissionMode::Track) {
+      const Eigen::Vector2d from_target = (own_.position_W - target_.position_W).head<2>();
+      if (!std::isnan(config_.preferred_bearing_rad)) {
+        track_bearing_rad_ = config_.preferred_bearing_rad;
+      } else if (in.own.ok && in.target.ok && from_target.norm() > 1e-3) {
+        track_bearing_rad_ = std::atan2(from_target.y(), from_target.x());
+      }
+    }
+    last_mode_ = out.mode;
+  }
   out.own_state_ok = in.own.ok;
   out.target_ok = in.target.ok;
   out.navdata_ok = in.navdata_ok;
@@ -277,7 +293,9 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   try {
     FieldOutput f;
     if (tracking && out.degraded_reason.empty()) {
-      f = field_->track(own_, target_, obstacles, &escape_latch_);
+      TargetState target = target_;
+      target.preferred_bearing_rad = track_bearing_rad_;
+      f = field_->track(own_, target, obstacles, &escape_latch_);
       const Eigen::Vector3d clamped = geofence_.clampGoal(f.goal_W);
       const Eigen::Vector3d d = target_.position_W - own_.position_W;
       const double face = std::hypot(d.x(), d.y()) > 1e-6 ? std::atan2(d.y(), d.x()) : own_.yaw_rad;
@@ -319,6 +337,7 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     mi.velocity_W = own_.velocity_W;
     mi.yaw_rad = own_.yaw_rad;
     mi.stamp_s = now_s;
+    mi.measurement_age_s = std::clamp(now_s - own_stamp_s_, 0.0, 1.0);  // the mocap sample's age
     out.mapping = mapper_->map(mi);
     out.field = f;
     out.computed = true;

@@ -29,6 +29,9 @@ void FieldConfig::validate() const {
   requireFinite("FieldConfig.tracking_altitude_m", tracking_altitude_m);
   requireNonNegative("FieldConfig.escape_gain", escape_gain);
   requireInRange("FieldConfig.collinear_tolerance", collinear_tolerance, 0.0, 0.99);
+  requireInRange("FieldConfig.ring_restoring_gain", ring_restoring_gain, 0.0, 1.0);
+  requireInRange("FieldConfig.ring_restoring_max_rad", ring_restoring_max_rad, 0.0, 1.6);
+  requirePositive("FieldConfig.ring_restoring_fade_speed_mps", ring_restoring_fade_speed_mps);
 }
 
 FieldConfig recommendedFieldConfig(MappingKind mapping) {

@@ -293,7 +293,23 @@ FieldOutput PotentialField::track(const DroneState& drone, const TargetState& ta
   requireDrone(drone);
   requireFinite("target.position_W", target.position_W);
   requireFinite("target.velocity_W", target.velocity_W);
-  const Eigen::Vector3d goal = standoffGoal(drone.position_W, drone.yaw_rad, target.position_W);
+  Eigen::Vector3d goal = standoffGoal(drone.position_W, drone.yaw_rad, target.position_W);
+  if (!std::isnan(target.preferred_bearing_rad)) {
+    requireFinite("target.preferred_bearing_rad", target.preferred_bearing_rad);
+    // Restoring along the ring: turn the goal toward the preferred bearing by a fraction of the
+    // error (bounded), faded out while the target walks.
+    const Eigen::Vector2d u = goal.head<2>() - target.position_W.head<2>();
+    const double speed = target.velocity_W.head<2>().norm();
+    const double fade = std::clamp(1.0 - speed / config_.ring_restoring_fade_speed_mps, 0.0, 1.0);
+    if (config_.ring_restoring_gain > 0.0 && fade > 0.0 && u.norm() > 1e-9) {
+      const double bearing = std::atan2(u.y(), u.x());
+      const double turn = std::clamp(config_.ring_restoring_gain * wrapAngle(target.preferred_bearing_rad - bearing),
+                                     -config_.ring_restoring_max_rad, config_.ring_restoring_max_rad) * fade;
+      const double r = u.norm();
+      goal.x() = target.position_W.x() + r * std::cos(bearing + turn);
+      goal.y() = target.position_W.y() + r * std::sin(bearing + turn);
+    }
+  }
   // The goal's height is fixed (tracking altitude): only the target's horizontal motion is followed.
   Eigen::Vector3d target_velocity = target.velocity_W;
   target_velocity.z() = 0.0;

@@ -201,12 +201,19 @@ void PlantIdentifier::choose() {
   const auto inside = [&](double value, double nominal) {
     return value >= config_.bound_low * nominal && value <= config_.bound_high * nominal;
   };
+  // Uncertainty of theta1 = c1 c2 and theta2 = c1 (RLS: cov ~ sigma^2 P); c2 = theta1 / theta2 adds both.
+  const double var = best->residual_ms;
+  const double rel1 = theta1 > 0.0 ? std::sqrt(std::max(0.0, var * best->P(0, 0))) / theta1 : 1.0;
+  const double rel2 = theta2 > 0.0 ? std::sqrt(std::max(0.0, var * best->P(1, 1))) / theta2 : 1.0;
+  estimate_.relative_sd = std::isfinite(rel1 + rel2) ? std::max(rel2, std::hypot(rel1, rel2)) : 1.0;
+  estimate_.confidence = std::clamp(1.0 - estimate_.relative_sd / 0.1, 0.0, 1.0);
   const bool in_bounds = inside(c1, config_.nominal_drag_per_s) && inside(c2, config_.nominal_thrust_speed_mps);
   estimate_.valid = excited_once_ && in_bounds && std::isfinite(c1) && std::isfinite(c2);
   if (estimate_.valid) {
     estimate_.drag_per_s = c1;
     estimate_.thrust_speed_mps = c2;
   } else {  // a bad estimate never reaches the mapping: the nominal model stays
+    estimate_.confidence = 0.0;
     estimate_.drag_per_s = config_.nominal_drag_per_s;
     estimate_.thrust_speed_mps = config_.nominal_thrust_speed_mps;
   }

@@ -93,6 +93,14 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   double tracking_sq_sum = 0.0;
   long tracking_count = 0;
   double final_band_error = 0.0;
+  // The preferred bearing on the ring: where the drone entered TRACK (t = 0), as ControllerCore sets it.
+  const Eigen::Vector3d target0_W = config.target_trajectory ? config.target_trajectory->sample(0.0).position_W
+                                                              : config.target.position_W;
+  const double preferred_bearing =
+      std::atan2(config.initial.position_W.y() - target0_W.y(), config.initial.position_W.x() - target0_W.x());
+  bool have_bearing_start = false;
+  double bearing_start = 0.0, bearing_now = 0.0;
+  bool last_within = false;
 
   for (long k = 0; k <= steps; ++k) {
     const double t = k * config.physics_dt_s;
@@ -125,6 +133,11 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
     result.closest_approach_m = std::min(result.closest_approach_m, target_distance);
     const double band_error = std::abs(target_distance - r_s);
     final_band_error = band_error;
+    bearing_now = std::atan2(s.position_W.y() - target_now_W.y(), s.position_W.x() - target_now_W.x());
+    if (t >= tracking_from_s && !have_bearing_start) {
+      have_bearing_start = true;
+      bearing_start = bearing_now;
+    }
     if (t >= tracking_from_s) {
       tracking_sq_sum += band_error * band_error;
       yaw_sq_sum += yaw_error * yaw_error;
@@ -156,7 +169,8 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
         moved.center_W += o.velocity_W * (t - config.measurement_latency_s);
         seen_obstacles.push_back(sampleCylinder(moved, seen.position_W, config.hull_radius_m));
       }
-      const TargetState& target = target_history.front().second;  // as mocap reports it now
+      TargetState target = target_history.front().second;  // as mocap reports it now
+      target.preferred_bearing_rad = preferred_bearing;
       const FieldOutput out = field.track(measured, target, seen_obstacles);
       MappingInput in;
       in.velocity_command_W = out.v_command_W;
@@ -164,7 +178,16 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       in.velocity_W = measured.velocity_W;
       in.yaw_rad = measured.yaw_rad;
       in.stamp_s = t;
+      in.measurement_age_s = config.measurement_latency_s;
       const MappingOutput mapped = mapper.map(in);
+      if (mapped.model.identified && result.identified_from_s < 0.0) result.identified_from_s = t;
+      const bool within = std::abs(mapped.model.drag_per_s / config.dynamics.drag_per_s - 1.0) <= 0.1 &&
+                          std::abs(mapped.model.thrust_speed_mps / config.dynamics.thrust_speed_mps - 1.0) <= 0.1;
+      if (within && !last_within) result.within_10pct_from_s = t;
+      if (!within) result.within_10pct_from_s = -1.0;
+      last_within = within;
+      result.final_estimate = mapped.estimate;
+      result.final_model = mapped.model;
       if (!link.dropAt()) {
         last_apply_s = std::max(last_apply_s, t + link.commandDelay(config.command_latency_s));
         in_flight.push_back({last_apply_s, mapped.command});
@@ -196,6 +219,7 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   }
 
   result.final_error_m = final_band_error;
+  result.ring_drift_m = have_bearing_start ? r_s * std::abs(wrapAngle(bearing_now - bearing_start)) : 0.0;
   result.tracking_rms_m = tracking_count > 0 ? std::sqrt(tracking_sq_sum / tracking_count) : 0.0;
   result.yaw_rms_rad = tracking_count > 0 ? std::sqrt(yaw_sq_sum / tracking_count) : 0.0;
   result.reached = result.final_error_m <= config.settle_band_m;

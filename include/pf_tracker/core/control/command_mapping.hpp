@@ -3,8 +3,11 @@
 // Pure C++ + Eigen, no ROS.
 #pragma once
 
+#include "pf_tracker/core/ident/plant_identifier.hpp"
+
 #include <Eigen/Core>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -68,9 +71,36 @@ struct MappingConfig {
   /// command latency (100 ms default of the emulator; set it to the real link's latency) [s]. 0: off.
   double prediction_horizon_s = 0.1;
 
+  // ---- adaptation (issue 12, doc/readme/controller.md "Adaptation") ----
+  /// Identify c1, c2 and the command latency online (PlantIdentifier, from the tilt sent and the mocap
+  /// velocity that followed) and let the `model` mapping use them once identify_min_confidence is
+  /// reached (inside the identifier's bounds). false: today's fixed constants above.
+  bool identify = true;
+  /// Confidence (PlantEstimate::confidence) from which the estimates replace the constants [0, 1].
+  double identify_min_confidence = 0.5;
+  /// The estimator's tuning; its nominal c1, c2 and tilt lag are overwritten with the constants above.
+  PlantIdentifierConfig identifier;
+  /// `model`: estimate the steady acceleration bias (flat trim, steady wind) and cancel it.
+  bool trim_compensation = true;
+  /// `paper`: the same bias estimate cancelled as a tilt offset; the paper's law otherwise (default
+  /// off: `paper` stays the paper's controller unless asked).
+  bool paper_trim = false;
+  /// Time constant of the bias estimate (disturbance observer on the one-step velocity prediction) [s].
+  double trim_time_constant_s = 1.5;
+  /// Anti-windup: |bias| is kept at or below this [m/s^2] (0.6 ~ 3.4 deg of trim at c1 c2 = 10.3).
+  double trim_max_mps2 = 0.6;
+  /// `model`: rotate the world command into the body frame with the heading predicted for the moment
+  /// the drone applies it (measurement age + latency ahead, from the yaw rates sent, plus the tilt lag
+  /// under the yaw rate sent now), not the measured one.
+  bool heading_prediction = true;
+
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
+
+/// The identifier configuration a mapping runs: config.identifier with the nominal c1, c2 and tilt lag
+/// of the mapping's constants.
+PlantIdentifierConfig identifierConfigFor(const MappingConfig& config);
 
 /// Input of one mapping step.
 struct MappingInput {
@@ -79,6 +109,19 @@ struct MappingInput {
   Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();           ///< drone's measured velocity [m/s]
   double yaw_rad = 0.0;                                           ///< drone's heading [rad]
   double stamp_s = 0.0;  ///< time of this step (monotonic) [s]; used by the model's predictor
+  /// How old velocity_W / yaw_rad are at stamp_s (stamp_s - the mocap sample's stamp) [s], >= 0: the
+  /// predictor's horizon counts from the sample, not from stamp_s.
+  double measurement_age_s = 0.0;
+};
+
+/// The horizontal model the mapping used in one step, and where it came from.
+struct MappingModel {
+  double drag_per_s = 0.58;        ///< c1 used [1/s]
+  double thrust_speed_mps = 17.8;  ///< c2 used [m/s]
+  double latency_s = 0.1;          ///< prediction horizon after the measurement's age [s]
+  bool identified = false;         ///< the identifier's estimates are in use (else the fixed constants)
+  Eigen::Vector2d bias_mps2_W = Eigen::Vector2d::Zero();  ///< bias estimate cancelled (zero when off) [m/s^2]
+  double predicted_yaw_rad = 0.0;  ///< heading the command was rotated with [rad]
 };
 
 /// Result of one mapping step, with the intermediate values for display.
@@ -87,6 +130,8 @@ struct MappingOutput {
   Eigen::Vector3d velocity_command_B = Eigen::Vector3d::Zero();  ///< field velocity in the body frame
   Eigen::Vector3d predicted_velocity_W = Eigen::Vector3d::Zero();  ///< model: v at stamp + horizon
   bool clamped = false;  ///< a tilt (or climb/yaw) fraction hit +-1; the tilt kept its direction
+  MappingModel model;    ///< the model used (both mappings report it; `paper` uses it only for the trim)
+  PlantEstimate estimate;  ///< the identifier's latest estimate (valid=false when identify is off)
 };
 
 /// Maps field output to command fractions. The `model` mapping remembers the commands it sent during
@@ -100,19 +145,31 @@ class CommandMapper {
   explicit CommandMapper(const MappingConfig& config);
 
   MappingOutput map(const MappingInput& input);
+  /// The command stream was interrupted: forget the commands sent (the estimates stay).
   void reset();
+  /// Mode change: also forget the bias estimate (it restarts from zero).
+  void resetDisturbance();
   const MappingConfig& config() const { return config_; }
+  /// The identifier's latest estimate (valid=false while it has none or when identify is off).
+  PlantEstimate estimate() const;
 
  private:
   struct Sent {
     double stamp_s;
     Eigen::Vector2d tilt_W;  // horizontal unit-thrust component commanded, world frame
+    double yaw_rate_radps;   // yaw rate commanded
   };
+  MappingModel activeModel() const;
   MappingConfig config_;
-  std::vector<Sent> history_;  // oldest first, within the prediction horizon
+  std::optional<PlantIdentifier> identifier_;  // empty when identify is off
+  std::vector<Sent> history_;  // oldest first, within the prediction horizon + measurement age
   Eigen::Vector2d tilt_state_W_ = Eigen::Vector2d::Zero();  // modelled (lagged) tilt at last stamp
   double last_stamp_s_ = 0.0;
   bool has_last_ = false;
+  Eigen::Vector2d last_velocity_W_ = Eigen::Vector2d::Zero();  // measured at the last step
+  bool last_clamped_ = false;
+  Eigen::Vector2d bias_B_ = Eigen::Vector2d::Zero();  // trim estimate, body frame [m/s^2]
+  double last_identifier_velocity_s_ = -1e300;
 };
 
 }  // namespace pf_tracker

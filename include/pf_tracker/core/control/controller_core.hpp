@@ -28,6 +28,7 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -56,6 +57,9 @@ struct ControllerConfig {
   double target_keepout_gain_per_s = 2.0;  ///< [1/s]
   /// A waypoint (navigation carrot) older than this is ignored: the field goes straight for the goal [s].
   double waypoint_stale_after_s = 1.0;
+  /// TRACK: the bearing from the target at which the drone is held on the standoff ring (world frame,
+  /// CCW from +x) [rad]; NaN: the bearing at which it entered TRACK (FieldConfig::ring_restoring_gain).
+  double preferred_bearing_rad = std::numeric_limits<double>::quiet_NaN();
   /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
   /// `geofence`, `field.speed_limit_mps` and `mapping.limits` (effectiveSafetyConfig()).
   SafetyConfig safety;
@@ -181,6 +185,8 @@ class ControllerCore {
   Eigen::Vector3d hold_point_W_ = Eigen::Vector3d::Zero();
   double hold_yaw_rad_ = 0.0;
   bool was_holding_ = true;  // the mapper's memory is reset when a computed stream (re)starts
+  MissionMode last_mode_ = MissionMode::Landed;  // a change resets the mapper's bias estimate
+  double track_bearing_rad_ = std::numeric_limits<double>::quiet_NaN();  // preferred bearing in TRACK
 };
 
 }  // namespace pf_tracker

@@ -50,6 +50,16 @@ struct FieldConfig {
   /// Below this |sin| of the angle between the way to the goal and the obstacle normal, the geometry
   /// is called collinear and the escape turns LEFT (counter-clockwise seen from above) [-].
   double collinear_tolerance = 0.05;
+  /// Restoring term along the standoff ring (TRACK, when the target gives a preferred bearing): the
+  /// standoff goal is turned toward the preferred bearing by this fraction of the bearing error, so
+  /// the attraction pulls the drone back along the ring at ring_restoring_gain * lambda1 [1/s] instead
+  /// of letting a trim or steady wind walk it around the person [-]. 0 disables it.
+  double ring_restoring_gain = 0.25;
+  /// The goal is turned by at most this angle [rad].
+  double ring_restoring_max_rad = 0.35;
+  /// The term fades out linearly as the target's horizontal speed reaches this (a walking person is
+  /// followed, not circled) [m/s].
+  double ring_restoring_fade_speed_mps = 0.3;
 
   /// Throws std::invalid_argument naming the field and its value ("FieldConfig.eta1_m4ps must be > 0,
   /// got -1") for a non-finite, negative or inconsistent value.

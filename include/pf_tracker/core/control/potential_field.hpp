@@ -24,6 +24,10 @@ struct DroneState {
 struct TargetState {
   Eigen::Vector3d position_W = Eigen::Vector3d::Zero();  ///< q_t [m]
   Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();  ///< p_t [m/s]
+  /// Bearing from the target at which this drone prefers to sit on the standoff ring (world frame,
+  /// CCW from +x) [rad]; NaN: none (the ring is then a curve of equilibria). See
+  /// FieldConfig::ring_restoring_gain.
+  double preferred_bearing_rad = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// What an obstacle is, for the safety filter (the field treats every kind alike).

@@ -45,6 +45,11 @@ struct PlantEstimate {
   double residual_rms_mps2 = 0.0;  ///< a-priori residual of the chosen delay [m/s^2]
   std::size_t updates = 0;         ///< windows used
   bool valid = false;              ///< excited enough once, and inside the bounds: use it
+  /// Relative standard deviation of c1 and of c2 (the larger), from the chosen estimator's covariance
+  /// scaled by its residual variance [-]; 1 until the first update.
+  double relative_sd = 1.0;
+  /// 1 - relative_sd / 0.1, clamped to [0, 1]: 0 at 10 % uncertainty or worse, 1 when exact [-].
+  double confidence = 0.0;
 };
 
 class PlantIdentifier {

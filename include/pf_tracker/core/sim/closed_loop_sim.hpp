@@ -98,6 +98,18 @@ struct ClosedLoopResult {
   double yaw_rms_rad = 0.0;
   /// Length of the target's path over the run (proof that a moving target moved) [m].
   double target_path_m = 0.0;
+  /// Drift along the standoff ring over the tracking window: arc length between the drone's bearing
+  /// from the target at tracking_from_s and at the end, r_s |wrap(b_end - b_start)| [m].
+  double ring_drift_m = 0.0;
+  /// The identifier at the end of the run (valid=false when identify is off).
+  PlantEstimate final_estimate;
+  /// First time the mapping used identified constants; negative if never [s].
+  double identified_from_s = -1.0;
+  /// Time after which the estimate used (identified, else the constants) stays within 10 % of the
+  /// plant's drag and thrust gain for the rest of the run; negative if never [s].
+  double within_10pct_from_s = -1.0;
+  /// The model the mapping used at the end.
+  MappingModel final_model;
 };
 
 /// Runs the loop. Throws std::invalid_argument (config) or propagates a core exception.
