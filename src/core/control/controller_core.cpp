@@ -111,7 +111,8 @@ ControllerCore::ControllerCore(const ControllerConfig& config)
       field_(std::make_unique<PotentialField>(config_.field)),
       mapper_(std::make_unique<CommandMapper>(config_.mapping)),
       geofence_(config_.geofence),
-      safety_(std::make_unique<SafetyFilter>(effectiveSafetyConfig(config_))) {}
+      safety_(std::make_unique<SafetyFilter>(effectiveSafetyConfig(config_))),
+      ring_anchor_(config_.preferred_bearing_rad) {}
 
 void ControllerCore::setOwnState(const DroneState& drone, double stamp_s) {
   own_ = drone;
@@ -233,18 +234,10 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   if (out.transition.changed && machine_.mode() == MissionMode::Hover) captureHoldPoint(in);
   out.mode = machine_.mode();
   if (out.mode != last_mode_) {
-    // A mode change starts the bias estimate afresh (a new phase of flight, maybe after a landing);
-    // entering TRACK fixes the preferred bearing on the ring (the configured one, or this one).
+    // A mode change starts the bias estimate afresh (a new phase of flight, maybe after a landing)
+    // and the preferred bearing on the ring.
     mapper_->resetDisturbance();
-    track_bearing_rad_ = std::numeric_limits<double>::quiet_NaN();
-    if (out.mode == MissionMode::Track) {
-      const Eigen::Vector2d from_target = (own_.position_W - target_.position_W).head<2>();
-      if (!std::isnan(config_.preferred_bearing_rad)) {
-        track_bearing_rad_ = config_.preferred_bearing_rad;
-      } else if (in.own.ok && in.target.ok && from_target.norm() > 1e-3) {
-        track_bearing_rad_ = std::atan2(from_target.y(), from_target.x());
-      }
-    }
+    ring_anchor_.reset();
     last_mode_ = out.mode;
   }
   out.own_state_ok = in.own.ok;
@@ -294,7 +287,9 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     FieldOutput f;
     if (tracking && out.degraded_reason.empty()) {
       TargetState target = target_;
-      target.preferred_bearing_rad = track_bearing_rad_;
+      target.preferred_bearing_rad =
+          ring_anchor_.update(own_.position_W, target_.position_W, target_.velocity_W, config_.field.standoff_radius_m,
+                              config_.field.ring_restoring_fade_speed_mps);
       f = field_->track(own_, target, obstacles, &escape_latch_);
       const Eigen::Vector3d clamped = geofence_.clampGoal(f.goal_W);
       const Eigen::Vector3d d = target_.position_W - own_.position_W;

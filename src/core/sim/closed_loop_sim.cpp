@@ -1,6 +1,7 @@
 #include "pf_tracker/core/sim/closed_loop_sim.hpp"
 
 #include "pf_tracker/core/control/frames.hpp"
+#include "pf_tracker/core/control/ring_anchor.hpp"
 #include "pf_tracker/core/util/validation.hpp"
 
 #include <algorithm>
@@ -93,11 +94,8 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   double tracking_sq_sum = 0.0;
   long tracking_count = 0;
   double final_band_error = 0.0;
-  // The preferred bearing on the ring: where the drone entered TRACK (t = 0), as ControllerCore sets it.
-  const Eigen::Vector3d target0_W = config.target_trajectory ? config.target_trajectory->sample(0.0).position_W
-                                                              : config.target.position_W;
-  const double preferred_bearing =
-      std::atan2(config.initial.position_W.y() - target0_W.y(), config.initial.position_W.x() - target0_W.x());
+  // The preferred bearing on the ring, as ControllerCore keeps it (TRACK from t = 0).
+  RingAnchor anchor;
   bool have_bearing_start = false;
   double bearing_start = 0.0, bearing_now = 0.0;
   bool last_within = false;
@@ -170,7 +168,9 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
         seen_obstacles.push_back(sampleCylinder(moved, seen.position_W, config.hull_radius_m));
       }
       TargetState target = target_history.front().second;  // as mocap reports it now
-      target.preferred_bearing_rad = preferred_bearing;
+      target.preferred_bearing_rad = anchor.update(measured.position_W, target.position_W, target.velocity_W,
+                                                   config.field.standoff_radius_m,
+                                                   config.field.ring_restoring_fade_speed_mps);
       const FieldOutput out = field.track(measured, target, seen_obstacles);
       MappingInput in;
       in.velocity_command_W = out.v_command_W;

@@ -24,6 +24,7 @@
 #include "pf_tracker/core/control/field_config.hpp"
 #include "pf_tracker/core/control/mission_modes.hpp"
 #include "pf_tracker/core/control/potential_field.hpp"
+#include "pf_tracker/core/control/ring_anchor.hpp"
 #include "pf_tracker/core/safety/safety_filter.hpp"
 
 #include <Eigen/Core>
@@ -58,7 +59,8 @@ struct ControllerConfig {
   /// A waypoint (navigation carrot) older than this is ignored: the field goes straight for the goal [s].
   double waypoint_stale_after_s = 1.0;
   /// TRACK: the bearing from the target at which the drone is held on the standoff ring (world frame,
-  /// CCW from +x) [rad]; NaN: the bearing at which it entered TRACK (FieldConfig::ring_restoring_gain).
+  /// CCW from +x) [rad]; NaN: the bearing at which it first reached the ring in TRACK (RingAnchor,
+  /// FieldConfig::ring_restoring_gain).
   double preferred_bearing_rad = std::numeric_limits<double>::quiet_NaN();
   /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
   /// `geofence`, `field.speed_limit_mps` and `mapping.limits` (effectiveSafetyConfig()).
@@ -186,7 +188,7 @@ class ControllerCore {
   double hold_yaw_rad_ = 0.0;
   bool was_holding_ = true;  // the mapper's memory is reset when a computed stream (re)starts
   MissionMode last_mode_ = MissionMode::Landed;  // a change resets the mapper's bias estimate
-  double track_bearing_rad_ = std::numeric_limits<double>::quiet_NaN();  // preferred bearing in TRACK
+  RingAnchor ring_anchor_;  // the preferred bearing on the standoff ring in TRACK
 };
 
 }  // namespace pf_tracker
