@@ -120,6 +120,7 @@ MappingModel CommandMapper::activeModel() const {
   m.drag_per_s = config_.drag_per_s;
   m.thrust_speed_mps = config_.thrust_speed_mps;
   m.latency_s = config_.prediction_horizon_s;
+  m.tilt_time_constant_s = config_.tilt_time_constant_s;
   if (identifier_) {
     const PlantEstimate& e = identifier_->estimate();
     // Bounded (valid = inside the identifier's bounds) and confident, or not at all.
@@ -127,6 +128,7 @@ MappingModel CommandMapper::activeModel() const {
       m.drag_per_s = e.drag_per_s;
       m.thrust_speed_mps = e.thrust_speed_mps;
       m.latency_s = e.delay_s;
+      m.tilt_time_constant_s = e.tilt_time_constant_s > 0.0 ? e.tilt_time_constant_s : config_.tilt_time_constant_s;
       m.identified = true;
     }
   }
@@ -181,7 +183,7 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   out.model = activeModel();
   const double c1 = out.model.drag_per_s;
   const double c2 = out.model.thrust_speed_mps;
-  const double tau = config_.tilt_time_constant_s;
+  const double tau = out.model.tilt_time_constant_s;
   const double latency = out.model.latency_s;
   const double age = in.measurement_age_s;
   const Eigen::Vector2d v_meas = in.velocity_W.head<2>();

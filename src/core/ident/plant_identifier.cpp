@@ -33,10 +33,14 @@ void PlantIdentifierConfig::validate() const {
   }
   requireInRange("PlantIdentifierConfig.window_s", window_s, 0.01, 1.0);
   requireInRange("PlantIdentifierConfig.tilt_time_constant_s", tilt_time_constant_s, 0.0, 1.0);
+  for (std::size_t i = 0; i < tilt_candidates_s.size(); ++i) {
+    requireInRange("PlantIdentifierConfig.tilt_candidates_s[" + std::to_string(i) + "]", tilt_candidates_s[i], 0.0, 1.0);
+  }
   requireInRange("PlantIdentifierConfig.forgetting", forgetting, 0.5, 1.0);
   requirePositive("PlantIdentifierConfig.info_window_s", info_window_s);
   requirePositive("PlantIdentifierConfig.min_excitation", min_excitation);
   requirePositive("PlantIdentifierConfig.bound_low", bound_low);
+  if (min_updates < 0) throw std::invalid_argument("PlantIdentifierConfig.min_updates must be >= 0");
   if (!(bound_high > bound_low && bound_low <= 1.0 && bound_high >= 1.0)) {
     throw std::invalid_argument("PlantIdentifierConfig: bounds must satisfy bound_low <= 1 <= bound_high, got [" +
                                 std::to_string(bound_low) + ", " + std::to_string(bound_high) + "]");
@@ -46,13 +50,20 @@ void PlantIdentifierConfig::validate() const {
 PlantIdentifier::PlantIdentifier(const PlantIdentifierConfig& config) : config_(config) {
   config_.validate();
   const double c1 = config_.nominal_drag_per_s, c2 = config_.nominal_thrust_speed_mps;
-  for (double d : config_.delays_s) {
-    Candidate c;
-    c.delay_s = d;
-    c.theta << c1 * c2, c1, 0.0, 0.0;
-    c.P = Eigen::Matrix4d::Identity() * kInitialCovariance;
-    bank_.push_back(c);
+  lags_ = config_.tilt_candidates_s.empty() ? std::vector<double>{config_.tilt_time_constant_s}
+                                            : config_.tilt_candidates_s;
+  lagged_.resize(lags_.size());
+  for (std::size_t l = 0; l < lags_.size(); ++l) {
+    for (double d : config_.delays_s) {
+      Candidate c;
+      c.delay_s = d;
+      c.lag = l;
+      c.theta << c1 * c2, c1, 0.0, 0.0;
+      c.P = Eigen::Matrix4d::Identity() * kInitialCovariance;
+      bank_.push_back(c);
+    }
   }
+  estimate_.tilt_time_constant_s = lags_.front();
   estimate_.drag_per_s = c1;
   estimate_.thrust_speed_mps = c2;
   estimate_.delay_s = config_.delays_s.front();
@@ -70,7 +81,9 @@ void PlantIdentifier::addCommand(double stamp_s, const Eigen::Vector2d& f_W) {
   // Keep what the longest delay and one window need.
   const double keep_s = *std::max_element(config_.delays_s.begin(), config_.delays_s.end()) + 2.0 * config_.window_s + 0.5;
   while (commands_.size() > 2 && commands_[1].first < stamp_s - keep_s) commands_.pop_front();
-  while (lagged_.size() > 2 && lagged_[1].first < stamp_s - keep_s) lagged_.pop_front();
+  for (auto& lagged : lagged_) {
+    while (lagged.size() > 2 && lagged[1].first < stamp_s - keep_s) lagged.pop_front();
+  }
 }
 
 Eigen::Vector2d PlantIdentifier::commandAt(double t_s) const {
@@ -85,28 +98,31 @@ Eigen::Vector2d PlantIdentifier::commandAt(double t_s) const {
 // Extends the lagged command up to until_s: df/dt = (f_cmd - f) / tau, exact for a held command.
 void PlantIdentifier::extendLag(double until_s) {
   if (commands_.empty()) return;
-  if (lagged_.empty()) lagged_.emplace_back(commands_.front().first, commands_.front().second);
-  const double decay = config_.tilt_time_constant_s > 0.0 ? std::exp(-kLagGrid_s / config_.tilt_time_constant_s) : 0.0;
-  while (lagged_.back().first + kLagGrid_s <= until_s) {
-    const auto& [t, f] = lagged_.back();
-    const Eigen::Vector2d target = commandAt(t);
-    lagged_.emplace_back(t + kLagGrid_s, target + (f - target) * decay);
+  for (std::size_t l = 0; l < lags_.size(); ++l) {
+    auto& lagged = lagged_[l];
+    if (lagged.empty()) lagged.emplace_back(commands_.front().first, commands_.front().second);
+    const double decay = lags_[l] > 0.0 ? std::exp(-kLagGrid_s / lags_[l]) : 0.0;
+    while (lagged.back().first + kLagGrid_s <= until_s) {
+      const auto [t, f] = lagged.back();
+      const Eigen::Vector2d target = commandAt(t);
+      lagged.emplace_back(t + kLagGrid_s, target + (f - target) * decay);
+    }
   }
 }
 
 void PlantIdentifier::resetData() {
   commands_.clear();
-  lagged_.clear();
+  for (auto& lagged : lagged_) lagged.clear();
   info_.clear();
   have_window_start_ = false;
   last_command_s_ = last_velocity_s_ = -1e300;
 }
 
-double PlantIdentifier::meanCommand(double from_s, double to_s, int axis) const {
+double PlantIdentifier::meanCommand(std::size_t lag, double from_s, double to_s, int axis) const {
   // Mean of the lagged command over [from, to] from its grid samples.
   double sum = 0.0;
   int n = 0;
-  for (const auto& [t, f] : lagged_) {
+  for (const auto& [t, f] : lagged_[lag]) {
     if (t < from_s) continue;
     if (t > to_s) break;
     sum += f[axis];
@@ -150,7 +166,7 @@ void PlantIdentifier::update(double t0, double t1, const Eigen::Vector2d& v0, co
   Eigen::Matrix4d info = Eigen::Matrix4d::Zero();
   const Eigen::Vector4d scale(1.0 / 0.1, 1.0 / 1.0, 1.0, 1.0);  // f ~ 0.1, v ~ 1 m/s
   for (int axis = 0; axis < 2; ++axis) {
-    Eigen::Vector4d phi(meanCommand(t0 - d_ref, t1 - d_ref, axis), -v_mean[axis], axis == 0 ? 1.0 : 0.0,
+    Eigen::Vector4d phi(meanCommand(0, t0 - d_ref, t1 - d_ref, axis), -v_mean[axis], axis == 0 ? 1.0 : 0.0,
                         axis == 1 ? 1.0 : 0.0);
     phi = phi.cwiseProduct(scale);
     info += phi * phi.transpose();
@@ -168,7 +184,7 @@ void PlantIdentifier::update(double t0, double t1, const Eigen::Vector2d& v0, co
 
   for (Candidate& c : bank_) {
     for (int axis = 0; axis < 2; ++axis) {
-      const Eigen::Vector4d phi(meanCommand(t0 - c.delay_s, t1 - c.delay_s, axis), -v_mean[axis],
+      const Eigen::Vector4d phi(meanCommand(c.lag, t0 - c.delay_s, t1 - c.delay_s, axis), -v_mean[axis],
                                 axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0);
       const double residual = y[axis] - phi.dot(c.theta);  // a priori
       c.residual_ms = (1.0 - kResidualWeight) * c.residual_ms + kResidualWeight * residual * residual;
@@ -195,6 +211,7 @@ void PlantIdentifier::choose() {
   }
   const double theta1 = best->theta[0], theta2 = best->theta[1];
   estimate_.delay_s = best->delay_s;
+  estimate_.tilt_time_constant_s = lags_[best->lag];
   estimate_.residual_rms_mps2 = std::sqrt(best->residual_ms);
   estimate_.bias_mps2_W = best->theta.tail<2>();
   const double c1 = theta2, c2 = theta2 > 0.0 ? theta1 / theta2 : 0.0;
@@ -206,7 +223,9 @@ void PlantIdentifier::choose() {
   const double rel1 = theta1 > 0.0 ? std::sqrt(std::max(0.0, var * best->P(0, 0))) / theta1 : 1.0;
   const double rel2 = theta2 > 0.0 ? std::sqrt(std::max(0.0, var * best->P(1, 1))) / theta2 : 1.0;
   estimate_.relative_sd = std::isfinite(rel1 + rel2) ? std::max(rel2, std::hypot(rel1, rel2)) : 1.0;
-  estimate_.confidence = std::clamp(1.0 - estimate_.relative_sd / 0.1, 0.0, 1.0);
+  estimate_.confidence = estimate_.updates >= static_cast<std::size_t>(config_.min_updates)
+                             ? std::clamp(1.0 - estimate_.relative_sd / 0.1, 0.0, 1.0)
+                             : 0.0;
   const bool in_bounds = inside(c1, config_.nominal_drag_per_s) && inside(c2, config_.nominal_thrust_speed_mps);
   estimate_.valid = excited_once_ && in_bounds && std::isfinite(c1) && std::isfinite(c2);
   if (estimate_.valid) {

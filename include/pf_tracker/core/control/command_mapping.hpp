@@ -79,7 +79,12 @@ struct MappingConfig {
   /// Confidence (PlantEstimate::confidence) from which the estimates replace the constants [0, 1].
   double identify_min_confidence = 0.5;
   /// The estimator's tuning; its nominal c1, c2 and tilt lag are overwritten with the constants above.
-  PlantIdentifierConfig identifier;
+  /// Its bank spans the delays and tilt lags 0.1 / 0.2 / 0.3 s (the chosen lag is used by the predictor).
+  PlantIdentifierConfig identifier = [] {
+    PlantIdentifierConfig c;
+    c.tilt_candidates_s = {0.1, 0.2, 0.3};
+    return c;
+  }();
   /// `model`: estimate the steady acceleration bias (flat trim, steady wind) and cancel it.
   bool trim_compensation = true;
   /// `paper`: the same bias estimate cancelled as a tilt offset; the paper's law otherwise (default
@@ -119,6 +124,7 @@ struct MappingModel {
   double drag_per_s = 0.58;        ///< c1 used [1/s]
   double thrust_speed_mps = 17.8;  ///< c2 used [m/s]
   double latency_s = 0.1;          ///< prediction horizon after the measurement's age [s]
+  double tilt_time_constant_s = 0.1;  ///< tilt lag the predictor used [s]
   bool identified = false;         ///< the identifier's estimates are in use (else the fixed constants)
   Eigen::Vector2d bias_mps2_W = Eigen::Vector2d::Zero();  ///< bias estimate cancelled (zero when off) [m/s^2]
   double predicted_yaw_rad = 0.0;  ///< heading the command was rotated with [rad]

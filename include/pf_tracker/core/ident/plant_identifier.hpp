@@ -26,12 +26,17 @@ struct PlantIdentifierConfig {
   /// First-order lag of the tilt behind the command [s], >= 0 (0: none). A lag modelled as a delay
   /// biases the drag estimate by ~25 % (measured), so it is modelled.
   double tilt_time_constant_s = 0.1;
+  /// Candidate tilt lags [s], each >= 0: the bank then spans delays x lags and the estimate says which
+  /// fits (an airframe whose attitude loop is slower than modelled). Empty: tilt_time_constant_s only.
+  std::vector<double> tilt_candidates_s;
   double window_s = 0.1;                  ///< velocity increment window [s], > 0
   double forgetting = 0.995;              ///< per window while excited, (0, 1]
   double info_window_s = 3.0;             ///< the excitation test looks this far back [s]
   /// Smallest eigenvalue of the (normalised) windowed information matrix to count as excited [-].
   double min_excitation = 0.02;
   double bound_low = 0.5, bound_high = 2.0;  ///< accepted range, as factors of nominal
+  /// Confidence stays 0 until this many excited windows have been used [-].
+  int min_updates = 20;
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
@@ -40,6 +45,7 @@ struct PlantEstimate {
   double drag_per_s = 0.58;        ///< c1 [1/s]
   double thrust_speed_mps = 17.8;  ///< c2 [m/s]
   double delay_s = 0.1;            ///< best effective delay D [s]
+  double tilt_time_constant_s = 0.1;  ///< best tilt lag among the candidates [s]
   Eigen::Vector2d bias_mps2_W = Eigen::Vector2d::Zero();  ///< constant acceleration (trim, wind) [m/s^2]
   double excitation = 0.0;         ///< smallest eigenvalue of the windowed information [-]
   double residual_rms_mps2 = 0.0;  ///< a-priori residual of the chosen delay [m/s^2]
@@ -71,11 +77,12 @@ class PlantIdentifier {
  private:
   struct Candidate {
     double delay_s;
+    std::size_t lag;            // index into lags_
     Eigen::Vector4d theta;      // theta1, theta2, bx, by
     Eigen::Matrix4d P;
     double residual_ms = 0.0;   // EWMA of the squared a-priori residual
   };
-  double meanCommand(double from_s, double to_s, int axis) const;
+  double meanCommand(std::size_t lag, double from_s, double to_s, int axis) const;
   void extendLag(double until_s);
   Eigen::Vector2d commandAt(double t_s) const;
   void update(double t0, double t1, const Eigen::Vector2d& v0, const Eigen::Vector2d& v1);
@@ -83,7 +90,8 @@ class PlantIdentifier {
 
   PlantIdentifierConfig config_;
   std::deque<std::pair<double, Eigen::Vector2d>> commands_;  // (stamp, f_W), oldest first
-  std::deque<std::pair<double, Eigen::Vector2d>> lagged_;    // the lagged f on a 5 ms grid
+  std::vector<double> lags_;                                  // candidate tilt lags [s]
+  std::vector<std::deque<std::pair<double, Eigen::Vector2d>>> lagged_;  // per lag: f on a 5 ms grid
   std::vector<Candidate> bank_;
   std::deque<std::pair<double, Eigen::Matrix4d>> info_;      // per-window phi phi^T, for the gate
   bool have_window_start_ = false;
