@@ -24,6 +24,7 @@ if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones
             experiment_1_drag_minus30 experiment_3_drag_minus30  # sweep corners (make sweep)
+            identification  # online identification converges / a bad estimate is rejected (issue 12)
             fleet_transaction
             safety_head_on safety_person_crossing safety_u_shape)  # safety scenarios (make scenarios)
     pf_add_rostest(test/integration/${t}.test DEPENDENCIES pf_tracker_controller_nodelets)

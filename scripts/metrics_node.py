@@ -26,6 +26,7 @@ Parameters: the whole scenario YAML loaded into this node's namespace, i.e.
   ~experiment/mapping_checks  {paper: {...}, model: {...}}: per-mapping checks (win over checks)
   ~experiment/drone_checks    {drone name: {...}}: per-drone checks (win over both)
   ~checks_override  {paper: {...}, model: {...}}: applied last (the mismatch corner tests)
+  ~plant_truth     {drag_per_s, thrust_speed_mps}: the emulator's true constants, for the identification checks
   ~start_targets   false: leave the targets still (to see a tracking experiment fail) (default true)
   ~output_dir      where JSON and PNG go ($ROS_HOME/pf_tracker_report by default)
   ~test            run as a rostest (default false)
@@ -35,7 +36,10 @@ Checks (asserted when ~test is true; each only if present):
   own controller geofence box), max_settling_time_s, max_overshoot_m, max_tracking_rms_m,
   max_yaw_rms_deg, max_estimate_position_rms_m, max_estimate_velocity_rms_mps,
   min_target_path_m (the target's truth moved at least this far while recording: a target that never
-  started fails; required for kind tracking), max_target_path_m (a generous upper bound).
+  started fails; required for kind tracking), max_target_path_m (a generous upper bound),
+  max_ident_error (the controller's identified c1 and c2, last reported in TRACK, are in use and within
+  this fraction of ~plant_truth), ident_rejected (bool: the identifier learnt but its estimate is not
+  valid and not in use: out of its bounds).
 
 Metrics (horizontal distances from truth; d = drone centre to target centre):
   settling_time_s     time after TRACK from which |d - r_s| stays inside the band (-1: never)
@@ -97,6 +101,8 @@ class DroneRecorder:
         self.target_t = None
         self.obstacle = None   # latest true obstacle position
         self.state = None
+        self.ident = None         # last identification fields seen in TRACK
+        self.ident_from_s = None  # first time the identified constants were in use
         self.recording = False
         self.t0 = None
         self.samples = []
@@ -133,6 +139,16 @@ class DroneRecorder:
     def on_state(self, msg):
         with self.lock:
             self.state = msg
+            if self.recording and msg.mode == ControllerState.TRACK:
+                # the identification as the controller last reported it in TRACK (issue 12)
+                self.ident = {"enabled": msg.ident_enabled, "valid": msg.ident_valid, "in_use": msg.model_identified,
+                              "drag_per_s": msg.ident_drag_per_s, "thrust_speed_mps": msg.ident_thrust_speed_mps,
+                              "delay_s": msg.ident_delay_s, "confidence": msg.ident_confidence,
+                              "updates": msg.ident_updates, "used_drag_per_s": msg.model_drag_per_s,
+                              "used_thrust_speed_mps": msg.model_thrust_speed_mps, "used_latency_s": msg.model_latency_s,
+                              "trim_bias": [msg.trim_bias.x, msg.trim_bias.y]}
+                if msg.model_identified and self.ident_from_s is None and self.t0 is not None:
+                    self.ident_from_s = msg.header.stamp.to_sec() - self.t0
 
     def on_truth(self, msg):
         with self.lock:
@@ -234,6 +250,14 @@ def compute_metrics(rec, cfg):
     m["max_xyz"] = [max(s[i] for s in samples) for i in (X, Y, Z)]
     if spec.get("geofence"):
         m["geofence"] = spec["geofence"]
+    if rec.ident is not None:
+        m["ident"] = dict(rec.ident, in_use_from_s=rec.ident_from_s)
+        truth = rospy.get_param("~plant_truth", {})
+        if truth:
+            m["ident"]["true_drag_per_s"] = float(truth["drag_per_s"])
+            m["ident"]["true_thrust_speed_mps"] = float(truth["thrust_speed_mps"])
+            m["ident"]["drag_error"] = abs(rec.ident["drag_per_s"] / float(truth["drag_per_s"]) - 1.0)
+            m["ident"]["thrust_error"] = abs(rec.ident["thrust_speed_mps"] / float(truth["thrust_speed_mps"]) - 1.0)
     m["checks"] = spec.get("checks", {})
     return m
 
@@ -496,12 +520,29 @@ def failures(m, checks):
     if "max_estimate_velocity_rms_mps" in checks and need("estimate_velocity_rms_mps") and \
             m["estimate_velocity_rms_mps"] > checks["max_estimate_velocity_rms_mps"]:
         out.append("estimate velocity error RMS %.3f m/s > %.3f m/s" % (m["estimate_velocity_rms_mps"], checks["max_estimate_velocity_rms_mps"]))
+    ident = m.get("ident")
+    if "max_ident_error" in checks:  # the identified constants in use, within this fraction of the plant's
+        if ident is None or "drag_error" not in ident:
+            out.append("no identification reported in TRACK (or ~plant_truth missing)")
+        elif not ident["in_use"]:
+            out.append("identified constants not in use (valid %s, confidence %.2f)" % (ident["valid"], ident["confidence"]))
+        elif max(ident["drag_error"], ident["thrust_error"]) > checks["max_ident_error"]:
+            out.append("identified c1 %.3f (true %.3f), c2 %.2f (true %.2f): error > %.0f %%" % (
+                ident["drag_per_s"], ident["true_drag_per_s"], ident["thrust_speed_mps"], ident["true_thrust_speed_mps"],
+                100 * checks["max_ident_error"]))
+    if checks.get("ident_rejected"):  # an estimate outside the bounds never reaches the mapping
+        if ident is None:
+            out.append("no identification reported in TRACK")
+        elif ident["valid"] or ident["in_use"] or ident["updates"] == 0:
+            out.append("estimate not rejected: valid %s, in use %s, %d windows (c1 %.3f, c2 %.2f)" % (
+                ident["valid"], ident["in_use"], ident["updates"], ident["drag_per_s"], ident["thrust_speed_mps"]))
     return out
 
 
 KNOWN_CHECKS = {"min_target_distance_m", "min_obstacle_distance_m", "reached", "geofence", "max_settling_time_s",
                 "max_overshoot_m", "max_tracking_rms_m", "max_yaw_rms_deg", "max_estimate_position_rms_m",
-                "max_estimate_velocity_rms_mps", "min_target_path_m", "max_target_path_m"}
+                "max_estimate_velocity_rms_mps", "min_target_path_m", "max_target_path_m", "max_ident_error",
+                "ident_rejected"}
 
 
 def check_result(tc, result, specs):
