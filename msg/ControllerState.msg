@@ -46,6 +46,6 @@ bool ident_valid                     # it has an estimate inside its bounds
 float64 ident_drag_per_s             # its c1 estimate (nominal while not valid) [1/s]
 float64 ident_thrust_speed_mps       # its c2 estimate [m/s]
 float64 ident_delay_s                # its best command latency [s]
-float64 ident_confidence             # 0..1 (1 - relative std dev / 10 %); used from identify_min_confidence
+float64 ident_confidence             # 0..1 (1 - relative std dev / 20 %); used from identify_min_confidence (0.5)
 float64 ident_excitation             # smallest eigenvalue of its windowed information [-]
 uint32 ident_updates                 # windows it has learnt from

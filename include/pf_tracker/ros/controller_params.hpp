@@ -104,6 +104,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "identifier/bound_high", m.identifier.bound_high);
   get(pnh, "identifier/min_excitation", m.identifier.min_excitation);
   get(pnh, "identifier/forgetting", m.identifier.forgetting);
+  get(pnh, "identifier/window_s", m.identifier.window_s);
 
   GeofenceConfig& g = c.geofence;
   getVector(pnh, "geofence/min", g.min_W);

@@ -224,7 +224,7 @@ void PlantIdentifier::choose() {
   const double rel2 = theta2 > 0.0 ? std::sqrt(std::max(0.0, var * best->P(1, 1))) / theta2 : 1.0;
   estimate_.relative_sd = std::isfinite(rel1 + rel2) ? std::max(rel2, std::hypot(rel1, rel2)) : 1.0;
   estimate_.confidence = estimate_.updates >= static_cast<std::size_t>(config_.min_updates)
-                             ? std::clamp(1.0 - estimate_.relative_sd / 0.1, 0.0, 1.0)
+                             ? std::clamp(1.0 - estimate_.relative_sd / 0.2, 0.0, 1.0)
                              : 0.0;
   const bool in_bounds = inside(c1, config_.nominal_drag_per_s) && inside(c2, config_.nominal_thrust_speed_mps);
   estimate_.valid = excited_once_ && in_bounds && std::isfinite(c1) && std::isfinite(c2);

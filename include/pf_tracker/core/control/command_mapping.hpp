@@ -76,13 +76,16 @@ struct MappingConfig {
   /// velocity that followed) and let the `model` mapping use them once identify_min_confidence is
   /// reached (inside the identifier's bounds). false: today's fixed constants above.
   bool identify = true;
-  /// Confidence (PlantEstimate::confidence) from which the estimates replace the constants [0, 1].
+  /// Confidence (PlantEstimate::confidence) from which the estimates replace the constants [0, 1]
+  /// (0.5: relative standard deviation of c1 and c2 at most 10 %).
   double identify_min_confidence = 0.5;
   /// The estimator's tuning; its nominal c1, c2 and tilt lag are overwritten with the constants above.
-  /// Its bank spans the delays and tilt lags 0.1 / 0.2 / 0.3 s (the chosen lag is used by the predictor).
+  /// Its bank spans the delays and tilt lags 0.1 / 0.2 / 0.3 s (the chosen lag is used by the predictor);
+  /// 0.2 s windows: the velocity increment of a noisy mocap velocity over 0.1 s is mostly noise.
   PlantIdentifierConfig identifier = [] {
     PlantIdentifierConfig c;
     c.tilt_candidates_s = {0.1, 0.2, 0.3};
+    c.window_s = 0.2;
     return c;
   }();
   /// `model`: estimate the steady acceleration bias (flat trim, steady wind) and cancel it.

@@ -54,7 +54,7 @@ struct PlantEstimate {
   /// Relative standard deviation of c1 and of c2 (the larger), from the chosen estimator's covariance
   /// scaled by its residual variance [-]; 1 until the first update.
   double relative_sd = 1.0;
-  /// 1 - relative_sd / 0.1, clamped to [0, 1]: 0 at 10 % uncertainty or worse, 1 when exact [-].
+  /// 1 - relative_sd / 0.2, clamped to [0, 1]: 0 at 20 % uncertainty or worse, 0.5 at 10 %, 1 when exact [-].
   double confidence = 0.0;
 };
 
