@@ -213,8 +213,19 @@ struct Corner {
   double drag_scale = 1.0, gain_scale = 1.0, tilt_lag_s = 0.1, latency_s = 0.1, trim_deg = 0.0, gust_mps2 = 0.0;
 };
 
-ClosedLoopResult flyCorner(const std::string& scenario, MappingKind kind, const Corner& k) {
+// adapt=false: the mapping as before issue 12 (fixed constants, no trim estimate, no ring term, measured
+// heading): pf_sweep_core's model_fixed / paper. ring_drift: experiment 1's scene for 36 s, judged over the last 30 s.
+ClosedLoopResult flyCorner(const std::string& scenario, MappingKind kind, const Corner& k, bool adapt = true,
+                           bool ring_drift = false) {
   ClosedLoopConfig c = experimentFromScenario(kScenarios + scenario, "drone_m", kind);
+  if (!adapt) {
+    c.mapping.identify = c.mapping.trim_compensation = c.mapping.paper_trim = c.mapping.heading_prediction = false;
+    c.field.ring_restoring_gain = 0.0;
+  }
+  if (ring_drift) {
+    c.duration_s = 36.0;
+    c.tracking_from_s = 6.0;
+  }
   const DynamicsParams identified;
   c.dynamics.drag_per_s = identified.drag_per_s * k.drag_scale;
   c.dynamics.thrust_speed_mps = identified.thrust_speed_mps * k.gain_scale;
@@ -277,4 +288,33 @@ TEST(SweepCorners, LatencyWithJitterModelMapping) {
   EXPECT_LE(e1.overshoot_m, 0.03);
   const ClosedLoopResult e4 = flyCorner("exp4_rectangle.yaml", MappingKind::Model, k);  // 0.064 m
   EXPECT_LE(e4.tracking_rms_m, 0.08);
+}
+
+// Issue 12: the trim estimate and the ring term hold the drone at its bearing (the ring is a curve of
+// equilibria: without them a 2 deg trim walks it 2.3 m around the person in 30 s).
+TEST(SweepCorners, TwoDegreeTrimRingDrift) {
+  Corner k;
+  k.trim_deg = 2.0;
+  const ClosedLoopResult adaptive = flyCorner("exp1_static.yaml", MappingKind::Model, k, true, true);  // 0.025 m
+  const ClosedLoopResult fixed = flyCorner("exp1_static.yaml", MappingKind::Model, k, false, true);    // 2.255 m
+  EXPECT_LE(adaptive.ring_drift_m, 0.06);
+  EXPECT_GE(fixed.ring_drift_m, 1.5);
+  const ClosedLoopResult paper = flyCorner("exp1_static.yaml", MappingKind::Paper, k, false, true);  // 2.585 m
+  EXPECT_GE(paper.ring_drift_m, 1.5);
+}
+
+// Issue 12: on a drag -30 % plant the identified constants take over and stay within 10 % (exp3, the
+// walking person, excites the model); the tracking RMS improves on the fixed constants' (0.052 vs 0.074 m).
+TEST(SweepCorners, DragMinus30PercentIsIdentified) {
+  Corner k;
+  k.drag_scale = 0.7;
+  const ClosedLoopResult adaptive = flyCorner("exp3_person.yaml", MappingKind::Model, k);
+  const ClosedLoopResult fixed = flyCorner("exp3_person.yaml", MappingKind::Model, k, false);
+  ASSERT_TRUE(adaptive.final_model.identified);
+  EXPECT_NEAR(adaptive.final_model.drag_per_s, 0.58 * 0.7, 0.1 * 0.58 * 0.7);
+  EXPECT_NEAR(adaptive.final_model.thrust_speed_mps, 17.8, 0.1 * 17.8);
+  EXPECT_GE(adaptive.within_10pct_from_s, 0.0);
+  EXPECT_LE(adaptive.tracking_rms_m, 0.06);
+  EXPECT_GE(fixed.tracking_rms_m, 0.07);
+  EXPECT_FALSE(fixed.final_model.identified);
 }
