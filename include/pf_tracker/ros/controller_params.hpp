@@ -22,6 +22,12 @@ inline void get(const ros::NodeHandle& nh, const std::string& name, double& valu
   }
 }
 
+inline void get(const ros::NodeHandle& nh, const std::string& name, int& value) {
+  if (nh.hasParam(name) && !nh.getParam(name, value)) {
+    throw std::invalid_argument("parameter " + nh.resolveName(name) + " must be an integer");
+  }
+}
+
 inline void get(const ros::NodeHandle& nh, const std::string& name, bool& value) {
   if (nh.hasParam(name) && !nh.getParam(name, value)) {
     throw std::invalid_argument("parameter " + nh.resolveName(name) + " must be a bool");
@@ -135,6 +141,8 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
     c.own_stale_after_s = kMissedMocapFrames / rate_hz + mocap_latency_s;
   }
   get(pnh, "target_stale_after_s", c.target_stale_after_s);
+  get(pnh, "infeasible_hold_after_s", c.infeasible_hold_after_s);
+  get(pnh, "infeasible_release_after_s", c.infeasible_release_after_s);
   get(pnh, "navdata_stale_after_s", c.navdata_stale_after_s);
   get(pnh, "obstacles_stale_after_s", c.obstacles_stale_after_s);
   get(pnh, "obstacles_hover_after_s", c.obstacles_hover_after_s);
@@ -152,6 +160,14 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "safety/max_measurement_age_s", s.max_measurement_age_s);
   get(pnh, "safety/peer_priority_bias", s.peer_priority_bias);
   get(pnh, "safety/dodge_gain", s.dodge_gain);
+  OdometryCrosscheckConfig& oc = c.odometry_crosscheck;
+  get(pnh, "odometry_crosscheck/enabled", oc.enabled);
+  get(pnh, "odometry_crosscheck/window_s", oc.window_s);
+  get(pnh, "odometry_crosscheck/tolerance_m", oc.tolerance_m);
+  get(pnh, "odometry_crosscheck/speed_fraction", oc.speed_fraction);
+  get(pnh, "odometry_crosscheck/timing_uncertainty_s", oc.timing_uncertainty_s);
+  get(pnh, "odometry_crosscheck/confirm_samples", oc.confirm_samples);
+  get(pnh, "odometry_crosscheck/navdata_max_gap_s", oc.navdata_max_gap_s);
   get(pnh, "require_obstacles", c.require_obstacles);
   get(pnh, "target_keepout_m", c.target_keepout_m);
   get(pnh, "target_keepout_gain_per_s", c.target_keepout_gain_per_s);

@@ -17,12 +17,15 @@ void ControllerConfig::validate() const {
   mapping.validate();
   geofence.validate();
   mission.validate();
+  odometry_crosscheck.validate();
   requirePositive("own_stale_after_s", own_stale_after_s);
   requirePositive("target_stale_after_s", target_stale_after_s);
   requirePositive("navdata_stale_after_s", navdata_stale_after_s);
   requirePositive("obstacles_stale_after_s", obstacles_stale_after_s);
   requirePositive("obstacles_hover_after_s", obstacles_hover_after_s);
   requirePositive("waypoint_stale_after_s", waypoint_stale_after_s);
+  requirePositive("infeasible_hold_after_s", infeasible_hold_after_s);
+  requirePositive("infeasible_release_after_s", infeasible_release_after_s);
   if (obstacles_hover_after_s < obstacles_stale_after_s) {
     throw std::invalid_argument("obstacles_hover_after_s (" + std::to_string(obstacles_hover_after_s) +
                                 ") must be >= obstacles_stale_after_s (" + std::to_string(obstacles_stale_after_s) + ")");
@@ -112,12 +115,18 @@ ControllerCore::ControllerCore(const ControllerConfig& config)
       mapper_(std::make_unique<CommandMapper>(config_.mapping)),
       geofence_(config_.geofence),
       safety_(std::make_unique<SafetyFilter>(effectiveSafetyConfig(config_))),
+      crosscheck_(config_.odometry_crosscheck),
       ring_anchor_(config_.preferred_bearing_rad) {}
 
 void ControllerCore::setOwnState(const DroneState& drone, double stamp_s) {
   own_ = drone;
   own_stamp_s_ = stamp_s;
   have_own_ = true;
+  crosscheck_.addOwnState(stamp_s, drone.position_W.head<2>(), drone.yaw_rad);
+}
+
+void ControllerCore::setNavdataVelocity(const Eigen::Vector2d& velocity_B, double stamp_s) {
+  crosscheck_.addNavdataVelocity(stamp_s, velocity_B);
 }
 
 void ControllerCore::setTarget(const TargetState& target, double stamp_s) {
@@ -153,6 +162,7 @@ MissionInputs ControllerCore::inputs(double now_s) const {
   in.own = checkState("own odom", have_own_, own_stamp_s_, now_s, own_.position_W, own_.velocity_W,
                       config_.own_stale_after_s);
   if (in.own.ok && !std::isfinite(own_.yaw_rad)) in.own = StateCheck{false, "own odom not finite"};
+  if (in.own.ok && crosscheck_.tripped()) in.own = StateCheck{false, crosscheck_.reason()};
   in.target = checkState("target odom", have_target_, target_stamp_s_, now_s, target_.position_W,
                          target_.velocity_W, config_.target_stale_after_s);
   const bool navdata_fresh = have_navdata_ && now_s - navdata_stamp_s_ <= config_.navdata_stale_after_s;
@@ -176,6 +186,7 @@ Transition ControllerCore::request(ModeRequest request, double now_s) {
   const MissionInputs in = inputs(now_s);
   const MissionMode before = machine_.mode();
   Transition t = machine_.request(request, in);
+  if (t.accepted && request == ModeRequest::Takeoff) failsafe_cause_.clear();
   if (t.accepted && machine_.mode() == MissionMode::Hover && before != MissionMode::Hover) {
     captureHoldPoint(in);
   }
@@ -185,6 +196,16 @@ Transition ControllerCore::request(ModeRequest request, double now_s) {
 Transition ControllerCore::check(ModeRequest request, double now_s) const {
   MissionMachine trial = machine_;  // a copy: the real machine is untouched
   return trial.request(request, inputs(now_s));
+}
+
+std::string ControllerCore::failsafe(const ControlStep& s) const {
+  if (!failsafe_cause_.empty()) return failsafe_cause_;
+  const bool flying_mode = s.mode == MissionMode::Hover || s.mode == MissionMode::Track;
+  if (!flying_mode) return "";
+  if (!s.hold_reason.empty()) return "hover: " + s.hold_reason;
+  if (!s.degraded_reason.empty()) return "hold: " + s.degraded_reason;
+  if (s.computed && s.safety.status == SafetyStatus::Infeasible) return "safety: infeasible";
+  return "";
 }
 
 bool ControllerCore::holdPoint(Eigen::Vector3d* point_W, double* yaw_rad) const {
@@ -229,8 +250,15 @@ Eigen::Vector3d ControllerCore::arbitrate(const FieldOutput& f, bool tracking, d
 ControlStep ControllerCore::step(double now_s, bool compute) {
   ControlStep out;
   out.stamp_s = now_s;
+  // On the ground the cross-check starts over (its verdict is for one flight).
+  if (machine_.mode() == MissionMode::Landed) crosscheck_.reset();
   const MissionInputs in = inputs(now_s);
   out.transition = machine_.update(in);
+  if (out.transition.changed &&
+      (out.transition.to == MissionMode::Landing || out.transition.to == MissionMode::Emergency)) {
+    failsafe_cause_ = std::string(out.transition.to == MissionMode::Landing ? "land: " : "emergency: ") +
+                      out.transition.reason;
+  }
   if (out.transition.changed && machine_.mode() == MissionMode::Hover) captureHoldPoint(in);
   out.mode = machine_.mode();
   if (out.mode != last_mode_) {
@@ -265,6 +293,7 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
 
   if (!out.hold_reason.empty()) {
     was_holding_ = true;
+    infeasible_since_s_ = feasible_since_s_ = -1.0;
     return out;  // all-zero command
   }
   // Degraded but steerable: hold with avoidance.
@@ -277,6 +306,24 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     std::ostringstream msg;
     msg << "obstacles stale (" << std::fixed << std::setprecision(2) << obstacle_age_s << " s > "
         << config_.obstacles_stale_after_s << " s)";
+    out.degraded_reason = msg.str();
+  }
+  // The ladder's infeasibility rung: TRACK suspended into a hold where the drone is, until the filter
+  // has been feasible again for a while.
+  if (out.mode != MissionMode::Track) {
+    infeasible_hold_ = false;
+  } else if (!infeasible_hold_ && infeasible_since_s_ >= 0.0 &&
+             now_s - infeasible_since_s_ >= config_.infeasible_hold_after_s) {
+    infeasible_hold_ = true;
+    infeasible_hold_W_ = geofence_.clampGoal(own_.position_W);
+  } else if (infeasible_hold_ && feasible_since_s_ >= 0.0 &&
+             now_s - feasible_since_s_ >= config_.infeasible_release_after_s) {
+    infeasible_hold_ = false;
+  }
+  if (infeasible_hold_ && out.degraded_reason.empty()) {
+    std::ostringstream msg;
+    msg << "safety filter infeasible for " << std::fixed << std::setprecision(1) << config_.infeasible_hold_after_s
+        << " s: holding here until it is feasible for " << config_.infeasible_release_after_s << " s";
     out.degraded_reason = msg.str();
   }
   if (!compute) return out;
@@ -310,6 +357,8 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
       last_goal_W_ = clamped;
       last_goal_yaw_rad_ = face;
       goal_valid_ = true;
+    } else if (out.mode == MissionMode::Track && infeasible_hold_) {
+      f = field_->hold(own_, infeasible_hold_W_, goal_valid_ ? last_goal_yaw_rad_ : own_.yaw_rad, obstacles, &escape_latch_);
     } else if (out.mode == MissionMode::Track) {
       // Target stale (or navdata/obstacles degraded): hold the last goal, still avoiding.
       if (!goal_valid_) {
@@ -322,8 +371,16 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
       f = field_->hold(own_, hold_point_W_, hold_yaw_rad_, obstacles, &escape_latch_);
       goal_valid_ = false;
     }
-    const bool keepout = tracking && out.degraded_reason.empty();
+    // The keep-out toward a fresh target holds in the infeasibility hold too (the target still moves).
+    const bool keepout = tracking && (out.degraded_reason.empty() || infeasible_hold_);
     f.v_command_W = arbitrate(f, keepout, std::max(0.0, obstacle_age_s), obstacles, &out);
+    if (out.safety.status != SafetyStatus::Infeasible) {
+      infeasible_since_s_ = -1.0;
+      if (feasible_since_s_ < 0.0) feasible_since_s_ = now_s;
+    } else {
+      feasible_since_s_ = -1.0;
+      if (infeasible_since_s_ < 0.0) infeasible_since_s_ = now_s;
+    }
 
     if (was_holding_) mapper_->reset();
     MappingInput mi;
