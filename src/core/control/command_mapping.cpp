@@ -192,19 +192,22 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   };
   auto tiltOf = [&](int i) -> Eigen::Vector2d { return i < 0 ? Eigen::Vector2d::Zero() : history_[i].tilt_W; };
 
-  // 1. Bring the modelled (lagged) tilt from the last step to now and, along it, predict the velocity
-  // from the last measurement: the difference to this measurement is the unmodelled acceleration the
-  // bias estimate integrates (a disturbance observer; body frame, since a flat trim turns with the drone).
+  // 1. Bring the modelled (lagged) tilt from the last measurement's stamp to this one's (now - age)
+  // and, along it, predict the velocity from the last measurement: the difference to this measurement
+  // is the unmodelled acceleration the bias estimate integrates (a disturbance observer; body frame,
+  // since a flat trim turns with the drone). On measurement stamps, so that a mocap age does not shift
+  // the tilts against the velocities they produced.
+  const double measured_at = in.stamp_s - age;
   if (has_last_) {
-    const double gap = in.stamp_s - last_stamp_s_;
+    const double gap = measured_at - last_measurement_s_;
     AppliedCursor<Sent> applied(history_, latency);
     if (gap > 20.0 * tau) {
-      tilt_state_W_ = tiltOf(applied.at(in.stamp_s));
+      tilt_state_W_ = tiltOf(applied.at(measured_at));
     } else if (gap > 0.0) {
       Eigen::Vector2d v = last_velocity_W_;
       const Eigen::Vector2d bias_W = rotate2(bias_B_, in.yaw_rad);
-      for (double t = last_stamp_s_; t < in.stamp_s - 1e-12;) {
-        const double dt = std::min(kPredictionStep_s, in.stamp_s - t);
+      for (double t = last_measurement_s_; t < measured_at - 1e-12;) {
+        const double dt = std::min(kPredictionStep_s, measured_at - t);
         v += dt * (c1 * (c2 * tilt_state_W_ - v) + (use_bias ? bias_W : Eigen::Vector2d::Zero()));
         stepTilt(&tilt_state_W_, tiltOf(applied.at(t)), dt);
         t += dt;
@@ -227,7 +230,7 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   Eigen::Vector2d f = tilt_state_W_;
   double yaw_pred = in.yaw_rad;
   {
-    const double t_from = in.stamp_s - age, t_to = in.stamp_s + latency;
+    const double t_from = measured_at, t_to = in.stamp_s + latency;
     AppliedCursor<Sent> applied(history_, latency);
     for (double t = t_from; t < t_to - 1e-12;) {
       const double dt = std::min(kPredictionStep_s, t_to - t);
@@ -297,7 +300,6 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   history_.push_back({in.stamp_s, sent_W.head<2>(), out.command.angular_z * lim.control_yaw_radps});
   if (identifier_) {
     identifier_->addCommand(in.stamp_s, sent_W.head<2>());
-    const double measured_at = in.stamp_s - age;
     if (measured_at > last_identifier_velocity_s_) {
       identifier_->addVelocity(measured_at, v_meas);
       last_identifier_velocity_s_ = measured_at;
@@ -319,6 +321,7 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   history_.erase(history_.begin(), history_.begin() + static_cast<std::ptrdiff_t>(first_needed));
   last_stamp_s_ = in.stamp_s;
   last_velocity_W_ = v_meas;
+  if (!has_last_ || measured_at > last_measurement_s_) last_measurement_s_ = measured_at;
   last_clamped_ = out.clamped;
   has_last_ = true;
   return out;

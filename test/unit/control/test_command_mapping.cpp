@@ -1,6 +1,7 @@
 // Command mappings: ardrone_autonomy signs and scales, clamping that keeps direction, the model
 // mapping's drag feed-forward and velocity loop on the identified dynamics, and refusal of bad input.
 #include "pf_tracker/core/control/command_mapping.hpp"
+#include "pf_tracker/core/control/frames.hpp"
 #include "pf_tracker/core/sim/drone_dynamics.hpp"
 
 #include <gtest/gtest.h>
@@ -108,9 +109,16 @@ TEST(CommandMapping, ClampKeepsDirectionAndYawScale) {
                                                Eigen::Vector3d::Zero(), 0.875));
     EXPECT_TRUE(out.clamped) << toString(kind);
     EXPECT_NEAR(out.command.linear_x, 1.0, 1e-12) << toString(kind);
-    // Direction kept: the ratio of the fractions is that of the request (exact for paper; for model
-    // the asin of small tilts is nearly linear).
-    EXPECT_NEAR(out.command.linear_y / out.command.linear_x, 0.5, kind == MappingKind::Paper ? 1e-12 : 0.01);
+    // Direction kept: the ratio of the fractions is that of the request in the body frame at the
+    // heading the mapper rotated it with (the measured one for paper; for model the one predicted under
+    // the yaw rate, issue 12) (exact for paper; for model the asin of small tilts is nearly linear).
+    const Eigen::Vector3d request_B =
+        bodyToWorld(Eigen::Vector3d(8.0, 4.0, 0.0), -out.model.predicted_yaw_rad);  // world -> body
+    EXPECT_NEAR(out.command.linear_y / out.command.linear_x, request_B.y() / request_B.x(),
+                kind == MappingKind::Paper ? 1e-12 : 0.01);
+    if (kind == MappingKind::Paper) {
+      EXPECT_DOUBLE_EQ(out.model.predicted_yaw_rad, 0.0);
+    }
     EXPECT_DOUBLE_EQ(out.command.linear_z, 1.0);
     EXPECT_NEAR(out.command.angular_z, 0.5, 1e-12);  // 0.875 rad/s of 1.75 rad/s, CCW positive
     for (double f : {out.command.linear_x, out.command.linear_y, out.command.linear_z, out.command.angular_z}) {

@@ -172,8 +172,9 @@ class CommandMapper {
   MappingConfig config_;
   std::optional<PlantIdentifier> identifier_;  // empty when identify is off
   std::vector<Sent> history_;  // oldest first, within the prediction horizon + measurement age
-  Eigen::Vector2d tilt_state_W_ = Eigen::Vector2d::Zero();  // modelled (lagged) tilt at last stamp
+  Eigen::Vector2d tilt_state_W_ = Eigen::Vector2d::Zero();  // modelled (lagged) tilt at last_measurement_s_
   double last_stamp_s_ = 0.0;
+  double last_measurement_s_ = 0.0;  // stamp of the last measurement (stamp_s - measurement_age_s)
   bool has_last_ = false;
   Eigen::Vector2d last_velocity_W_ = Eigen::Vector2d::Zero();  // measured at the last step
   bool last_clamped_ = false;
