@@ -1,8 +1,8 @@
 # Identification on the full stack (issue 12): paper experiment 4's rectangle (a target at 0.5 m/s: the
 # turns excite the model), both drones with the `model` mapping on an emulated airframe whose drag is
 # 30 % below and thrust gain 30 % above the constants the mapping starts from (identification.test's
-# plant). drone_a identifies normally and must converge; drone_b's identifier accepts at most 1.2 x the
-# nominal constants, so its (correct) estimate of 1.3 x is out of bounds: it must be rejected and the
+# plant). drone_a identifies normally and must converge; drone_b's identifier accepts at most 1.1 x the
+# nominal constants, so its estimate of ~1.3 x (it scatters by ~10 % between runs) is out of bounds: it must be rejected and the
 # drone must keep flying on the nominal model.
 drones:
   - name: drone_a
@@ -18,7 +18,7 @@ drones:
     y: -5.0
     target: rect_b
     mapping: model
-    controller: {geofence: {min: [-5.0, -8.5, 0.0], max: [5.0, -1.5, 2.8]}, identifier: {bound_high: 1.2}}
+    controller: {geofence: {min: [-5.0, -8.5, 0.0], max: [5.0, -1.5, 2.8]}, identifier: {bound_high: 1.1}}
 bodies:
   - {name: drone_a, role: drone}
   - {name: drone_b, role: drone}
