@@ -38,7 +38,7 @@ GRID = {
 }
 PARAMS = list(GRID)
 JITTER_FRACTION = 0.25  # uniform +-25 % of the latency
-# model = identification + trim estimate + ring restoring + latency-aware heading (the defaults);
+# model = identification + trim estimate + ring restoring + latency-aware heading (the defaults, the heading one turned on);
 # model_fixed = today's fixed constants without any of it; paper = the paper's law; paper_trim = the
 # paper's law with the trim estimate and the ring term (issue 12).
 MAPPINGS = ["model", "model_fixed", "paper", "paper_trim"]
@@ -313,7 +313,7 @@ def markdown(records):
              "Goal domain: drag and gain +-30 %, tilt lag <= 0.2 s, latency 0.05-0.15 s of the grid with jitter, trim <= 2",
              "deg, no gusts. Latency jitter: uniform +-%d %% of the latency. Core = closed loop without ROS" % (JITTER_FRACTION * 100),
              "(field + mapping, no keep-out/geofence/safety filter); full stack = emulator, mocap_sim, UDP, ControllerCore.",
-             "Mappings: `model` = identification + trim estimate + ring restoring + latency-aware heading (defaults);",
+             "Mappings: `model` = identification + trim estimate + ring restoring + latency-aware heading (defaults; the heading turned on);",
              "`model_fixed` = the fixed constants without any of it (before issue 12); `paper`; `paper_trim` = the",
              "paper's law + trim estimate + ring term.", "",
              "## With and without identification (core, one parameter at a time, the others nominal)", "",

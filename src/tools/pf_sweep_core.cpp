@@ -37,7 +37,10 @@ bool knownMapping(const std::string& m) {
 // The variant on top of the scenario's defaults (identification etc. on for `model`).
 void applyVariant(const std::string& variant, ClosedLoopConfig* c) {
   MappingConfig& m = c->mapping;
-  if (variant == "model") return;
+  if (variant == "model") {
+    m.heading_prediction = true;  // (off by default, see MappingConfig::heading_prediction)
+    return;
+  }
   if (variant == "model_fixed" || variant == "paper") {
     m.identify = false;
     m.trim_compensation = false;

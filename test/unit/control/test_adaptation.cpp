@@ -148,6 +148,7 @@ TEST(Adaptation, LatencyAwareHeadingKeepsTheThrustPointedWhileTurning) {
   // (The trim estimate is off in both: it would absorb part of a steady misdirection as a bias.)
   MappingConfig on = model(), off = model();
   on.trim_compensation = off.trim_compensation = false;
+  on.heading_prediction = true;
   off.heading_prediction = false;
   const auto east = [](double) { return Eigen::Vector3d(1.0, 0.0, 0.0); };
   const Flight with = fly(on, DynamicsParams{}, 8.0, east, 1.5);
