@@ -41,6 +41,7 @@ void ControllerConfig::validate() const {
                                 ") must be >= obstacles_hover_after_s (" + std::to_string(obstacles_hover_after_s) +
                                 ")");
   }
+  if (!std::isnan(preferred_bearing_rad)) requireFinite("preferred_bearing_rad", preferred_bearing_rad);
   requireNonNegative("target_keepout_m", target_keepout_m);
   requirePositive("target_keepout_gain_per_s", target_keepout_gain_per_s);
   if (target_keepout_m >= field.standoff_radius_m && field.standoff_radius_m > 0.0) {
@@ -118,7 +119,8 @@ ControllerCore::ControllerCore(const ControllerConfig& config)
       mapper_(std::make_unique<CommandMapper>(config_.mapping)),
       geofence_(config_.geofence),
       safety_(std::make_unique<SafetyFilter>(effectiveSafetyConfig(config_))),
-      crosscheck_(config_.odometry_crosscheck) {}
+      crosscheck_(config_.odometry_crosscheck),
+      ring_anchor_(config_.preferred_bearing_rad) {}
 
 void ControllerCore::setOwnState(const DroneState& drone, double stamp_s) {
   own_ = drone;
@@ -274,6 +276,13 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   }
   if (out.transition.changed && machine_.mode() == MissionMode::Hover) captureHoldPoint(in);
   out.mode = machine_.mode();
+  if (out.mode != last_mode_) {
+    // A mode change starts the bias estimate afresh (a new phase of flight, maybe after a landing)
+    // and the preferred bearing on the ring.
+    mapper_->resetDisturbance();
+    ring_anchor_.reset();
+    last_mode_ = out.mode;
+  }
   out.own_state_ok = in.own.ok;
   out.target_ok = in.target.ok;
   out.navdata_ok = in.navdata_ok;
@@ -361,10 +370,15 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     FieldOutput f;
     if (tracking && out.degraded_reason.empty()) {
       if (have_slot_) {
+        // A formation slot: the field works on position and velocity relative to the slot.
         f = field_->follow(own_, slot_.position_W, slot_.velocity_W, target_.position_W, obstacles, &escape_latch_);
         out.following_slot = true;
       } else {
-        f = field_->track(own_, target_, obstacles, &escape_latch_);
+        TargetState target = target_;
+        target.preferred_bearing_rad =
+            ring_anchor_.update(own_.position_W, target_.position_W, target_.velocity_W,
+                                config_.field.standoff_radius_m, config_.field.ring_restoring_fade_speed_mps);
+        f = field_->track(own_, target, obstacles, &escape_latch_);
       }
       const Eigen::Vector3d clamped = geofence_.clampGoal(f.goal_W);
       const Eigen::Vector3d d = target_.position_W - own_.position_W;
@@ -420,6 +434,7 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     mi.velocity_W = own_.velocity_W;
     mi.yaw_rad = own_.yaw_rad;
     mi.stamp_s = now_s;
+    mi.measurement_age_s = std::clamp(now_s - own_stamp_s_, 0.0, 1.0);  // the mocap sample's age
     out.mapping = mapper_->map(mi);
     out.field = f;
     out.computed = true;

@@ -25,10 +25,12 @@
 #include "pf_tracker/core/control/mission_modes.hpp"
 #include "pf_tracker/core/control/odometry_crosscheck.hpp"
 #include "pf_tracker/core/control/potential_field.hpp"
+#include "pf_tracker/core/control/ring_anchor.hpp"
 #include "pf_tracker/core/safety/safety_filter.hpp"
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -74,6 +76,10 @@ struct ControllerConfig {
   double infeasible_release_after_s = 1.0;  ///< [s]
   /// A waypoint (navigation carrot) older than this is ignored: the field goes straight for the goal [s].
   double waypoint_stale_after_s = 1.0;
+  /// TRACK: the bearing from the target at which the drone is held on the standoff ring (world frame,
+  /// CCW from +x) [rad]; NaN: the bearing at which it first reached the ring in TRACK (RingAnchor,
+  /// FieldConfig::ring_restoring_gain).
+  double preferred_bearing_rad = std::numeric_limits<double>::quiet_NaN();
   /// The mocap own state checked against the navdata velocity (a fresh but wrong pose: stuck, jump,
   /// axis flip); once it trips, the own state is invalid until the drone is on the ground.
   OdometryCrosscheckConfig odometry_crosscheck;
@@ -239,6 +245,8 @@ class ControllerCore {
   Eigen::Vector3d hold_point_W_ = Eigen::Vector3d::Zero();
   double hold_yaw_rad_ = 0.0;
   bool was_holding_ = true;  // the mapper's memory is reset when a computed stream (re)starts
+  MissionMode last_mode_ = MissionMode::Landed;  // a change resets the mapper's bias estimate
+  RingAnchor ring_anchor_;  // the preferred bearing on the standoff ring in TRACK
 };
 
 }  // namespace pf_tracker
