@@ -419,6 +419,12 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     const bool keepout = in.target.ok && ((tracking && (out.degraded_reason.empty() || infeasible_hold_)) ||
                                           out.mode == MissionMode::Hover);
     f.v_command_W = arbitrate(f, keepout, std::max(0.0, obstacle_age_s), obstacles, &out);
+    // A hazard moved the drone (the filter changed the command): the bearing it comes to rest at on the
+    // ring is accepted, not fought back to through the hazard or a neighbour (the restoring term is for
+    // a slow trim drift in free space).
+    if (out.safety.status == SafetyStatus::Active || out.safety.status == SafetyStatus::Infeasible) {
+      ring_anchor_.reset();
+    }
     if (out.safety.status != SafetyStatus::Infeasible) {
       infeasible_since_s_ = -1.0;
       if (feasible_since_s_ < 0.0) feasible_since_s_ = now_s;
