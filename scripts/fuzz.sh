@@ -37,7 +37,7 @@ declare -A SOURCES=(
   [navdata]="test/fuzz/fuzz_navdata.cpp src/core/ardrone/navdata.cpp src/core/util/validation.cpp"
   [yaml_loaders]="test/fuzz/fuzz_yaml_loaders.cpp src/core/map/map_config.cpp src/core/mocap/body_config.cpp
                   src/core/faults/link_faults.cpp src/core/faults/mocap_faults.cpp src/core/util/validation.cpp"
-  [service_requests]="test/fuzz/fuzz_service_requests.cpp $(echo src/core/{control,safety,map,util}/*.cpp)"
+  [service_requests]="test/fuzz/fuzz_service_requests.cpp $(echo src/core/{control,safety,map,ident,util}/*.cpp)"
 )
 declare -A LIBS=([at_decoder]="" [navdata]="" [yaml_loaders]="-lyaml-cpp"
                  [service_requests]="-loctomap -loctomath -lfcl -lyaml-cpp")

@@ -22,6 +22,7 @@ class FakeRecorder:
         self.target_path = target_path
         self.estimate_err = list(estimate_err)
         self.spec = spec or {"drone": "d", "target": "p", "mapping": "model", "geofence": BOX, "checks": {}}
+        self.ident = None  # identification fields seen in TRACK (none in these runs)
 
 
 def sample(t, x, y, tx, ty, yaw_err=0.0, mode=3):
