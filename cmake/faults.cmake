@@ -21,7 +21,7 @@ endif()
 # ---- fuzz smoke: every libFuzzer harness (test/fuzz/, clang + ASan/UBSan) for 10 s; `make fuzz` runs 60 s each ----
 if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target("fuzz" smoke "fuzz-smoke.xml"
-    COMMAND "bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --budget 6 --work ${CMAKE_BINARY_DIR}/fuzz --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-smoke.xml")
+    COMMAND "bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --budget 6 --seed 1 --work ${CMAKE_BINARY_DIR}/fuzz --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/fuzz-smoke.xml")
 endif()
 
 # ---- short soak (1 minute of flight through random link and mocap faults); `make soak` runs 30 ----

@@ -61,6 +61,11 @@ class FleetError(ValueError):
     pass
 
 
+def _key_names(keys):
+    """Keys for an error message, sorted as text: YAML keys may mix strings, numbers and nulls."""
+    return sorted(str(k) for k in keys)
+
+
 def load_fleet(path):
     """Returns the list of drone dicts of the fleet YAML at path (validated)."""
     try:
@@ -85,7 +90,7 @@ def parse_machines(doc, where="fleet"):
             raise FleetError("%s must be a mapping" % field)
         unknown = set(m) - MACHINE_KEYS
         if unknown:
-            raise FleetError("%s has unknown keys %s" % (field, sorted(unknown)))
+            raise FleetError("%s has unknown keys %s" % (field, _key_names(unknown)))
         for key in ("name", "address"):
             if not isinstance(m.get(key), str) or not m[key]:
                 raise FleetError("%s.%s must be a non-empty string" % (field, key))
@@ -114,7 +119,7 @@ def parse_fleet(doc, where="fleet"):
             raise FleetError("%s must be a mapping" % field)
         unknown = set(d) - DRONE_KEYS
         if unknown:
-            raise FleetError("%s has unknown keys %s" % (field, sorted(unknown)))
+            raise FleetError("%s has unknown keys %s" % (field, _key_names(unknown)))
         for key in ("name", "ip", "target"):
             if not isinstance(d.get(key), str) or not d[key]:
                 raise FleetError("%s.%s must be a non-empty string" % (field, key))
@@ -161,7 +166,7 @@ def parse_formations(doc, drones, where="fleet"):
             raise FleetError("%s must be a mapping" % field)
         unknown = set(f) - FORMATION_KEYS
         if unknown:
-            raise FleetError("%s has unknown keys %s" % (field, sorted(unknown)))
+            raise FleetError("%s has unknown keys %s" % (field, _key_names(unknown)))
         for key in ("name", "target"):
             if not isinstance(f.get(key), str) or not f[key]:
                 raise FleetError("%s.%s must be a non-empty string" % (field, key))

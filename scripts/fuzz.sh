@@ -4,8 +4,10 @@
 # and an atheris harness (libFuzzer for Python) for the fleet YAML loader; seeded from the repository's
 # own files.
 #
-#   scripts/fuzz.sh [--budget S] [--junit FILE] [--work DIR]
+#   scripts/fuzz.sh [--budget S] [--junit FILE] [--work DIR] [--seed N]
 #
+# --seed fixes libFuzzer's random seed (make test's smoke uses 1, so a CI run mutates the same way as a
+# local one); test/fuzz/regressions/<harness>/ holds every past finding and is always replayed first.
 # Runs each harness for S seconds (default 60: `make fuzz`; `make test` runs a 10 s smoke) and prints a
 # table; a crash, a sanitizer report or an unexpected exception is a finding: its input is kept in
 # <work>/findings/<harness>/ and the script exits 1. --junit writes one test case per harness.
@@ -14,11 +16,13 @@ cd "$(dirname "$0")/.."
 BUDGET=60
 JUNIT=""
 WORK=".ws/fuzz"
+SEED_ARGS=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --budget) BUDGET="$2"; shift 2 ;;
     --junit) JUNIT="$2"; shift 2 ;;
     --work) WORK="$2"; shift 2 ;;
+    --seed) SEED_ARGS=(-seed="$2"); shift 2 ;;
     *) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -63,6 +67,7 @@ build() {
 seed() {
   local name=$1 dir="$WORK/corpus/$1"
   mkdir -p "$dir"
+  if [[ -d "test/fuzz/regressions/$name" ]]; then cp test/fuzz/regressions/"$name"/* "$dir/"; fi
   case "$name" in
     at_decoder)
       printf 'AT*REF=1,290718208\rAT*PCMD=2,1,0,-1102263091,0,0\r' > "$dir/seed_ref_pcmd"
@@ -94,7 +99,7 @@ for name in at_decoder navdata yaml_loaders service_requests "${PYTHON_HARNESSES
     run=("$bin")
   fi
   set +e
-  "${run[@]}" -max_total_time="$BUDGET" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  "${run[@]}" "${SEED_ARGS[@]}" -max_total_time="$BUDGET" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="$WORK/findings/$name/" "$WORK/corpus/$name" > "$log" 2>&1
   code=$?
   set -e

@@ -58,6 +58,15 @@ class FleetLaunchTest(unittest.TestCase):
                                       "drones": FLEET["drones"][:1]})
 
 
+    def test_unknown_keys_of_mixed_types_are_named_not_a_type_error(self):
+        # fuzz finding (fleet_yaml, CI): YAML keys 0 and 'seed' made sorted() raise TypeError
+        bad = {"drones": [{"name": "a", "ip": "127.0.0.20", "target": "p", 0: 1, "seed": 2, None: 3}]}
+        with self.assertRaisesRegex(fleet_launch.FleetError, r"drones\[0\] has unknown keys \['0', 'None', 'seed'\]"):
+            fleet_launch.parse_fleet(bad)
+        with self.assertRaisesRegex(fleet_launch.FleetError, "unknown keys"):
+            fleet_launch.parse_fleet({"machines": [{"name": "m", "address": "x", 1.5: "/"}],
+                                      "drones": FLEET["drones"][:1]})
+
     def test_formation_starts_the_formation_nodelet_with_its_parameters(self):
         doc = {"drones": [{"name": n, "ip": "127.0.0.2%d" % i, "target": "person"} for i, n in enumerate("abc")],
                "formations": [{"name": "ring", "target": "person", "drones": ["a", "b", "c"], "even_spacing": True,
