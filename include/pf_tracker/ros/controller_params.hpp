@@ -73,6 +73,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "influence_distance_m", f.influence_distance_m);
   get(pnh, "safety_margin_m", f.safety_margin_m);
   get(pnh, "min_clearance_m", f.min_clearance_m);
+  get(pnh, "repulsion_stiffness_max_per_s", f.repulsion_stiffness_max_per_s);
   get(pnh, "standoff_radius_m", f.standoff_radius_m);
   get(pnh, "speed_limit_mps", f.speed_limit_mps);
   get(pnh, "yaw_gain_per_s", f.yaw_gain_per_s);
@@ -158,6 +159,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "safety/peer_horizontal_m", s.peer_horizontal_m);
   get(pnh, "safety/peer_vertical_m", s.peer_vertical_m);
   get(pnh, "safety/peer_margin_m", s.peer_margin_m);
+  get(pnh, "safety/tracking_buffer_m", s.tracking_buffer_m);
   get(pnh, "safety/reaction_time_s", s.reaction_time_s);
   get(pnh, "safety/vertical_reaction_time_s", s.vertical_reaction_time_s);
   get(pnh, "safety/horizontal_decel_mps2", s.horizontal_decel_mps2);

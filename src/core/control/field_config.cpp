@@ -16,6 +16,7 @@ void FieldConfig::validate() const {
   requirePositive("FieldConfig.influence_distance_m", influence_distance_m);
   requireNonNegative("FieldConfig.safety_margin_m", safety_margin_m);
   requirePositive("FieldConfig.min_clearance_m", min_clearance_m);
+  requireNonNegative("FieldConfig.repulsion_stiffness_max_per_s", repulsion_stiffness_max_per_s);
   if (!(min_clearance_m < influence_distance_m)) {
     std::ostringstream msg;
     msg << "FieldConfig.min_clearance_m must be < influence_distance_m (" << influence_distance_m

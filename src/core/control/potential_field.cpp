@@ -132,23 +132,42 @@ Eigen::Vector3d PotentialField::attractiveVelocityVelocity(const Eigen::Vector3d
 
 // ---- repulsion ----
 
+double PotentialField::repulsionKnee_m() const {
+  const double k_max = config_.repulsion_stiffness_max_per_s;
+  if (k_max <= 0.0) return config_.min_clearance_m;
+  // the paper's slope 3 eta1 / d^4 equals k_max here
+  return std::max(config_.min_clearance_m, std::pow(3.0 * config_.eta1_m4ps / k_max, 0.25));
+}
+
+bool PotentialField::repulsionStiffnessCapped() const {
+  return config_.repulsion_stiffness_max_per_s > 0.0 && repulsionKnee_m() > config_.min_clearance_m;
+}
+
 double PotentialField::repulsivePositionPotential(double clearance_m) const {
   const double d0 = config_.influence_distance_m;
-  const double dmin = config_.min_clearance_m;
+  const double knee = std::min(repulsionKnee_m(), d0);
   const double eta1 = config_.eta1_m4ps;
   const double d = clearance_m - config_.safety_margin_m;
   if (d >= d0) return 0.0;
   const double shift = 0.5 * eta1 / (d0 * d0);  // (C3) zero at d0
-  if (d >= dmin) return 0.5 * eta1 / (d * d) - shift;
-  // Inside the clamp the potential goes on with the slope it had at dmin (finite, still repulsive).
-  return 0.5 * eta1 / (dmin * dmin) - shift + eta1 / (dmin * dmin * dmin) * (dmin - d);
+  if (d >= knee) return 0.5 * eta1 / (d * d) - shift;
+  const double at_knee = 0.5 * eta1 / (knee * knee) - shift;
+  const double speed_at_knee = eta1 / (knee * knee * knee);
+  // Inside the knee the potential goes on with the slope it had there (the clamp at min_clearance_m),
+  // or with a slope growing at the stiffness limit: either way finite, C1 and still repulsive.
+  const double depth = knee - d;
+  if (!repulsionStiffnessCapped()) return at_knee + speed_at_knee * depth;
+  return at_knee + speed_at_knee * depth + 0.5 * config_.repulsion_stiffness_max_per_s * depth * depth;
 }
 
 double PotentialField::repulsivePositionSpeed(double clearance_m) const {
   const double d = clearance_m - config_.safety_margin_m;
   if (d >= config_.influence_distance_m) return 0.0;
-  const double dc = std::max(d, config_.min_clearance_m);
-  return config_.eta1_m4ps / (dc * dc * dc);
+  const double knee = std::min(repulsionKnee_m(), config_.influence_distance_m);
+  if (d >= knee) return config_.eta1_m4ps / (d * d * d);
+  const double speed_at_knee = config_.eta1_m4ps / (knee * knee * knee);
+  if (!repulsionStiffnessCapped()) return speed_at_knee;
+  return speed_at_knee + config_.repulsion_stiffness_max_per_s * (knee - d);
 }
 
 double PotentialField::repulsiveVelocityPotential(const Eigen::Vector3d& relative_velocity_W,

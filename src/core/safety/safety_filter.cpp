@@ -44,6 +44,7 @@ void SafetyConfig::validate() const {
   requirePositive("SafetyConfig.peer_horizontal_m", peer_horizontal_m);
   requirePositive("SafetyConfig.peer_vertical_m", peer_vertical_m);
   requireNonNegative("SafetyConfig.peer_margin_m", peer_margin_m);
+  requireNonNegative("SafetyConfig.tracking_buffer_m", tracking_buffer_m);
   requirePositive("SafetyConfig.reaction_time_s", reaction_time_s);
   requirePositive("SafetyConfig.vertical_reaction_time_s", vertical_reaction_time_s);
   requirePositive("SafetyConfig.horizontal_decel_mps2", horizontal_decel_mps2);
@@ -151,7 +152,7 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
       const Eigen::Vector3d u = w / w_norm;
       directional(c, u, h.age_s, &T, &a);
       // Barrier in physical metres along u: the scaled gap divided by |S n'|.
-      r.distance_m = (L - c.peer_horizontal_m - c.peer_margin_m) / w_norm;
+      r.distance_m = (L - c.peer_horizontal_m - c.peer_margin_m - c.tracking_buffer_m) / w_norm;
       r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
       r.row.normal = u;
       if (h.cooperative) {
@@ -175,7 +176,7 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
       const Eigen::Vector3d n = h.normal_W / norm;
       directional(c, n, h.age_s, &T, &a);
       const double margin = h.kind == SafetyHazard::Kind::Static ? c.static_margin_m : c.body_margin_m;
-      r.distance_m = h.clearance_m - margin;
+      r.distance_m = h.clearance_m - margin - c.tracking_buffer_m;
       r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
       r.row.normal = n;
       r.row.offset = n.dot(h.velocity_W) - r.max_closing_mps;

@@ -125,7 +125,7 @@ TEST(ControllerSafety, DecisionIsReportedWithTheWorstRow) {
   ASSERT_TRUE(s.computed) << s.hold_reason;
   EXPECT_EQ(s.safety.status, SafetyStatus::Active);
   EXPECT_EQ(s.safety.worst_id, "wall");
-  EXPECT_NEAR(s.safety.worst_distance_m, 0.7 - 0.5, 1e-9);
+  EXPECT_NEAR(s.safety.worst_distance_m, 0.7 - 0.5 - SafetyConfig().tracking_buffer_m, 1e-9);  // margin + buffer
   EXPECT_LT(s.safety.v_safe_W.x(), s.v_desired_W.x());
 }
 
@@ -153,7 +153,9 @@ TEST(ControllerSafety, StaleObstaclesGiveAnAvoidingHoldThenOwnHover) {
 }
 
 TEST(ControllerSafety, EscapeTermNeverExceedsTheAttraction) {
-  const PotentialField field(recommendedFieldConfig(MappingKind::Model));
+  FieldConfig paper_profile = recommendedFieldConfig(MappingKind::Model);
+  paper_profile.repulsion_stiffness_max_per_s = 0.0;  // the paper's eta1 / d^3 up to the clamp
+  const PotentialField field(paper_profile);
   DroneState drone;
   drone.position_W = Eigen::Vector3d(-0.9, 0.0, 1.0);
   TargetState target;

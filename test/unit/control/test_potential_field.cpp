@@ -151,7 +151,10 @@ TEST(PotentialFieldGradient, RepulsivePositionIsNegativeGradientAtRandomPoints) 
     const double radius = std::uniform_real_distribution<double>(0.1, 1.0)(rng);
     // Field distance d uniformly over (0, d0 + 0.5): inside the clamp, the active band, and beyond.
     const double d = std::uniform_real_distribution<double>(0.0, cfg.influence_distance_m + 0.5)(rng);
-    if (std::abs(d - cfg.influence_distance_m) < 1e-3 || std::abs(d - cfg.min_clearance_m) < 1e-3) continue;
+    if (std::abs(d - cfg.influence_distance_m) < 1e-3 || std::abs(d - cfg.min_clearance_m) < 1e-3 ||
+        std::abs(d - field.repulsionKnee_m()) < 1e-3) {
+      continue;
+    }
     const Eigen::Vector3d q = centre + (radius + kHull_m + cfg.safety_margin_m + d) * randomUnit(rng);
     DroneState drone;
     drone.position_W = q;
@@ -164,6 +167,39 @@ TEST(PotentialFieldGradient, RepulsivePositionIsNegativeGradientAtRandomPoints) 
     ++checked;
   }
   EXPECT_GT(checked, kRandomPoints * 9 / 10);
+}
+
+TEST(PotentialFieldRepulsion, StiffnessIsLimitedBelowTheKneeAndThePaperLawHoldsAboveIt) {
+  FieldConfig cfg;
+  cfg.repulsion_stiffness_max_per_s = 4.0;
+  const PotentialField limited{cfg};
+  cfg.repulsion_stiffness_max_per_s = 0.0;
+  const PotentialField paper{cfg};
+  const double knee = limited.repulsionKnee_m();
+  EXPECT_NEAR(knee, std::pow(3.0 * cfg.eta1_m4ps / 4.0, 0.25), 1e-12);  // 3 eta1 / knee^4 = k_max
+  EXPECT_NEAR(paper.repulsionKnee_m(), cfg.min_clearance_m, 1e-15);
+  const double margin = cfg.safety_margin_m;
+  double previous = limited.repulsivePositionSpeed(margin - 0.5);
+  for (double d = -0.5; d < cfg.influence_distance_m; d += 0.001) {
+    const double v = limited.repulsivePositionSpeed(margin + d);
+    if (d >= knee) {
+      EXPECT_NEAR(v, paper.repulsivePositionSpeed(margin + d), 1e-12) << d;
+    }
+    // slope |dv/dd| <= k_max everywhere below the knee, and the paper's (smaller) one above it
+    EXPECT_LE(std::abs(v - previous), 4.0 * 0.001 * (1 + 1e-9) + 1e-12) << d;
+    EXPECT_LE(v, previous + 1e-12) << "monotone: nearer is pushed harder, d " << d;
+    EXPECT_GT(v, 0.0) << d;
+    previous = v;
+  }
+  // C1 across the knee: the potential's derivative is the speed on both sides
+  for (double d : {knee - 0.01, knee + 0.01, 0.0, -0.2}) {
+    const double h = 1e-6;
+    const double slope = -(limited.repulsivePositionPotential(margin + d + h) -
+                           limited.repulsivePositionPotential(margin + d - h)) / (2 * h);
+    EXPECT_NEAR(slope, limited.repulsivePositionSpeed(margin + d), 1e-5) << d;
+  }
+  cfg.repulsion_stiffness_max_per_s = -1.0;
+  EXPECT_THROW(cfg.validate(), std::invalid_argument);
 }
 
 TEST(PotentialFieldGradient, RepulsiveVelocityTermIsNegativeGradient) {

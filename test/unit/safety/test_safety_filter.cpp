@@ -10,6 +10,13 @@ namespace {
 
 const double kT = SafetyConfig().reaction_time_s;  // the horizontal reaction time the rows use [s]
 
+/// The formulas below are checked on the margins themselves: no tracking buffer (tested on its own).
+SafetyConfig exactMargins() {
+  SafetyConfig c;
+  c.tracking_buffer_m = 0.0;
+  return c;
+}
+
 SafetyHazard wall(const std::string& id, double clearance_m, const Eigen::Vector3d& normal_W) {
   SafetyHazard h;
   h.id = id;
@@ -56,7 +63,7 @@ TEST(SafetyConfig, ValidateNamesTheField) {
 }
 
 TEST(SafetyFilter, CutsTheClosingSpeedTowardAWallAndLeavesTheRestAlone) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   // Wall ahead (+x) at 1.0 m hull clearance: normal from the wall toward the drone is -x.
   const std::vector<SafetyHazard> hz = {wall("wall", 1.0, -Eigen::Vector3d::UnitX())};
   const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(2.0, 0.5, 0), hz);
@@ -74,7 +81,7 @@ TEST(SafetyFilter, CutsTheClosingSpeedTowardAWallAndLeavesTheRestAlone) {
 }
 
 TEST(SafetyFilter, InsideTheMarginItOpensTheGap) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   const std::vector<SafetyHazard> hz = {wall("wall", 0.3, -Eigen::Vector3d::UnitX())};
   const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), hz);
   EXPECT_NEAR(d.v_safe_W.x(), -0.2 / kT, 1e-9);  // away from the wall at (m - d) / T
@@ -82,7 +89,7 @@ TEST(SafetyFilter, InsideTheMarginItOpensTheGap) {
 }
 
 TEST(SafetyFilter, MeasurementAgeLengthensTheReactionTime) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   SafetyHazard h = wall("wall", 1.0, -Eigen::Vector3d::UnitX());
   const double fresh =
       f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(3, 0, 0), {h}).v_safe_W.x();
@@ -97,7 +104,7 @@ TEST(SafetyFilter, MeasurementAgeLengthensTheReactionTime) {
 }
 
 TEST(SafetyFilter, ABodyComingAtTheDroneMakesItFlee) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   SafetyHazard body;
   body.id = "person";
   body.kind = SafetyHazard::Kind::Body;
@@ -110,7 +117,7 @@ TEST(SafetyFilter, ABodyComingAtTheDroneMakesItFlee) {
 }
 
 TEST(SafetyFilter, ABodyFasterThanTheDroneIsInfeasibleButTheWallStaysHard) {
-  SafetyConfig c;
+  SafetyConfig c = exactMargins();
   const SafetyFilter f{c};
   SafetyHazard body;
   body.id = "runner";
@@ -130,7 +137,7 @@ TEST(SafetyFilter, ABodyFasterThanTheDroneIsInfeasibleButTheWallStaysHard) {
 }
 
 TEST(SafetyFilter, ReciprocalPeersTakeHalfTheBudgetEach) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   const Eigen::Vector3d p1(0, 0, 1), p2(2.0, 0, 1);
   SafetyHazard peer_of_1;
   peer_of_1.id = "drone2";
@@ -153,7 +160,7 @@ TEST(SafetyFilter, ReciprocalPeersTakeHalfTheBudgetEach) {
 }
 
 TEST(SafetyFilter, DownwashEllipsoidIsTallerThanWide) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   SafetyHazard peer;
   peer.id = "drone2";
   peer.kind = SafetyHazard::Kind::Peer;
@@ -174,7 +181,7 @@ TEST(SafetyFilter, DownwashEllipsoidIsTallerThanWide) {
 }
 
 TEST(SafetyFilter, GeofenceFacesAreRowsOfTheSameProblem) {
-  SafetyConfig c;
+  SafetyConfig c = exactMargins();
   c.geofence_enabled = true;
   c.geofence_min_W = Eigen::Vector3d(-3, -3, 0);
   c.geofence_max_W = Eigen::Vector3d(3, 3, 3);
@@ -188,14 +195,14 @@ TEST(SafetyFilter, GeofenceFacesAreRowsOfTheSameProblem) {
 }
 
 TEST(SafetyFilter, SpeedPolygonBoundsTheCommand) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(5, 5, 3), {});
   EXPECT_LE(d.v_safe_W.head<2>().norm(), 2.5 / std::cos(M_PI / 12) + 1e-9);
   EXPECT_NEAR(d.v_safe_W.z(), 0.7, 1e-9);
 }
 
 TEST(SafetyFilter, HeadOnStallGetsARightHandSidestep) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   // A person standing straight ahead (+x) at the margin: the wish is exactly into them.
   SafetyHazard person = wall("person", 0.5, -Eigen::Vector3d::UnitX());
   person.kind = SafetyHazard::Kind::Body;
@@ -206,7 +213,7 @@ TEST(SafetyFilter, HeadOnStallGetsARightHandSidestep) {
 }
 
 TEST(SafetyFilter, AWishIntoAWallGetsNoSidestep) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   // A corridor along x (walls at +-y): the field's push from the north wall points into the south
   // one. A sidestep would run the drone along the corridor; the filter only cuts the push.
   const std::vector<SafetyHazard> hz = {wall("south", 0.9, Eigen::Vector3d::UnitY()),
@@ -219,14 +226,14 @@ TEST(SafetyFilter, AWishIntoAWallGetsNoSidestep) {
 }
 
 TEST(SafetyFilter, MeasuredViolationIsReported) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   const std::vector<SafetyHazard> hz = {wall("wall", 0.6, -Eigen::Vector3d::UnitX())};
   const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d(2.0, 0, 0), Eigen::Vector3d::Zero(), hz);
   EXPECT_TRUE(d.measured_violation);
 }
 
 TEST(SafetyFilter, BadHazardsAreRejectedByName) {
-  const SafetyFilter f{SafetyConfig()};
+  const SafetyFilter f{exactMargins()};
   SafetyHazard h = wall("w", 1.0, Eigen::Vector3d::UnitX());
   h.normal_W = Eigen::Vector3d(2, 0, 0);
   try {
@@ -241,7 +248,7 @@ TEST(SafetyFilter, BadHazardsAreRejectedByName) {
 }
 
 TEST(SafetyFilter, DisabledPassesThrough) {
-  SafetyConfig c;
+  SafetyConfig c = exactMargins();
   c.enabled = false;
   const SafetyFilter f{c};
   const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d(9, 0, 0),
@@ -253,7 +260,7 @@ TEST(SafetyFilter, DisabledPassesThrough) {
 // Property: whatever the hazards, a feasible decision satisfies every row, and an infeasible one
 // satisfies every Hard and Firm row and violates the rest by at most its relaxation.
 TEST(SafetyFilter, EveryDecisionSatisfiesItsRows) {
-  SafetyConfig c;
+  SafetyConfig c = exactMargins();
   c.geofence_enabled = true;
   const SafetyFilter f{c};
   std::mt19937 rng(7);
@@ -291,6 +298,33 @@ TEST(SafetyFilter, EveryDecisionSatisfiesItsRows) {
     }
   }
   EXPECT_GT(infeasible, 20);
+}
+
+
+TEST(SafetyFilter, TheTrackingBufferMovesEveryBarrierOutByItsSize) {
+  // The barriers plan with margin + buffer, so the velocity loop's lag eats the buffer, not the margin.
+  SafetyConfig buffered = exactMargins();
+  buffered.tracking_buffer_m = 0.05;
+  const SafetyFilter with{buffered}, without{exactMargins()};
+  const Eigen::Vector3d p(0, 0, 1);
+  SafetyHazard body = wall("person", 1.2, Eigen::Vector3d(0, -1, 0));
+  body.kind = SafetyHazard::Kind::Body;
+  const std::vector<SafetyRow> a = with.rows(p, {wall("w", 1.0, Eigen::Vector3d(-1, 0, 0)), body});
+  const std::vector<SafetyRow> b = without.rows(p, {wall("w", 0.95, Eigen::Vector3d(-1, 0, 0)),
+                                                    [&] { SafetyHazard h = body; h.clearance_m = 1.15; return h; }()});
+  ASSERT_GE(a.size(), 2u);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_NEAR(a[i].distance_m, b[i].distance_m, 1e-12) << a[i].id;
+    EXPECT_NEAR(a[i].row.offset, b[i].row.offset, 1e-12) << a[i].id;
+  }
+  EXPECT_NEAR(a[0].distance_m, 1.0 - 0.5 - 0.05, 1e-12);
+  // flown at the wall: the filtered speed toward it is the buffered barrier's, 0.05 m short of the margin
+  const SafetyDecision d = with.filter(p, Eigen::Vector3d::Zero(), Eigen::Vector3d(2, 0, 0),
+                                       {wall("w", 0.55, Eigen::Vector3d(-1, 0, 0))});
+  EXPECT_NEAR(d.v_safe_W.x(), 0.0, 1e-9);
+  buffered.tracking_buffer_m = -0.01;
+  EXPECT_THROW(buffered.validate(), std::invalid_argument);
 }
 
 }  // namespace

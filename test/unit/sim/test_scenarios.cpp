@@ -56,6 +56,28 @@ TEST(Scenarios, ARunnerFasterThanTheDroneIsReportedInfeasible) {
   EXPECT_GT(r.min_static_clearance_m, 0.5);  // and kept the walls hard meanwhile
 }
 
+TEST(Scenarios, TheCorridorRunnerKeepsTheMarginFromAnyStartAcrossTheCorridor) {
+  // The paper's 1/d^3 repulsion between two walls 2.4 m apart has a centring stiffness of ~47 1/s:
+  // with 0.1 s latency a drone started off the axis swings between the walls (limit cycle) and is
+  // still moving when the runner comes. With the stiffness limited it settles and keeps every margin.
+  const Scenario base = byName(scenarioSuite(), "corridor_runner_2mps");
+  ASSERT_TRUE(base.feasible);
+  for (double y0 : {0.0, 0.1, 0.25, -0.3}) {
+    Scenario s = base;
+    s.drones[0].start_W.y() = y0;
+    const ScenarioResult r = runScenario(s);
+    EXPECT_TRUE(r.margin_kept) << "y0 " << y0 << ": walls " << r.min_static_clearance_m << " m, runner "
+                               << r.min_body_clearance_m << " m";
+    EXPECT_GE(r.min_static_clearance_m, 0.5) << y0;
+    EXPECT_GE(r.min_body_clearance_m, 0.5) << y0;
+  }
+  Scenario paper = base;  // the same start with the paper's profile: it swings and enters the margin
+  paper.drones[0].start_W.y() = 0.1;
+  paper.controller.field.repulsion_stiffness_max_per_s = 0.0;
+  const ScenarioResult swung = runScenario(paper);
+  EXPECT_FALSE(swung.margin_kept) << swung.min_static_clearance_m;
+}
+
 TEST(Scenarios, WithoutTheNavigationFunctionTheUShapeTraps) {
   Scenario s = byName(scenarioSuite(), "u_shape");
   s.navigation = false;

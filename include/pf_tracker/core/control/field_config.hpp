@@ -32,6 +32,12 @@ struct FieldConfig {
   /// Smallest d used in the formulas [m]; inside it (the margin is already violated) the repulsion
   /// stays at its value at this distance instead of dividing by ~0. Must be < influence_distance_m.
   double min_clearance_m = 0.05;
+  /// Largest stiffness of one obstacle's position repulsion, |d v_rep,pos / d d| [1/s]; 0: the paper's
+  /// eta1 / d^3 down to min_clearance_m. Close to an obstacle the paper's slope 3 eta1 / d^4 reaches
+  /// tens of 1/s, and two facing walls add theirs: with the ~0.1 s command latency that is a limit
+  /// cycle between them (corridor scenario). Below the knee where the slope reaches this value the
+  /// repulsion goes on growing linearly with this slope (still a potential's gradient, C1 at the knee).
+  double repulsion_stiffness_max_per_s = 4.0;
   /// Standoff radius r_s: the goal is this far from the target, on the target-to-drone line,
   /// in the horizontal plane [m] (paper: 1 m). PotentialField::hold() uses an explicit goal instead.
   double standoff_radius_m = 1.0;

@@ -138,11 +138,16 @@ class PotentialField {
                                              const Eigen::Vector3d& target_velocity_W) const;
 
   /// U_rep,pos(d) = 1/2 eta1 (1/d^2 - 1/d0^2) for d < d0, else 0, with d = clearance - margin
-  /// (clamped below at min_clearance_m, where the potential continues linearly so that its slope
-  /// stays the repulsion). Its descent along the clearance is repulsivePositionSpeed.
+  /// (below the knee it continues so that its slope stays the repulsion, see repulsivePositionSpeed).
+  /// Its descent along the clearance is repulsivePositionSpeed.
   double repulsivePositionPotential(double clearance_m) const;
-  /// eta1 / d^3 for d < d0, else 0 [m/s]: the speed of the position term along the normal.
+  /// eta1 / d^3 for d < d0, else 0 [m/s]: the speed of the position term along the normal. Below the
+  /// knee (repulsionKnee_m) it grows linearly at repulsion_stiffness_max_per_s, or stays constant
+  /// when no stiffness limit is set (the min_clearance_m clamp).
   double repulsivePositionSpeed(double clearance_m) const;
+  /// d below which the paper's eta1 / d^3 is replaced: min_clearance_m, or where its slope reaches
+  /// repulsion_stiffness_max_per_s if that is farther out [m].
+  double repulsionKnee_m() const;
   /// U_rep,vel = 1/2 eta2 max(0, -(p_d - p_o).n)^2 (paper eq. 8 corrected; zero when moving away).
   double repulsiveVelocityPotential(const Eigen::Vector3d& relative_velocity_W,
                                     const Eigen::Vector3d& normal_W) const;
@@ -160,6 +165,8 @@ class PotentialField {
                           double escape_limit_mps = std::numeric_limits<double>::infinity()) const;
 
  private:
+  /// A stiffness limit is set and its knee lies beyond min_clearance_m.
+  bool repulsionStiffnessCapped() const;
   FieldOutput compose(const DroneState& drone, const Eigen::Vector3d& goal_W,
                       const Eigen::Vector3d& target_velocity_W, double yaw_reference_rad,
                       const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch) const;

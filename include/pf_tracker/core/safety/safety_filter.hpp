@@ -41,6 +41,11 @@ struct SafetyConfig {
   /// Margin kept outside that ellipsoid, in its horizontal metric [m] (vertically it scales by
   /// peer_vertical_m / peer_horizontal_m).
   double peer_margin_m = 0.2;
+  /// Extra distance the barriers plan with beyond each margin above [m]: the velocity loop does not
+  /// follow the filtered command exactly (latency, tilt lag, mocap noise), and a drone flown on the
+  /// barrier's boundary loses a few centimetres to that. The margins above stay what is guaranteed
+  /// and checked; this buffer is what the tracking error may eat (SAFETY.md, trap 1).
+  double tracking_buffer_m = 0.05;
   /// Reaction time T of the horizontal barrier [s]: >= e * delay + 4 * tau of the closed-loop
   /// velocity response (SAFETY.md trap 1; 0.6 s on the emulator's model with 100 ms latency).
   double reaction_time_s = 0.7;
