@@ -15,8 +15,10 @@ overshoot, obstacle distance, tracking RMS, yaw RMS, reached), DIR/sweep.md (tab
 DIR/sweep.png (each metric against each parameter). Prints progress and ends with the table.
 """
 import argparse
+import functools
 import itertools
 import json
+import math
 import os
 import subprocess
 import sys
@@ -84,6 +86,81 @@ def meets(rec):
         if op == "<=" and not v <= bound or op == ">=" and not v >= bound or op == "==" and v != bound:
             return False
     return True
+
+
+# Experiment 1's travel (drone 4.2 m from the target, standoff 1 m) and the airframe's tilt limit
+# (control:euler_angle_max 0.21 rad): what the physics allows, whatever the controller.
+EXP1_TRAVEL_M = 3.2
+EXP1_BAND_M = 0.05
+EULER_ANGLE_MAX_RAD = 0.21
+NOMINAL_DRAG_PER_S = 0.58
+NOMINAL_THRUST_SPEED_MPS = 17.8
+
+
+@functools.lru_cache(maxsize=None)
+def exp1_min_settle_s(drag_scale, gain_scale, tilt_lag_s, latency_s, dt=0.001):
+    """A lower bound on experiment 1's settling time on this plant: full tilt toward the target, then
+    full tilt back, switched so that the drone stops exactly at the band's far edge (bang-bang, the
+    time-optimal control under the tilt limit), after the command latency and through the tilt lag;
+    the time it first enters the band. dv/dt = c1 (c2 f - v), df/dt = (u - f) / tau (DESIGN.md 5)."""
+    c1 = NOMINAL_DRAG_PER_S * drag_scale
+    c2 = NOMINAL_THRUST_SPEED_MPS * gain_scale
+    full = math.sin(EULER_ANGLE_MAX_RAD)
+    lag = 1.0 - math.exp(-dt / tilt_lag_s)
+
+    def fly(switch_s):
+        x = v = f = t = 0.0
+        entered = None
+        while t < 30.0:
+            u = 0.0 if t < latency_s else (full if t - latency_s < switch_s else -full)
+            f += (u - f) * lag
+            v += dt * c1 * (c2 * f - v)
+            x += dt * v
+            t += dt
+            if entered is None and x >= EXP1_TRAVEL_M - EXP1_BAND_M:
+                entered = t
+            if t > latency_s + switch_s and v <= 0.0:
+                break
+        return x, entered
+
+    lo, hi = 0.0, 10.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if fly(mid)[0] < EXP1_TRAVEL_M + EXP1_BAND_M:
+            lo = mid
+        else:
+            hi = mid
+    entered = fly(lo)[1]
+    return entered if entered is not None else float("inf")
+
+
+def exp1_bound_table(lines, core):
+    """Experiment 1 against physics: the runs whose bang-bang bound alone exceeds the 3.2 s goal, and
+    the goal among the others (jitter can only shorten a latency by 25 %: the bound uses 0.75 x it)."""
+    bound = GOALS[1][0][2]
+    lines += ["## Experiment 1 against physics (`model`, core closed loop, goal domain)", "",
+              "Bound = the time-optimal (full tilt, then full tilt back) entry into the 5 cm band on the run's",
+              "true plant, after 0.75 x its latency (the shortest the +-25 %% jitter allows) and through its tilt lag."
+              " A run whose bound exceeds %.1f s cannot meet the goal under any controller." % bound, "",
+              "| mapping | runs | bound > %.1f s (cannot) | reachable | goal met among reachable | achieved / bound, median (matched plant) |" % bound,
+              "|---|---|---|---|---|---|"]
+    for mapping in ("model", "model_fixed"):
+        rs = [r for r in core if r["mapping"] == mapping and r["experiment"] == 1 and not r["matched"] and in_goal_domain(r)]
+        if not rs:
+            continue
+        b = {r["id"]: exp1_min_settle_s(r["drag_scale"], r["gain_scale"], r["tilt_lag_s"], 0.75 * r["latency_s"]) for r in rs}
+        cannot = [r for r in rs if b[r["id"]] > bound]
+        reach = [r for r in rs if b[r["id"]] <= bound]
+        met = sum(meets(r) for r in reach)
+        ratios = [r["settling_time_s"] / b[r["id"]] for r in rs if r["settling_time_s"] is not None and r["settling_time_s"] > 0]
+        matched = [r for r in core if r["mapping"] == mapping and r["experiment"] == 1 and r["matched"]]
+        m = ""
+        if matched and matched[0]["settling_time_s"] is not None and matched[0]["settling_time_s"] > 0:
+            m = " (%.2f)" % (matched[0]["settling_time_s"] / exp1_min_settle_s(1.0, 1.0, 0.1, 0.1))
+        lines.append("| %s | %d | %d | %d | %d (%.0f %%) | %.2f%s |" % (
+            mapping, len(rs), len(cannot), len(reach), met, 100.0 * met / max(1, len(reach)),
+            pct(ratios, 0.5) if ratios else float("nan"), m))
+    lines.append("")
 
 
 def core_runs(small=False):
@@ -332,6 +409,7 @@ def markdown(records):
         lines.append("| %s | %s |" % (label, " | ".join(c)))
     lines += ["", "## Goal domain (core closed loop, every run inside the issue-12 ranges)", ""]
     grid_table(lines, core, in_goal_domain)
+    exp1_bound_table(lines, core)
     ident_table(lines, core)
     lines += ["## One parameter at a time per mapping (core closed loop, the others nominal)", ""]
     for mapping in MAPPINGS:

@@ -89,6 +89,9 @@ int main(int argc, char** argv) {
       const MappingKind kind = mapping.rfind("model", 0) == 0 ? MappingKind::Model : MappingKind::Paper;
       ClosedLoopConfig c = experimentFromScenario(dir + "/" + kScenario.at(exp), "drone_m", kind);
       applyVariant(mapping, &c);
+      // As the full stack flies the experiments (scripts/metrics_node.py): 1 s in HOVER after takeoff,
+      // the mapping running, before TRACK; every metric counts from TRACK.
+      c.hover_before_track_s = 1.0;
       if (exp == 5) {
         c.duration_s = 36.0;
         c.tracking_from_s = 6.0;

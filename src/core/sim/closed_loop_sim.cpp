@@ -41,6 +41,7 @@ void ClosedLoopConfig::validate() const {
   requirePositive("ClosedLoopConfig.physics_dt_s", physics_dt_s);
   requireInRange("ClosedLoopConfig.physics_dt_s", physics_dt_s, 0.0, 0.01);
   requirePositive("ClosedLoopConfig.duration_s", duration_s);
+  requireInRange("ClosedLoopConfig.hover_before_track_s", hover_before_track_s, 0.0, 60.0);
   requireNonNegative("ClosedLoopConfig.hull_radius_m", hull_radius_m);
   requirePositive("ClosedLoopConfig.settle_band_m", settle_band_m);
   requireFinite("ClosedLoopConfig.target.position_W", target.position_W);
@@ -88,7 +89,11 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   const double r_s = config.field.standoff_radius_m;
   const double control_period = 1.0 / config.control_rate_hz;
   const long steps = static_cast<long>(std::ceil(config.duration_s / config.physics_dt_s));
-  double next_control_s = 0.0;
+  // HOVER before TRACK (t < 0): the field holds the start, the mapping (trim observer, identifier) runs.
+  const long hover_steps = static_cast<long>(std::ceil(config.hover_before_track_s / config.physics_dt_s));
+  const Eigen::Vector3d hold_point_W = config.initial.position_W;
+  const double hold_yaw_rad = config.initial.yaw_rad;
+  double next_control_s = -hover_steps * config.physics_dt_s;
   double last_outside_band_s = 0.0;
   bool ever_outside = false;
   double tracking_sq_sum = 0.0;
@@ -100,19 +105,21 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   double bearing_start = 0.0, bearing_now = 0.0;
   bool last_within = false;
 
-  for (long k = 0; k <= steps; ++k) {
+  for (long k = -hover_steps; k <= steps; ++k) {
     const double t = k * config.physics_dt_s;
+    const bool hovering = k < 0;  // nothing is judged before TRACK
+    const double t_target = std::max(0.0, t);  // the target waits at its t = 0 pose meanwhile
     const DynamicsState& s = drone.state();
     TargetState target_now = config.target;
     if (config.target_trajectory) {
-      const TrajectorySample ts = config.target_trajectory->sample(t);
+      const TrajectorySample ts = config.target_trajectory->sample(t_target);
       target_now.position_W = ts.position_W;
       target_now.velocity_W = ts.velocity_W;
     } else {
-      target_now.position_W = config.target.position_W + config.target.velocity_W * t;
+      target_now.position_W = config.target.position_W + config.target.velocity_W * t_target;
     }
     const Eigen::Vector3d& target_now_W = target_now.position_W;
-    if (have_last_target) result.target_path_m += (target_now_W - last_target_W).norm();
+    if (have_last_target && !hovering) result.target_path_m += (target_now_W - last_target_W).norm();
     last_target_W = target_now_W;
     have_last_target = true;
     const double target_distance = (s.position_W - target_now_W).head<2>().norm();
@@ -123,26 +130,28 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
     double clearance = inf;
     for (const CylinderObstacle& o : config.obstacles) {
       CylinderObstacle moved = o;
-      moved.center_W += o.velocity_W * t;
+      moved.center_W += o.velocity_W * t_target;
       obstacles.push_back(sampleCylinder(moved, s.position_W, config.hull_radius_m));
       clearance = std::min(clearance, obstacles.back().clearance_m);
     }
-    result.min_clearance_m = std::min(result.min_clearance_m, clearance);
-    result.closest_approach_m = std::min(result.closest_approach_m, target_distance);
+    if (!hovering) {
+      result.min_clearance_m = std::min(result.min_clearance_m, clearance);
+      result.closest_approach_m = std::min(result.closest_approach_m, target_distance);
+    }
     const double band_error = std::abs(target_distance - r_s);
     final_band_error = band_error;
     bearing_now = std::atan2(s.position_W.y() - target_now_W.y(), s.position_W.x() - target_now_W.x());
-    if (t >= tracking_from_s && !have_bearing_start) {
+    if (!hovering && t >= tracking_from_s && !have_bearing_start) {
       have_bearing_start = true;
       bearing_start = bearing_now;
     }
-    if (t >= tracking_from_s) {
+    if (!hovering && t >= tracking_from_s) {
       tracking_sq_sum += band_error * band_error;
       yaw_sq_sum += yaw_error * yaw_error;
       ++tracking_count;
       result.tracking_max_m = std::max(result.tracking_max_m, band_error);
     }
-    if (band_error > config.settle_band_m) {
+    if (!hovering && band_error > config.settle_band_m) {
       last_outside_band_s = t;
       ever_outside = true;
     }
@@ -164,14 +173,15 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       std::vector<ObstacleSample> seen_obstacles;
       for (const CylinderObstacle& o : config.obstacles) {
         CylinderObstacle moved = o;
-        moved.center_W += o.velocity_W * (t - config.measurement_latency_s);
+        moved.center_W += o.velocity_W * std::max(0.0, t - config.measurement_latency_s);
         seen_obstacles.push_back(sampleCylinder(moved, seen.position_W, config.hull_radius_m));
       }
       TargetState target = target_history.front().second;  // as mocap reports it now
-      target.preferred_bearing_rad = anchor.update(measured.position_W, target.position_W, target.velocity_W,
+      if (!hovering) target.preferred_bearing_rad = anchor.update(measured.position_W, target.position_W, target.velocity_W,
                                                    config.field.standoff_radius_m,
                                                    config.field.ring_restoring_fade_speed_mps);
-      const FieldOutput out = field.track(measured, target, seen_obstacles);
+      const FieldOutput out = hovering ? field.hold(measured, hold_point_W, hold_yaw_rad, seen_obstacles)
+                                       : field.track(measured, target, seen_obstacles);
       MappingInput in;
       in.velocity_command_W = out.v_command_W;
       in.yaw_rate_command_radps = out.yaw_rate_command_radps;
@@ -180,10 +190,10 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       in.stamp_s = t;
       in.measurement_age_s = config.measurement_latency_s;
       const MappingOutput mapped = mapper.map(in);
-      if (mapped.model.identified && result.identified_from_s < 0.0) result.identified_from_s = t;
+      if (mapped.model.identified && result.identified_from_s < 0.0) result.identified_from_s = std::max(0.0, t);
       const bool within = std::abs(mapped.model.drag_per_s / config.dynamics.drag_per_s - 1.0) <= 0.1 &&
                           std::abs(mapped.model.thrust_speed_mps / config.dynamics.thrust_speed_mps - 1.0) <= 0.1;
-      if (within && !last_within) result.within_10pct_from_s = t;
+      if (within && !last_within) result.within_10pct_from_s = std::max(0.0, t);
       if (!within) result.within_10pct_from_s = -1.0;
       last_within = within;
       result.final_estimate = mapped.estimate;
@@ -201,7 +211,7 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       sample.target_distance_m = target_distance;
       sample.min_clearance_m = clearance;
       sample.command = mapped.command;
-      result.samples.push_back(sample);
+      if (!hovering) result.samples.push_back(sample);
     }
     while (!in_flight.empty() && in_flight.front().apply_at_s <= t + 1e-12) {
       drone.setCommand(in_flight.front().command);

@@ -142,3 +142,24 @@ TEST(ClosedLoop, SampleCylinderAndConfigChecks) {
     EXPECT_NE(std::string(e.what()).find("control_rate_hz"), std::string::npos);
   }
 }
+
+TEST(ClosedLoop, HoverBeforeTrackIsNotJudgedAndLetsTheTrimEstimateSettle) {
+  // A 2 deg flat trim on roll and pitch: with the mapping running in HOVER first (as the full stack
+  // hovers after takeoff), its trim observer has the bias before the approach and overshoots less.
+  ClosedLoopConfig c = experiment1(MappingKind::Model);
+  c.dynamics.trim_roll_rad = c.dynamics.trim_pitch_rad = 2.0 * M_PI / 180.0;
+  const ClosedLoopResult cold = runClosedLoop(c);
+  c.hover_before_track_s = 3.0;
+  const ClosedLoopResult warm = runClosedLoop(c);
+  ASSERT_TRUE(cold.reached);
+  ASSERT_TRUE(warm.reached);
+  ASSERT_FALSE(warm.samples.empty());
+  EXPECT_GE(warm.samples.front().t_s, 0.0);  // the hover is not part of the record
+  EXPECT_NEAR(warm.samples.back().t_s, cold.samples.back().t_s, 0.05);
+  // the hover held the start (4.2 m out): it did not drift toward the target meanwhile
+  EXPECT_NEAR((warm.samples.front().position_W - c.initial.position_W).head<2>().norm(), 0.0, 0.05);
+  EXPECT_LT(warm.overshoot_m, cold.overshoot_m - 0.01) << "cold " << cold.overshoot_m << " warm " << warm.overshoot_m;
+  EXPECT_LE(warm.overshoot_m, 0.05);
+  c.hover_before_track_s = -1.0;
+  EXPECT_THROW(runClosedLoop(c), std::invalid_argument);
+}

@@ -60,6 +60,10 @@ struct ClosedLoopConfig {
   unsigned wind_seed = 1;
   /// Tracking metrics (tracking_rms_m, tracking_max_m, yaw_rms_rad) start here; negative: at half the run [s].
   double tracking_from_s = -1.0;
+  /// The drone holds its start position (HOVER: the field's hold, the mapping running) this long
+  /// before TRACK, as the full stack does after takeoff (scripts/metrics_node.py: 1 s in hover).
+  /// Every time and metric counts from TRACK (t = 0); the target stays at its t = 0 pose meanwhile [s].
+  double hover_before_track_s = 0.0;
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
