@@ -38,7 +38,7 @@ bool knownMapping(const std::string& m) {
 void applyVariant(const std::string& variant, ClosedLoopConfig* c) {
   MappingConfig& m = c->mapping;
   if (variant == "model") {
-    m.heading_prediction = true;  // (off by default, see MappingConfig::heading_prediction)
+    m.heading_prediction = true;  // the default; kept explicit: model_fixed turns it off
     return;
   }
   if (variant == "model_fixed" || variant == "paper") {

@@ -58,8 +58,9 @@ TEST(Scenarios, ARunnerFasterThanTheDroneIsReportedInfeasible) {
 
 TEST(Scenarios, TheCorridorRunnerKeepsTheMarginFromAnyStartAcrossTheCorridor) {
   // The paper's 1/d^3 repulsion between two walls 2.4 m apart has a centring stiffness of ~47 1/s:
-  // with 0.1 s latency a drone started off the axis swings between the walls (limit cycle) and is
-  // still moving when the runner comes. With the stiffness limited it settles and keeps every margin.
+  // with 0.1 s latency and the filter's braking limit near each wall, a drone started off the axis
+  // swings between the walls and is still moving when the runner comes. With the stiffness limited
+  // (and the barriers' tracking buffer) the swing is about halved and every margin is kept.
   const Scenario base = byName(scenarioSuite(), "corridor_runner_2mps");
   ASSERT_TRUE(base.feasible);
   for (double y0 : {0.0, 0.1, 0.25, -0.3}) {
@@ -71,11 +72,24 @@ TEST(Scenarios, TheCorridorRunnerKeepsTheMarginFromAnyStartAcrossTheCorridor) {
     EXPECT_GE(r.min_static_clearance_m, 0.5) << y0;
     EXPECT_GE(r.min_body_clearance_m, 0.5) << y0;
   }
-  Scenario paper = base;  // the same start with the paper's profile: it swings and enters the margin
-  paper.drones[0].start_W.y() = 0.1;
-  paper.controller.field.repulsion_stiffness_max_per_s = 0.0;
-  const ScenarioResult swung = runScenario(paper);
-  EXPECT_FALSE(swung.margin_kept) << swung.min_static_clearance_m;
+  // The walls alone (no runner), from 0.15 m off the axis: the swing across the corridor after 8 s.
+  auto swing = [&](double stiffness_max_per_s) {
+    Scenario s = base;
+    s.cylinders[0].start_s = s.cylinders[0].stop_s = 1e3;
+    s.duration_s = 12.0;
+    s.drones[0].start_W.y() = 0.15;
+    s.controller.field.repulsion_stiffness_max_per_s = stiffness_max_per_s;
+    const ScenarioResult r = runScenario(s);
+    const double dt = 1.0 / s.control_rate_hz;
+    double amplitude = 0.0;
+    for (std::size_t i = 0; i < r.paths[0].size(); ++i) {
+      if (i * dt > 8.0) amplitude = std::max(amplitude, std::abs(r.paths[0][i].y()));
+    }
+    return amplitude;
+  };
+  const double paper = swing(0.0), limited = swing(base.controller.field.repulsion_stiffness_max_per_s);
+  EXPECT_GT(paper, 0.12) << "the paper's profile keeps swinging by about its start offset";
+  EXPECT_LT(limited, 0.7 * paper) << "limited " << limited << " m, paper " << paper << " m";
 }
 
 TEST(Scenarios, WithoutTheNavigationFunctionTheUShapeTraps) {

@@ -99,10 +99,11 @@ struct MappingConfig {
   double trim_max_mps2 = 0.6;
   /// `model`: rotate the world command into the body frame with the heading predicted for the moment
   /// the drone applies it (measurement age + latency ahead, from the yaw rates sent, plus the tilt lag
-  /// under the yaw rate sent now), not the measured one. Default off: on, it cost 3 mm of the 0.5 m
-  /// wall margin in test_controller_safety's full-speed wall approach (0.497 m) once merged with the
-  /// navdata brake; not root-caused yet. make sweep's `model` variant turns it on.
-  bool heading_prediction = false;
+  /// under the yaw rate sent now), not the measured one. (It was off by default while it cost 3 mm of
+  /// the 0.5 m wall margin in test_controller_safety's full-speed wall approach: a drone flown exactly
+  /// on the barrier loses whatever its velocity loop lags by; SafetyConfig::tracking_buffer_m now
+  /// absorbs that.)
+  bool heading_prediction = true;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
