@@ -301,7 +301,7 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   if (identifier_) {
     identifier_->addCommand(in.stamp_s, sent_W.head<2>());
     if (measured_at > last_identifier_velocity_s_) {
-      identifier_->addVelocity(measured_at, v_meas);
+      identifier_->addVelocity(measured_at, v_meas, in.yaw_rad);
       last_identifier_velocity_s_ = measured_at;
     }
     out.estimate = identifier_->estimate();

@@ -131,34 +131,54 @@ double PlantIdentifier::meanCommand(std::size_t lag, double from_s, double to_s,
   return n > 0 ? sum / n : 0.0;
 }
 
-void PlantIdentifier::addVelocity(double stamp_s, const Eigen::Vector2d& v_W) {
+void PlantIdentifier::addVelocity(double stamp_s, const Eigen::Vector2d& v_W, double yaw_rad) {
   requireFinite("PlantIdentifier velocity stamp", stamp_s);
   if (!v_W.allFinite()) throw std::invalid_argument("PlantIdentifier velocity_W must be finite");
+  requireFinite("PlantIdentifier yaw_rad", yaw_rad);
   if (stamp_s < last_velocity_s_) {
     throw std::invalid_argument("PlantIdentifier velocity stamp went backwards");
   }
   last_velocity_s_ = stamp_s;
+  const Eigen::Vector2d heading(std::cos(yaw_rad), std::sin(yaw_rad));
   if (!have_window_start_) {
     have_window_start_ = true;
     window_start_s_ = stamp_s;
     window_start_v_ = v_W;
-    return;
+    window_v_integral_.setZero();
+    window_heading_integral_.setZero();
+  } else {
+    const double dt = stamp_s - last_sample_s_;
+    window_v_integral_ += 0.5 * dt * (last_sample_v_ + v_W);
+    window_heading_integral_ += 0.5 * dt * (last_sample_heading_ + heading);
   }
+  last_sample_s_ = stamp_s;
+  last_sample_v_ = v_W;
+  last_sample_heading_ = heading;
   if (stamp_s - window_start_s_ < config_.window_s) return;
-  update(window_start_s_, stamp_s, window_start_v_, v_W);
+  const double h = stamp_s - window_start_s_;
+  Window w{window_start_s_, stamp_s, window_start_v_, v_W, window_v_integral_ / h, window_heading_integral_ / h};
+  update(w);
   window_start_s_ = stamp_s;
   window_start_v_ = v_W;
+  window_v_integral_.setZero();
+  window_heading_integral_.setZero();
 }
 
-void PlantIdentifier::update(double t0, double t1, const Eigen::Vector2d& v0, const Eigen::Vector2d& v1) {
+void PlantIdentifier::update(const Window& w) {
+  const double t0 = w.t0, t1 = w.t1;
   const double h = t1 - t0;
   const double max_delay = *std::max_element(config_.delays_s.begin(), config_.delays_s.end());
   const double min_delay = *std::min_element(config_.delays_s.begin(), config_.delays_s.end());
   // Every candidate needs its commands: the oldest command must cover t0 - max delay.
   if (commands_.empty() || commands_.front().first > t0 - max_delay) return;
   extendLag(t1 - min_delay);
-  const Eigen::Vector2d y = (v1 - v0) / h;
-  const Eigen::Vector2d v_mean = 0.5 * (v0 + v1);
+  const Eigen::Vector2d y = (w.v1 - w.v0) / h;
+  const Eigen::Vector2d& v_mean = w.v_mean;
+  // The body-frame bias's regressor per world axis: rows of the mean rotation R(yaw) over the window.
+  const double c = w.heading_mean.x(), s = w.heading_mean.y();
+  const auto regressor = [&](double f_mean, int axis) {
+    return axis == 0 ? Eigen::Vector4d(f_mean, -v_mean.x(), c, -s) : Eigen::Vector4d(f_mean, -v_mean.y(), s, c);
+  };
 
   // Excitation gate on the windowed information of the nominal-delay regressors (the same for all
   // candidates up to the delay shift), normalised by the window count and the regressor scales.
@@ -166,9 +186,7 @@ void PlantIdentifier::update(double t0, double t1, const Eigen::Vector2d& v0, co
   Eigen::Matrix4d info = Eigen::Matrix4d::Zero();
   const Eigen::Vector4d scale(1.0 / 0.1, 1.0 / 1.0, 1.0, 1.0);  // f ~ 0.1, v ~ 1 m/s
   for (int axis = 0; axis < 2; ++axis) {
-    Eigen::Vector4d phi(meanCommand(0, t0 - d_ref, t1 - d_ref, axis), -v_mean[axis], axis == 0 ? 1.0 : 0.0,
-                        axis == 1 ? 1.0 : 0.0);
-    phi = phi.cwiseProduct(scale);
+    const Eigen::Vector4d phi = regressor(meanCommand(0, t0 - d_ref, t1 - d_ref, axis), axis).cwiseProduct(scale);
     info += phi * phi.transpose();
   }
   info_.emplace_back(t1, info);
@@ -184,8 +202,7 @@ void PlantIdentifier::update(double t0, double t1, const Eigen::Vector2d& v0, co
 
   for (Candidate& c : bank_) {
     for (int axis = 0; axis < 2; ++axis) {
-      const Eigen::Vector4d phi(meanCommand(c.lag, t0 - c.delay_s, t1 - c.delay_s, axis), -v_mean[axis],
-                                axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0);
+      const Eigen::Vector4d phi = regressor(meanCommand(c.lag, t0 - c.delay_s, t1 - c.delay_s, axis), axis);
       const double residual = y[axis] - phi.dot(c.theta);  // a priori
       c.residual_ms = (1.0 - kResidualWeight) * c.residual_ms + kResidualWeight * residual * residual;
       const double lambda = axis == 0 ? config_.forgetting : 1.0;  // forget once per window
@@ -213,7 +230,10 @@ void PlantIdentifier::choose() {
   estimate_.delay_s = best->delay_s;
   estimate_.tilt_time_constant_s = lags_[best->lag];
   estimate_.residual_rms_mps2 = std::sqrt(best->residual_ms);
-  estimate_.bias_mps2_W = best->theta.tail<2>();
+  estimate_.bias_mps2_B = best->theta.tail<2>();
+  const double cy = last_sample_heading_.x(), sy = last_sample_heading_.y();
+  estimate_.bias_mps2_W = Eigen::Vector2d(cy * estimate_.bias_mps2_B.x() - sy * estimate_.bias_mps2_B.y(),
+                                          sy * estimate_.bias_mps2_B.x() + cy * estimate_.bias_mps2_B.y());
   const double c1 = theta2, c2 = theta2 > 0.0 ? theta1 / theta2 : 0.0;
   const auto inside = [&](double value, double nominal) {
     return value >= config_.bound_low * nominal && value <= config_.bound_high * nominal;

@@ -4,9 +4,14 @@
 // Model, per horizontal world axis, with f the commanded horizontal unit-thrust component (world
 // frame) passed through the airframe's first-order tilt lag (tilt_time_constant_s, known from the
 // firmware's attitude loop) and applied after the command latency D:
-//     dv/dt = theta1 f(t - D) - theta2 v + b,    theta1 = c1 c2,  theta2 = c1,  b = trim / wind
+//     dv/dt = theta1 f(t - D) - theta2 v + R(yaw) b_B,    theta1 = c1 c2,  theta2 = c1
+// with b_B a constant acceleration in the body frame (a flat trim tilts the thrust in the body frame,
+// so in the world frame it turns with the drone: a world-frame bias cannot fit it while the drone
+// yaws, and the drag absorbed the difference, measured in make sweep's trim runs).
 // One recursive-least-squares estimator per candidate delay (a bank), compared on their a-priori
-// residuals; the regressors are window means matched to the velocity increment over the window.
+// residuals; the regressors are window means matched to the velocity increment over the window (the
+// velocity's and the heading's means integrated over every sample of the window, not the mean of its
+// two ends: over 0.2 s windows that trapezoid biased the drag by several %).
 // Excitation gate: an estimator forgets (and so can move) only while the windowed information matrix
 // has enough excitation in every direction; while hovering nothing changes (no covariance windup).
 // Bounds: an estimate outside [bound_low, bound_high] x nominal is not used (nominal is kept).
@@ -46,7 +51,10 @@ struct PlantEstimate {
   double thrust_speed_mps = 17.8;  ///< c2 [m/s]
   double delay_s = 0.1;            ///< best effective delay D [s]
   double tilt_time_constant_s = 0.1;  ///< best tilt lag among the candidates [s]
-  Eigen::Vector2d bias_mps2_W = Eigen::Vector2d::Zero();  ///< constant acceleration (trim, wind) [m/s^2]
+  /// Constant acceleration (flat trim) in the body frame [m/s^2].
+  Eigen::Vector2d bias_mps2_B = Eigen::Vector2d::Zero();
+  /// The same in the world frame at the last heading seen [m/s^2].
+  Eigen::Vector2d bias_mps2_W = Eigen::Vector2d::Zero();
   double excitation = 0.0;         ///< smallest eigenvalue of the windowed information [-]
   double residual_rms_mps2 = 0.0;  ///< a-priori residual of the chosen delay [m/s^2]
   std::size_t updates = 0;         ///< windows used
@@ -66,8 +74,9 @@ class PlantIdentifier {
   /// The horizontal unit-thrust component commanded at stamp_s, world frame (held until the next).
   /// Stamps must not go backwards (std::invalid_argument); non-finite values are rejected.
   void addCommand(double stamp_s, const Eigen::Vector2d& thrust_tilt_W);
-  /// A measured velocity (mocap) at stamp_s, world frame; closes a window every window_s.
-  void addVelocity(double stamp_s, const Eigen::Vector2d& velocity_W);
+  /// A measured velocity (mocap) and the heading at stamp_s, world frame; closes a window every window_s.
+  /// The heading turns the body-frame bias (trim) into the world frame; 0 when it never turns.
+  void addVelocity(double stamp_s, const Eigen::Vector2d& velocity_W, double yaw_rad = 0.0);
   /// Forget the data (not the estimate): e.g. after a hover or a mode change broke the command stream.
   void resetData();
 
@@ -78,14 +87,19 @@ class PlantIdentifier {
   struct Candidate {
     double delay_s;
     std::size_t lag;            // index into lags_
-    Eigen::Vector4d theta;      // theta1, theta2, bx, by
+    Eigen::Vector4d theta;      // theta1, theta2, b_B x, b_B y
     Eigen::Matrix4d P;
     double residual_ms = 0.0;   // EWMA of the squared a-priori residual
   };
   double meanCommand(std::size_t lag, double from_s, double to_s, int axis) const;
   void extendLag(double until_s);
   Eigen::Vector2d commandAt(double t_s) const;
-  void update(double t0, double t1, const Eigen::Vector2d& v0, const Eigen::Vector2d& v1);
+  // One window [t0, t1]: velocity increment v1 - v0, the window means of v and of (cos, sin) yaw.
+  struct Window {
+    double t0, t1;
+    Eigen::Vector2d v0, v1, v_mean, heading_mean;  // heading_mean = (mean cos yaw, mean sin yaw)
+  };
+  void update(const Window& w);
   void choose();
 
   PlantIdentifierConfig config_;
@@ -97,6 +111,12 @@ class PlantIdentifier {
   bool have_window_start_ = false;
   double window_start_s_ = 0.0;
   Eigen::Vector2d window_start_v_ = Eigen::Vector2d::Zero();
+  // Running integrals over the open window (trapezoid over every sample) and the last sample.
+  Eigen::Vector2d window_v_integral_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d window_heading_integral_ = Eigen::Vector2d::Zero();
+  double last_sample_s_ = 0.0;
+  Eigen::Vector2d last_sample_v_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d last_sample_heading_ = Eigen::Vector2d(1.0, 0.0);
   double last_command_s_ = -1e300, last_velocity_s_ = -1e300;
   bool excited_once_ = false;
   PlantEstimate estimate_;
