@@ -15,7 +15,7 @@ namespace {
 // Residual EWMA weight per window: ~2 s memory at 0.1 s windows, the same for every candidate.
 constexpr double kResidualWeight = 0.05;
 // Initial covariance: the prior (nominal) is weak.
-constexpr double kInitialCovariance = 100.0;
+constexpr double kInitialCovariance = 1.0e4;
 // Grid of the lagged command [s]: fine against the 0.1 s windows and the lag.
 constexpr double kLagGrid_s = 0.005;
 
