@@ -299,7 +299,7 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   const Eigen::Vector3d sent_W = bodyToWorld(sent_B, yaw_cmd);
   history_.push_back({in.stamp_s, sent_W.head<2>(), out.command.angular_z * lim.control_yaw_radps});
   if (identifier_) {
-    identifier_->addCommand(in.stamp_s, sent_W.head<2>());
+    identifier_->addCommand(in.stamp_s, sent_B.head<2>());
     if (measured_at > last_identifier_velocity_s_) {
       identifier_->addVelocity(measured_at, v_meas, in.yaw_rad);
       last_identifier_velocity_s_ = measured_at;

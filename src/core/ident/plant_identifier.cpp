@@ -69,15 +69,15 @@ PlantIdentifier::PlantIdentifier(const PlantIdentifierConfig& config) : config_(
   estimate_.delay_s = config_.delays_s.front();
 }
 
-void PlantIdentifier::addCommand(double stamp_s, const Eigen::Vector2d& f_W) {
+void PlantIdentifier::addCommand(double stamp_s, const Eigen::Vector2d& f_B) {
   requireFinite("PlantIdentifier command stamp", stamp_s);
-  if (!f_W.allFinite()) throw std::invalid_argument("PlantIdentifier command thrust_tilt_W must be finite");
+  if (!f_B.allFinite()) throw std::invalid_argument("PlantIdentifier command thrust_tilt_B must be finite");
   if (stamp_s < last_command_s_) {
     throw std::invalid_argument("PlantIdentifier command stamp went backwards (" + std::to_string(stamp_s) + " < " +
                                 std::to_string(last_command_s_) + ")");
   }
   last_command_s_ = stamp_s;
-  commands_.emplace_back(stamp_s, f_W);
+  commands_.emplace_back(stamp_s, f_B);
   // Keep what the longest delay and one window need.
   const double keep_s = *std::max_element(config_.delays_s.begin(), config_.delays_s.end()) + 2.0 * config_.window_s + 0.5;
   while (commands_.size() > 2 && commands_[1].first < stamp_s - keep_s) commands_.pop_front();
@@ -118,17 +118,29 @@ void PlantIdentifier::resetData() {
   last_command_s_ = last_velocity_s_ = -1e300;
 }
 
-double PlantIdentifier::meanCommand(std::size_t lag, double from_s, double to_s, int axis) const {
-  // Mean of the lagged command over [from, to] from its grid samples.
-  double sum = 0.0;
+Eigen::Vector2d PlantIdentifier::meanCommand_W(std::size_t lag, double delay_s, const Window& w) const {
+  // Mean over the grid samples of the lagged body-frame command in [t0 - delay, t1 - delay], each turned
+  // with the heading (linear between the window's samples) at the moment it acts, delay later.
+  const auto& yaw = *w.yaw;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   int n = 0;
+  std::size_t k = 0;
   for (const auto& [t, f] : lagged_[lag]) {
-    if (t < from_s) continue;
-    if (t > to_s) break;
-    sum += f[axis];
+    const double acting_s = t + delay_s;
+    if (acting_s < w.t0 - 1e-9) continue;
+    if (acting_s > w.t1 + 1e-9) break;
+    while (k + 2 < yaw.size() && yaw[k + 1].first <= acting_s) ++k;
+    double psi = yaw[k].second;
+    if (k + 1 < yaw.size()) {
+      const double span = yaw[k + 1].first - yaw[k].first;
+      const double a = span > 0.0 ? std::clamp((acting_s - yaw[k].first) / span, 0.0, 1.0) : 0.0;
+      psi += a * (yaw[k + 1].second - yaw[k].second);
+    }
+    const double c = std::cos(psi), s = std::sin(psi);
+    sum += Eigen::Vector2d(c * f.x() - s * f.y(), s * f.x() + c * f.y());
     ++n;
   }
-  return n > 0 ? sum / n : 0.0;
+  return n > 0 ? Eigen::Vector2d(sum / n) : Eigen::Vector2d::Zero();
 }
 
 void PlantIdentifier::addVelocity(double stamp_s, const Eigen::Vector2d& v_W, double yaw_rad) {
@@ -140,7 +152,11 @@ void PlantIdentifier::addVelocity(double stamp_s, const Eigen::Vector2d& v_W, do
   }
   last_velocity_s_ = stamp_s;
   const Eigen::Vector2d heading(std::cos(yaw_rad), std::sin(yaw_rad));
+  // Unwrapped against the previous sample, so that the heading interpolates across +-pi.
+  const double yaw_unwrapped =
+      window_yaw_.empty() ? yaw_rad : window_yaw_.back().second + std::remainder(yaw_rad - window_yaw_.back().second, 2.0 * M_PI);
   if (!have_window_start_) {
+    window_yaw_.clear();
     have_window_start_ = true;
     window_start_s_ = stamp_s;
     window_start_v_ = v_W;
@@ -154,10 +170,13 @@ void PlantIdentifier::addVelocity(double stamp_s, const Eigen::Vector2d& v_W, do
   last_sample_s_ = stamp_s;
   last_sample_v_ = v_W;
   last_sample_heading_ = heading;
+  window_yaw_.emplace_back(stamp_s, yaw_unwrapped);
   if (stamp_s - window_start_s_ < config_.window_s) return;
   const double h = stamp_s - window_start_s_;
-  Window w{window_start_s_, stamp_s, window_start_v_, v_W, window_v_integral_ / h, window_heading_integral_ / h};
+  Window w{window_start_s_, stamp_s, window_start_v_, v_W, window_v_integral_ / h, window_heading_integral_ / h, &window_yaw_};
   update(w);
+  // The next window starts with this sample.
+  window_yaw_.erase(window_yaw_.begin(), window_yaw_.end() - 1);
   window_start_s_ = stamp_s;
   window_start_v_ = v_W;
   window_v_integral_.setZero();
@@ -176,8 +195,8 @@ void PlantIdentifier::update(const Window& w) {
   const Eigen::Vector2d& v_mean = w.v_mean;
   // The body-frame bias's regressor per world axis: rows of the mean rotation R(yaw) over the window.
   const double c = w.heading_mean.x(), s = w.heading_mean.y();
-  const auto regressor = [&](double f_mean, int axis) {
-    return axis == 0 ? Eigen::Vector4d(f_mean, -v_mean.x(), c, -s) : Eigen::Vector4d(f_mean, -v_mean.y(), s, c);
+  const auto regressor = [&](const Eigen::Vector2d& f_mean_W, int axis) {
+    return axis == 0 ? Eigen::Vector4d(f_mean_W.x(), -v_mean.x(), c, -s) : Eigen::Vector4d(f_mean_W.y(), -v_mean.y(), s, c);
   };
 
   // Excitation gate on the windowed information of the nominal-delay regressors (the same for all
@@ -185,8 +204,9 @@ void PlantIdentifier::update(const Window& w) {
   const double d_ref = config_.delays_s[config_.delays_s.size() / 2];
   Eigen::Matrix4d info = Eigen::Matrix4d::Zero();
   const Eigen::Vector4d scale(1.0 / 0.1, 1.0 / 1.0, 1.0, 1.0);  // f ~ 0.1, v ~ 1 m/s
+  const Eigen::Vector2d f_ref_W = meanCommand_W(0, d_ref, w);
   for (int axis = 0; axis < 2; ++axis) {
-    const Eigen::Vector4d phi = regressor(meanCommand(0, t0 - d_ref, t1 - d_ref, axis), axis).cwiseProduct(scale);
+    const Eigen::Vector4d phi = regressor(f_ref_W, axis).cwiseProduct(scale);
     info += phi * phi.transpose();
   }
   info_.emplace_back(t1, info);
@@ -201,8 +221,9 @@ void PlantIdentifier::update(const Window& w) {
   excited_once_ = true;
 
   for (Candidate& c : bank_) {
+    const Eigen::Vector2d f_W = meanCommand_W(c.lag, c.delay_s, w);
     for (int axis = 0; axis < 2; ++axis) {
-      const Eigen::Vector4d phi = regressor(meanCommand(c.lag, t0 - c.delay_s, t1 - c.delay_s, axis), axis);
+      const Eigen::Vector4d phi = regressor(f_W, axis);
       const double residual = y[axis] - phi.dot(c.theta);  // a priori
       c.residual_ms = (1.0 - kResidualWeight) * c.residual_ms + kResidualWeight * residual * residual;
       const double lambda = axis == 0 ? config_.forgetting : 1.0;  // forget once per window
@@ -258,10 +279,14 @@ void PlantIdentifier::choose() {
   }
 }
 
-Eigen::Vector2d commandedThrustTilt_W(double linear_x, double linear_y, double yaw_rad, double euler_angle_max_rad) {
+Eigen::Vector2d commandedThrustTilt_B(double linear_x, double linear_y, double euler_angle_max_rad) {
   const double pitch = std::clamp(linear_x, -1.0, 1.0) * euler_angle_max_rad;
   const double roll = -std::clamp(linear_y, -1.0, 1.0) * euler_angle_max_rad;
-  const Eigen::Vector2d f_B(std::cos(roll) * std::sin(pitch), -std::sin(roll));
+  return Eigen::Vector2d(std::cos(roll) * std::sin(pitch), -std::sin(roll));
+}
+
+Eigen::Vector2d commandedThrustTilt_W(double linear_x, double linear_y, double yaw_rad, double euler_angle_max_rad) {
+  const Eigen::Vector2d f_B = commandedThrustTilt_B(linear_x, linear_y, euler_angle_max_rad);
   const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
   return Eigen::Vector2d(c * f_B.x() - s * f_B.y(), s * f_B.x() + c * f_B.y());
 }

@@ -48,7 +48,7 @@ PlantIdentifier fly(const Flight& f, double seconds, PlantIdentifierConfig cfg =
       cmd.linear_y = frac(rng);
       next_change = t + hold(rng);
     }
-    id.addCommand(t, commandedThrustTilt_W(cmd.linear_x, cmd.linear_y, dyn.state().yaw_rad, limits.euler_angle_max_rad));
+    id.addCommand(t, commandedThrustTilt_B(cmd.linear_x, cmd.linear_y, limits.euler_angle_max_rad));
     in_flight.emplace_back(t + f.latency_s, cmd);
     while (!in_flight.empty() && in_flight.front().first <= t) {
       dyn.setCommand(in_flight.front().second);
@@ -56,7 +56,7 @@ PlantIdentifier fly(const Flight& f, double seconds, PlantIdentifierConfig cfg =
     }
     dyn.step(dt);
     const Eigen::Vector3d v = dyn.state().velocity_W;
-    id.addVelocity(t + dt, Eigen::Vector2d(v.x() + noise(rng), v.y() + noise(rng)));
+    id.addVelocity(t + dt, Eigen::Vector2d(v.x() + noise(rng), v.y() + noise(rng)), dyn.state().yaw_rad);
   }
   return id;
 }

@@ -1,17 +1,19 @@
 // Online identification of the horizontal AR.Drone model from what the controller already has: the
 // tilt it commanded and the mocap velocity that followed (SAFETY.md section 5). Pure C++ + Eigen.
 //
-// Model, per horizontal world axis, with f the commanded horizontal unit-thrust component (world
-// frame) passed through the airframe's first-order tilt lag (tilt_time_constant_s, known from the
-// firmware's attitude loop) and applied after the command latency D:
-//     dv/dt = theta1 f(t - D) - theta2 v + R(yaw) b_B,    theta1 = c1 c2,  theta2 = c1
+// Model, per horizontal world axis, with f_B the commanded horizontal unit-thrust component in the
+// body frame (what the firmware flies relative to its own heading) passed through the airframe's
+// first-order tilt lag (in the body frame, where the attitude loop runs) after the command latency D,
+// and turned into the world frame with the heading the drone has while it flies it:
+//     dv/dt = theta1 R(yaw(t)) f_B,lag(t - D) - theta2 v + R(yaw(t)) b_B,   theta1 = c1 c2,  theta2 = c1
 // with b_B a constant acceleration in the body frame (a flat trim tilts the thrust in the body frame,
-// so in the world frame it turns with the drone: a world-frame bias cannot fit it while the drone
-// yaws, and the drag absorbed the difference, measured in make sweep's trim runs).
-// One recursive-least-squares estimator per candidate delay (a bank), compared on their a-priori
-// residuals; the regressors are window means matched to the velocity increment over the window (the
-// velocity's and the heading's means integrated over every sample of the window, not the mean of its
-// two ends: over 0.2 s windows that trapezoid biased the drag by several %).
+// so in the world frame it turns with the drone). Both rotations use the measured heading: a
+// world-frame bias, or a tilt lagged in the world frame at the heading the mapper predicted, cannot fit
+// a drone that yaws, and the drag absorbed the difference (10-40 % in make sweep's runs, measured).
+// One recursive-least-squares estimator per candidate delay and tilt lag (a bank), compared on their
+// a-priori residuals; the regressors are window means matched to the velocity increment over the
+// window (the velocity's and the heading's means integrated over every sample of the window, not the
+// mean of its two ends).
 // Excitation gate: an estimator forgets (and so can move) only while the windowed information matrix
 // has enough excitation in every direction; while hovering nothing changes (no covariance windup).
 // Bounds: an estimate outside [bound_low, bound_high] x nominal is not used (nominal is kept).
@@ -71,11 +73,11 @@ class PlantIdentifier {
   /// Throws std::invalid_argument (config.validate()).
   explicit PlantIdentifier(const PlantIdentifierConfig& config = PlantIdentifierConfig());
 
-  /// The horizontal unit-thrust component commanded at stamp_s, world frame (held until the next).
-  /// Stamps must not go backwards (std::invalid_argument); non-finite values are rejected.
-  void addCommand(double stamp_s, const Eigen::Vector2d& thrust_tilt_W);
+  /// The horizontal unit-thrust component commanded at stamp_s, body frame (commandedThrustTilt_B; held
+  /// until the next). Stamps must not go backwards (std::invalid_argument); non-finite values are rejected.
+  void addCommand(double stamp_s, const Eigen::Vector2d& thrust_tilt_B);
   /// A measured velocity (mocap) and the heading at stamp_s, world frame; closes a window every window_s.
-  /// The heading turns the body-frame bias (trim) into the world frame; 0 when it never turns.
+  /// The heading turns the body-frame tilt and bias into the world frame.
   void addVelocity(double stamp_s, const Eigen::Vector2d& velocity_W, double yaw_rad = 0.0);
   /// Forget the data (not the estimate): e.g. after a hover or a mode change broke the command stream.
   void resetData();
@@ -91,21 +93,23 @@ class PlantIdentifier {
     Eigen::Matrix4d P;
     double residual_ms = 0.0;   // EWMA of the squared a-priori residual
   };
-  double meanCommand(std::size_t lag, double from_s, double to_s, int axis) const;
-  void extendLag(double until_s);
-  Eigen::Vector2d commandAt(double t_s) const;
   // One window [t0, t1]: velocity increment v1 - v0, the window means of v and of (cos, sin) yaw.
   struct Window {
     double t0, t1;
     Eigen::Vector2d v0, v1, v_mean, heading_mean;  // heading_mean = (mean cos yaw, mean sin yaw)
+    const std::vector<std::pair<double, double>>* yaw;  // (stamp, unwrapped yaw) over [t0, t1], oldest first
   };
+  // Window mean of R(yaw(t)) f_B,lag(t - delay) over [w.t0, w.t1], world frame.
+  Eigen::Vector2d meanCommand_W(std::size_t lag, double delay_s, const Window& w) const;
+  void extendLag(double until_s);
+  Eigen::Vector2d commandAt(double t_s) const;
   void update(const Window& w);
   void choose();
 
   PlantIdentifierConfig config_;
-  std::deque<std::pair<double, Eigen::Vector2d>> commands_;  // (stamp, f_W), oldest first
+  std::deque<std::pair<double, Eigen::Vector2d>> commands_;  // (stamp, f_B), oldest first
   std::vector<double> lags_;                                  // candidate tilt lags [s]
-  std::vector<std::deque<std::pair<double, Eigen::Vector2d>>> lagged_;  // per lag: f on a 5 ms grid
+  std::vector<std::deque<std::pair<double, Eigen::Vector2d>>> lagged_;  // per lag: f_B lagged, 5 ms grid
   std::vector<Candidate> bank_;
   std::deque<std::pair<double, Eigen::Matrix4d>> info_;      // per-window phi phi^T, for the gate
   bool have_window_start_ = false;
@@ -117,14 +121,17 @@ class PlantIdentifier {
   double last_sample_s_ = 0.0;
   Eigen::Vector2d last_sample_v_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d last_sample_heading_ = Eigen::Vector2d(1.0, 0.0);
+  std::vector<std::pair<double, double>> window_yaw_;  // the open window's (stamp, unwrapped yaw)
   double last_command_s_ = -1e300, last_velocity_s_ = -1e300;
   bool excited_once_ = false;
   PlantEstimate estimate_;
 };
 
 /// The horizontal unit-thrust component the firmware flies for cmd_vel fractions (ardrone_autonomy
-/// semantics: linear_x forward -> pitch = linear_x e_max nose down, linear_y left -> roll) at heading
-/// yaw, world frame: f_B = (cos(roll) sin(pitch), -sin(roll)) rotated by yaw.
+/// semantics: linear_x forward -> pitch = linear_x e_max nose down, linear_y left -> roll), body frame:
+/// f_B = (cos(roll) sin(pitch), -sin(roll)).
+Eigen::Vector2d commandedThrustTilt_B(double linear_x, double linear_y, double euler_angle_max_rad);
+/// The same at heading yaw, world frame (f_B rotated by yaw).
 Eigen::Vector2d commandedThrustTilt_W(double linear_x, double linear_y, double yaw_rad, double euler_angle_max_rad);
 
 }  // namespace pf_tracker
