@@ -12,8 +12,6 @@
 namespace pf_tracker {
 
 namespace {
-// Residual EWMA weight per window: ~2 s memory at 0.1 s windows, the same for every candidate.
-constexpr double kResidualWeight = 0.05;
 // Initial covariance: the prior (nominal) is weak.
 constexpr double kInitialCovariance = 1.0e4;
 // Grid of the lagged command [s]: fine against the 0.1 s windows and the lag.
@@ -225,10 +223,13 @@ void PlantIdentifier::update(const Window& w) {
     for (int axis = 0; axis < 2; ++axis) {
       const Eigen::Vector4d phi = regressor(f_W, axis);
       const double residual = y[axis] - phi.dot(c.theta);  // a priori
-      c.residual_ms = (1.0 - kResidualWeight) * c.residual_ms + kResidualWeight * residual * residual;
       const double lambda = axis == 0 ? config_.forgetting : 1.0;  // forget once per window
       const Eigen::Vector4d Pphi = c.P * phi;
       const double denom = lambda + phi.dot(Pphi);
+      // The least-squares cost of this candidate's best fit to all its (forgotten) data, recursively:
+      // J_n = lambda J_n-1 + lambda e^2 / (lambda + phi' P phi), e the a-priori residual.
+      c.cost = lambda * c.cost + lambda * residual * residual / denom;
+      c.count = lambda * c.count + 1.0;
       const Eigen::Vector4d k = Pphi / denom;
       c.theta += k * residual;
       c.P = (c.P - k * Pphi.transpose()) / lambda;
@@ -242,15 +243,29 @@ void PlantIdentifier::update(const Window& w) {
   choose();
 }
 
+double PlantIdentifier::residualRms(const Candidate& c) {
+  // Residual variance of a least-squares fit with 4 parameters to `count` (weighted) equations.
+  return c.count > 4.0 ? std::sqrt(std::max(0.0, c.cost) / (c.count - 4.0)) : 0.0;
+}
+
+std::vector<PlantIdentifier::CandidateView> PlantIdentifier::candidates() const {
+  std::vector<CandidateView> out;
+  for (const Candidate& c : bank_) {
+    const double c1 = c.theta[1];
+    out.push_back({c.delay_s, lags_[c.lag], c1, c1 > 0.0 ? c.theta[0] / c1 : 0.0, residualRms(c)});
+  }
+  return out;
+}
+
 void PlantIdentifier::choose() {
   const Candidate* best = &bank_.front();
   for (const Candidate& c : bank_) {
-    if (c.residual_ms < best->residual_ms) best = &c;
+    if (c.cost < best->cost) best = &c;
   }
   const double theta1 = best->theta[0], theta2 = best->theta[1];
   estimate_.delay_s = best->delay_s;
   estimate_.tilt_time_constant_s = lags_[best->lag];
-  estimate_.residual_rms_mps2 = std::sqrt(best->residual_ms);
+  estimate_.residual_rms_mps2 = residualRms(*best);
   estimate_.bias_mps2_B = best->theta.tail<2>();
   const double cy = last_sample_heading_.x(), sy = last_sample_heading_.y();
   estimate_.bias_mps2_W = Eigen::Vector2d(cy * estimate_.bias_mps2_B.x() - sy * estimate_.bias_mps2_B.y(),
@@ -260,7 +275,7 @@ void PlantIdentifier::choose() {
     return value >= config_.bound_low * nominal && value <= config_.bound_high * nominal;
   };
   // Uncertainty of theta1 = c1 c2 and theta2 = c1 (RLS: cov ~ sigma^2 P); c2 = theta1 / theta2 adds both.
-  const double var = best->residual_ms;
+  const double var = residualRms(*best) * residualRms(*best);
   const double rel1 = theta1 > 0.0 ? std::sqrt(std::max(0.0, var * best->P(0, 0))) / theta1 : 1.0;
   const double rel2 = theta2 > 0.0 ? std::sqrt(std::max(0.0, var * best->P(1, 1))) / theta2 : 1.0;
   estimate_.relative_sd = std::isfinite(rel1 + rel2) ? std::max(rel2, std::hypot(rel1, rel2)) : 1.0;

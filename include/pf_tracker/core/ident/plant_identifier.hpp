@@ -83,6 +83,11 @@ class PlantIdentifier {
   void resetData();
 
   const PlantEstimate& estimate() const { return estimate_; }
+  /// One candidate of the bank as it stands (for diagnostics and tests).
+  struct CandidateView {
+    double delay_s, tilt_time_constant_s, drag_per_s, thrust_speed_mps, residual_rms_mps2;
+  };
+  std::vector<CandidateView> candidates() const;
   const PlantIdentifierConfig& config() const { return config_; }
 
  private:
@@ -91,7 +96,8 @@ class PlantIdentifier {
     std::size_t lag;            // index into lags_
     Eigen::Vector4d theta;      // theta1, theta2, b_B x, b_B y
     Eigen::Matrix4d P;
-    double residual_ms = 0.0;   // EWMA of the squared a-priori residual
+    double cost = 0.0;          // weighted least-squares cost of the current fit [m^2/s^4]
+    double count = 0.0;         // weighted number of equations in it
   };
   // One window [t0, t1]: velocity increment v1 - v0, the window means of v and of (cos, sin) yaw.
   struct Window {
@@ -105,6 +111,7 @@ class PlantIdentifier {
   Eigen::Vector2d commandAt(double t_s) const;
   void update(const Window& w);
   void choose();
+  static double residualRms(const Candidate& c);
 
   PlantIdentifierConfig config_;
   std::deque<std::pair<double, Eigen::Vector2d>> commands_;  // (stamp, f_B), oldest first
