@@ -1,9 +1,13 @@
 # Identification on the full stack (issue 12): paper experiment 4's rectangle (a target at 0.5 m/s: the
-# turns excite the model), both drones with the `model` mapping on an emulated airframe whose drag is
-# 30 % below and thrust gain 30 % above the constants the mapping starts from (identification.test's
-# plant). drone_a identifies normally and must converge; drone_b's identifier accepts at most 1.1 x the
-# nominal constants, so its estimate of ~1.3 x (it scatters by ~10 % between runs) is out of bounds: it must be rejected and the
-# drone must keep flying on the nominal model.
+# turns excite the model), both drones with the `model` mapping and the default identifier, each on its
+# own emulated airframe (drones[i].plant):
+# - drone_a: drag 30 % below and thrust gain 30 % above the constants the mapping starts from: its
+#   identified constants must be in use and within 10 % of the emulator's (identification.test's
+#   plant_truth);
+# - drone_b: drag 3 x nominal (c1 1.74 1/s), outside the identifier's [0.5, 2] x nominal bounds: the
+#   identifier learns, its estimate must be rejected (ident_valid false, model_identified false in
+#   ControllerState) and the drone keeps flying on the nominal constants.
+plant: {latency_jitter_s: 0.025}
 drones:
   - name: drone_a
     ip: 127.0.0.28
@@ -11,6 +15,7 @@ drones:
     y: 5.0
     target: rect_a
     mapping: model
+    plant: {drag_per_s: 0.406, thrust_speed_mps: 23.14}
     controller: {geofence: {min: [-5.0, 1.5, 0.0], max: [5.0, 8.5, 2.8]}}
   - name: drone_b
     ip: 127.0.0.29
@@ -18,7 +23,8 @@ drones:
     y: -5.0
     target: rect_b
     mapping: model
-    controller: {geofence: {min: [-5.0, -8.5, 0.0], max: [5.0, -1.5, 2.8]}, identifier: {bound_high: 1.1}}
+    plant: {drag_per_s: 1.74}
+    controller: {geofence: {min: [-5.0, -8.5, 0.0], max: [5.0, -1.5, 2.8]}}
 bodies:
   - {name: drone_a, role: drone}
   - {name: drone_b, role: drone}

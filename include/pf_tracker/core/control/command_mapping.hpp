@@ -86,6 +86,7 @@ struct MappingConfig {
     PlantIdentifierConfig c;
     c.tilt_candidates_s = {0.1, 0.2, 0.3};
     c.window_s = 0.2;
+    c.delays_s = {0.05, 0.075, 0.10, 0.125, 0.15, 0.175, 0.20, 0.225, 0.25, 0.275, 0.30};
     return c;
   }();
   /// `model`: estimate the steady acceleration bias (flat trim, steady wind) and cancel it.
