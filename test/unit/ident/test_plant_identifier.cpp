@@ -22,6 +22,7 @@ struct Flight {
   double yaw_rad = 0.0;
   bool excite = true;
   unsigned seed = 7;
+  double yaw_fraction = 0.0;  // angular_z held through the flight (the drone turns)
 };
 
 // Flies `seconds` of random tilt steps (every 0.4-1.2 s, fractions in [-0.6, 0.6]) through the latency,
@@ -42,6 +43,7 @@ PlantIdentifier fly(const Flight& f, double seconds, PlantIdentifierConfig cfg =
   double next_change = 0.0;
   CommandFractions cmd;
   cmd.linear_z = 1e-9;  // progressive, not the own hover
+  cmd.angular_z = f.yaw_fraction;
   for (double t = 0.0; t < seconds; t += dt) {
     if (f.excite && t >= next_change) {
       cmd.linear_x = frac(rng);
@@ -122,6 +124,24 @@ TEST(PlantIdentifier, AFlatTrimShowsAsAConstantBias) {
   const double expected = 0.58 * 17.8 * std::sin(f.params.trim_pitch_rad);  // c1 c2 sin(trim) = 0.18 m/s^2
   EXPECT_NEAR(e.bias_mps2_W.x(), expected, 0.3 * expected) << e.bias_mps2_W.transpose();
   EXPECT_NEAR(e.bias_mps2_W.y(), 0.0, 0.3 * expected);
+}
+
+TEST(PlantIdentifier, AFlatTrimIsABodyFrameBiasThatTurnsWithTheDrone) {
+  // Turning at 0.35 rad/s (a full turn in 18 s) with a 2 deg trim on pitch: in the world frame the
+  // trim's acceleration turns with the drone; modelled in the world frame it was taken for drag.
+  Flight f;
+  f.params.drag_per_s = 0.58 * 0.7;
+  f.params.trim_pitch_rad = 2.0 * M_PI / 180.0;
+  f.yaw_fraction = 0.2;
+  const PlantEstimate e = fly(f, 40.0).estimate();
+  ASSERT_TRUE(e.valid);
+  const double expected = f.params.drag_per_s * 17.8 * std::sin(f.params.trim_pitch_rad);  // 0.25 m/s^2, body x
+  std::printf("turning with a 2 deg trim: c1 %.3f (true %.3f), c2 %.2f (true 17.80), bias_B (%.3f, %.3f) (expected %.3f, 0)\n",
+              e.drag_per_s, f.params.drag_per_s, e.thrust_speed_mps, e.bias_mps2_B.x(), e.bias_mps2_B.y(), expected);
+  EXPECT_NEAR(e.drag_per_s, f.params.drag_per_s, 0.05 * f.params.drag_per_s);
+  EXPECT_NEAR(e.thrust_speed_mps, 17.8, 0.05 * 17.8);
+  EXPECT_NEAR(e.bias_mps2_B.x(), expected, 0.2 * expected);
+  EXPECT_NEAR(e.bias_mps2_B.y(), 0.0, 0.2 * expected);
 }
 
 TEST(PlantIdentifier, AnEstimateOutsideTheBoundsIsNotUsed) {
