@@ -95,6 +95,28 @@ TEST(PlantIdentifier, TheCommandLatencyIsIdentifiedFromTheBank) {
   }
 }
 
+TEST(PlantIdentifier, TheChosenCandidateIsTheOneWithTheBestFit) {
+  Flight f;
+  f.latency_s = 0.15;
+  PlantIdentifierConfig cfg;
+  cfg.tilt_candidates_s = {0.1, 0.2};
+  const PlantIdentifier id = fly(f, 40.0, cfg);
+  const auto bank = id.candidates();
+  ASSERT_EQ(bank.size(), cfg.delays_s.size() * 2);
+  double best = 1e9, best_delay = -1.0, best_lag = -1.0;
+  for (const auto& c : bank) {
+    if (c.residual_rms_mps2 < best) {
+      best = c.residual_rms_mps2;
+      best_delay = c.delay_s;
+      best_lag = c.tilt_time_constant_s;
+    }
+  }
+  EXPECT_DOUBLE_EQ(id.estimate().delay_s, best_delay);
+  EXPECT_DOUBLE_EQ(id.estimate().tilt_time_constant_s, best_lag);
+  EXPECT_NEAR(best_delay, 0.15, 0.026);
+  EXPECT_DOUBLE_EQ(best_lag, 0.1) << "the airframe's tilt lag";
+}
+
 TEST(PlantIdentifier, TheHeadingDoesNotMatter) {
   Flight f;
   f.params.drag_per_s = 0.58 * 0.7;
