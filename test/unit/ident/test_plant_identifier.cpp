@@ -22,6 +22,7 @@ struct Flight {
   double yaw_rad = 0.0;
   bool excite = true;
   unsigned seed = 7;
+  double yaw_fraction = 0.0;  // angular_z held through the flight (the drone turns)
 };
 
 // Flies `seconds` of random tilt steps (every 0.4-1.2 s, fractions in [-0.6, 0.6]) through the latency,
@@ -42,13 +43,14 @@ PlantIdentifier fly(const Flight& f, double seconds, PlantIdentifierConfig cfg =
   double next_change = 0.0;
   CommandFractions cmd;
   cmd.linear_z = 1e-9;  // progressive, not the own hover
+  cmd.angular_z = f.yaw_fraction;
   for (double t = 0.0; t < seconds; t += dt) {
     if (f.excite && t >= next_change) {
       cmd.linear_x = frac(rng);
       cmd.linear_y = frac(rng);
       next_change = t + hold(rng);
     }
-    id.addCommand(t, commandedThrustTilt_W(cmd.linear_x, cmd.linear_y, dyn.state().yaw_rad, limits.euler_angle_max_rad));
+    id.addCommand(t, commandedThrustTilt_B(cmd.linear_x, cmd.linear_y, limits.euler_angle_max_rad));
     in_flight.emplace_back(t + f.latency_s, cmd);
     while (!in_flight.empty() && in_flight.front().first <= t) {
       dyn.setCommand(in_flight.front().second);
@@ -56,7 +58,7 @@ PlantIdentifier fly(const Flight& f, double seconds, PlantIdentifierConfig cfg =
     }
     dyn.step(dt);
     const Eigen::Vector3d v = dyn.state().velocity_W;
-    id.addVelocity(t + dt, Eigen::Vector2d(v.x() + noise(rng), v.y() + noise(rng)));
+    id.addVelocity(t + dt, Eigen::Vector2d(v.x() + noise(rng), v.y() + noise(rng)), dyn.state().yaw_rad);
   }
   return id;
 }
@@ -93,6 +95,28 @@ TEST(PlantIdentifier, TheCommandLatencyIsIdentifiedFromTheBank) {
   }
 }
 
+TEST(PlantIdentifier, TheChosenCandidateIsTheOneWithTheBestFit) {
+  Flight f;
+  f.latency_s = 0.15;
+  PlantIdentifierConfig cfg;
+  cfg.tilt_candidates_s = {0.1, 0.2};
+  const PlantIdentifier id = fly(f, 40.0, cfg);
+  const auto bank = id.candidates();
+  ASSERT_EQ(bank.size(), cfg.delays_s.size() * 2);
+  double best = 1e9, best_delay = -1.0, best_lag = -1.0;
+  for (const auto& c : bank) {
+    if (c.residual_rms_mps2 < best) {
+      best = c.residual_rms_mps2;
+      best_delay = c.delay_s;
+      best_lag = c.tilt_time_constant_s;
+    }
+  }
+  EXPECT_DOUBLE_EQ(id.estimate().delay_s, best_delay);
+  EXPECT_DOUBLE_EQ(id.estimate().tilt_time_constant_s, best_lag);
+  EXPECT_NEAR(best_delay, 0.15, 0.026);
+  EXPECT_DOUBLE_EQ(best_lag, 0.1) << "the airframe's tilt lag";
+}
+
 TEST(PlantIdentifier, TheHeadingDoesNotMatter) {
   Flight f;
   f.params.drag_per_s = 0.58 * 0.7;
@@ -122,6 +146,24 @@ TEST(PlantIdentifier, AFlatTrimShowsAsAConstantBias) {
   const double expected = 0.58 * 17.8 * std::sin(f.params.trim_pitch_rad);  // c1 c2 sin(trim) = 0.18 m/s^2
   EXPECT_NEAR(e.bias_mps2_W.x(), expected, 0.3 * expected) << e.bias_mps2_W.transpose();
   EXPECT_NEAR(e.bias_mps2_W.y(), 0.0, 0.3 * expected);
+}
+
+TEST(PlantIdentifier, AFlatTrimIsABodyFrameBiasThatTurnsWithTheDrone) {
+  // Turning at 0.35 rad/s (a full turn in 18 s) with a 2 deg trim on pitch: in the world frame the
+  // trim's acceleration turns with the drone; modelled in the world frame it was taken for drag.
+  Flight f;
+  f.params.drag_per_s = 0.58 * 0.7;
+  f.params.trim_pitch_rad = 2.0 * M_PI / 180.0;
+  f.yaw_fraction = 0.2;
+  const PlantEstimate e = fly(f, 40.0).estimate();
+  ASSERT_TRUE(e.valid);
+  const double expected = f.params.drag_per_s * 17.8 * std::sin(f.params.trim_pitch_rad);  // 0.25 m/s^2, body x
+  std::printf("turning with a 2 deg trim: c1 %.3f (true %.3f), c2 %.2f (true 17.80), bias_B (%.3f, %.3f) (expected %.3f, 0)\n",
+              e.drag_per_s, f.params.drag_per_s, e.thrust_speed_mps, e.bias_mps2_B.x(), e.bias_mps2_B.y(), expected);
+  EXPECT_NEAR(e.drag_per_s, f.params.drag_per_s, 0.05 * f.params.drag_per_s);
+  EXPECT_NEAR(e.thrust_speed_mps, 17.8, 0.05 * 17.8);
+  EXPECT_NEAR(e.bias_mps2_B.x(), expected, 0.2 * expected);
+  EXPECT_NEAR(e.bias_mps2_B.y(), 0.0, 0.2 * expected);
 }
 
 TEST(PlantIdentifier, AnEstimateOutsideTheBoundsIsNotUsed) {
