@@ -390,7 +390,7 @@ def markdown(records):
              "Goal domain: drag and gain +-30 %, tilt lag <= 0.2 s, latency 0.05-0.15 s of the grid with jitter, trim <= 2",
              "deg, no gusts. Latency jitter: uniform +-%d %% of the latency. Core = closed loop without ROS" % (JITTER_FRACTION * 100),
              "(field + mapping, no keep-out/geofence/safety filter); full stack = emulator, mocap_sim, UDP, ControllerCore.",
-             "Mappings: `model` = identification + trim estimate + ring restoring + latency-aware heading (defaults; the heading turned on);",
+             "Mappings: `model` = identification + trim estimate + ring restoring + latency-aware heading (the defaults);",
              "`model_fixed` = the fixed constants without any of it (before issue 12); `paper`; `paper_trim` = the",
              "paper's law + trim estimate + ring term.", "",
              "## With and without identification (core, one parameter at a time, the others nominal)", "",
