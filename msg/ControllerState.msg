@@ -50,3 +50,5 @@ float64 ident_delay_s                # its best command latency [s]
 float64 ident_confidence             # 0..1 (1 - relative std dev / 20 %); used from identify_min_confidence (0.5)
 float64 ident_excitation             # smallest eigenvalue of its windowed information [-]
 uint32 ident_updates                 # windows it has learnt from
+bool identifying                     # HOVER: the identification flight after takeoff is under way (parameter identify_after_takeoff)
+bool identification_done             # this flight's identification flight ended with a confident estimate

@@ -103,6 +103,7 @@ class DroneRecorder:
         self.state = None
         self.ident = None         # last identification fields seen in TRACK
         self.ident_from_s = None  # first time the identified constants were in use
+        self.identification_flight = None  # {duration_s, identified} of the flight before TRACK
         self.recording = False
         self.t0 = None
         self.samples = []
@@ -250,6 +251,7 @@ def compute_metrics(rec, cfg):
     m["max_xyz"] = [max(s[i] for s in samples) for i in (X, Y, Z)]
     if spec.get("geofence"):
         m["geofence"] = spec["geofence"]
+    m["identification_flight"] = rec.identification_flight
     if rec.ident is not None:
         m["ident"] = dict(rec.ident, in_use_from_s=rec.ident_from_s)
         truth = rospy.get_param("~plant_truth", {})
@@ -403,6 +405,23 @@ class Experiment:
             rospy.sleep(0.5)
         return False, last
 
+    def wait_identification(self):
+        """After takeoff a `model` controller flies its identification manoeuvre (identify_after_takeoff);
+        TRACK waits until every drone is done with it (or ~identification_timeout_s), so the experiment
+        starts on the airframe's identified constants, as an operator would start it."""
+        timeout_s = float(rospy.get_param("~identification_timeout_s", 25.0))
+        start = rospy.get_time()
+        rospy.sleep(0.3)  # the first state after HOVER says whether it started
+        while not rospy.is_shutdown() and rospy.get_time() - start < timeout_s:
+            if not any(r.state is not None and r.state.identifying for r in self.recorders):
+                break
+            rospy.sleep(0.1)
+        done = {r.name: bool(r.state is not None and r.state.identification_done) for r in self.recorders}
+        self.events.append({"t": rospy.get_time(), "request": "identification flight over after %.1f s" %
+                            (rospy.get_time() - start), "identified": done})
+        for r in self.recorders:
+            r.identification_flight = {"duration_s": rospy.get_time() - start, "identified": done[r.name]}
+
     def start_targets(self):
         """Simulation: targets start (from the beginning of their trajectories) when tracking starts,
         so every run sees the same target motion. Absent service (real targets): nothing to do.
@@ -429,6 +448,7 @@ class Experiment:
         ok, answers = self.retry_until("TAKEOFF", MODE_NAMES.index("HOVER"), self.cfg["startup_timeout_s"])
         if not ok:
             return {"error": "takeoff failed: %s" % answers}
+        self.wait_identification()
         rospy.sleep(1.0)  # settle in hover
         t0 = rospy.Time.now().to_sec()
         for rec in self.recorders:

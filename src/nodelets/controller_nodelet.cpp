@@ -302,6 +302,8 @@ class ControllerNodelet : public nodelet::Nodelet {
       m->ident_confidence = last_estimate_.confidence;
       m->ident_excitation = last_estimate_.excitation;
       m->ident_updates = static_cast<uint32_t>(last_estimate_.updates);
+      m->identifying = s.identifying;
+      m->identification_done = s.identification_done;
     }
     m->nearest_clearance_m = s.field.nearest_clearance_m;
     m->cmd_vel = cmd;

@@ -257,7 +257,7 @@ void ControlPanel::updateRow(const std::string& /*name*/, Row& row) {
     return;
   }
   const ControllerState& s = *row.state;
-  row.mode->setText(QString::fromStdString(s.mode_name));
+  row.mode->setText(QString::fromStdString(s.mode_name) + (s.identifying ? QString(" (identifying)") : QString()));
   row.battery->setText(s.battery_percent < 0 ? QString("?") : QString("%1 %").arg(s.battery_percent, 0, 'f', 0));
   row.link->setText(silent ? QString("SILENT") : QString::fromStdString(s.link_state));
   row.link->setStyleSheet(!silent && s.link_state == "OK" ? "" : "QLabel { color: #c0392b; font-weight: bold; }");

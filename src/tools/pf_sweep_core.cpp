@@ -6,8 +6,9 @@
 // Input line: id exp mapping drag_scale gain_scale tilt_s latency_s jitter_s trim_deg gust_mps2 seed
 //   exp 1..4 (config/scenarios/exp<exp>_*.yaml, the model copy of the scene: drone drone_m),
 //   exp 5 = the ring-drift run: experiment 1's scene for 36 s, drift measured over the last 30 s,
-//   mapping model|model_fixed|paper|paper_trim: model = identification, trim estimate, ring restoring
-//   and latency-aware heading on (the defaults); model_fixed = today's fixed constants, none of those;
+//   mapping model|model_fixed|paper|paper_trim: model = identification flight before TRACK,
+//   identification, trim estimate, ring restoring and latency-aware heading on (the defaults);
+//   model_fixed = the fixed constants, none of those (the same field and position prediction);
 //   paper = the paper's law as before; paper_trim = the paper's law plus trim estimate and ring term.
 //   drag_scale / gain_scale multiply the identified drag (0.58 /s) and thrust
 //   gain (17.8 m/s), tilt_s the roll/pitch lag, latency_s + uniform jitter +-jitter_s the command
@@ -89,9 +90,12 @@ int main(int argc, char** argv) {
       const MappingKind kind = mapping.rfind("model", 0) == 0 ? MappingKind::Model : MappingKind::Paper;
       ClosedLoopConfig c = experimentFromScenario(dir + "/" + kScenario.at(exp), "drone_m", kind);
       applyVariant(mapping, &c);
-      // As the full stack flies the experiments (scripts/metrics_node.py): 1 s in HOVER after takeoff,
-      // the mapping running, before TRACK; every metric counts from TRACK.
-      c.hover_before_track_s = 1.0;
+      // As the full stack flies the experiments (scripts/metrics_node.py): after takeoff the `model`
+      // controller flies its identification manoeuvre (identify_after_takeoff), then 1 s in HOVER, the
+      // mapping running, before TRACK; every metric counts from TRACK. The core loop has a fixed
+      // hover: the manoeuvre's longest duration plus that second (a drone done early holds longer).
+      c.identification_maneuver = mapping == "model";
+      c.hover_before_track_s = 1.0 + (c.identification_maneuver ? c.maneuver.max_duration_s : 0.0);
       if (exp == 5) {
         c.duration_s = 36.0;
         c.tracking_from_s = 6.0;
@@ -129,6 +133,8 @@ int main(int argc, char** argv) {
                 << ", \"used_drag_per_s\": " << num(r.final_model.drag_per_s)
                 << ", \"used_thrust_speed_mps\": " << num(r.final_model.thrust_speed_mps)
                 << ", \"used_latency_s\": " << num(r.final_model.latency_s)
+                << ", \"maneuver_s\": " << (r.maneuver_done_s <= 0.0 ? num(r.maneuver_done_s + c.hover_before_track_s) : "null")
+                << ", \"maneuver_identified\": " << (r.maneuver_identified ? "true" : "false")
                 << ", \"true_drag_per_s\": " << num(c.dynamics.drag_per_s)
                 << ", \"true_thrust_speed_mps\": " << num(c.dynamics.thrust_speed_mps) << "}" << std::endl;
     } catch (const std::exception& e) {

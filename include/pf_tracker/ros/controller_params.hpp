@@ -68,6 +68,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "lambda1_per_s", f.lambda1_per_s);
   get(pnh, "lambda2", f.lambda2);
   get(pnh, "approach_accel_mps2", f.approach_accel_mps2);
+  get(pnh, "approach_scales_with_authority", f.approach_scales_with_authority);
   get(pnh, "eta1_m4ps", f.eta1_m4ps);
   get(pnh, "eta2", f.eta2);
   get(pnh, "influence_distance_m", f.influence_distance_m);
@@ -107,6 +108,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "trim_time_constant_s", m.trim_time_constant_s);
   get(pnh, "trim_max_mps2", m.trim_max_mps2);
   get(pnh, "heading_prediction", m.heading_prediction);
+  get(pnh, "predict_position", m.predict_position);
   get(pnh, "identifier/bound_low", m.identifier.bound_low);
   get(pnh, "identifier/bound_high", m.identifier.bound_high);
   get(pnh, "identifier/min_excitation", m.identifier.min_excitation);
@@ -176,6 +178,13 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "odometry_crosscheck/confirm_samples", oc.confirm_samples);
   get(pnh, "odometry_crosscheck/navdata_max_gap_s", oc.navdata_max_gap_s);
   get(pnh, "require_obstacles", c.require_obstacles);
+  // The identification flight after takeoff (issue 12, doc/readme/ident.md).
+  get(pnh, "identify_after_takeoff", c.identify_after_takeoff);
+  get(pnh, "maneuver/amplitude_m", c.maneuver.amplitude_m);
+  get(pnh, "maneuver/period_s", c.maneuver.period_s);
+  get(pnh, "maneuver/periods_per_axis", c.maneuver.periods_per_axis);
+  get(pnh, "maneuver/max_duration_s", c.maneuver.max_duration_s);
+  get(pnh, "maneuver/min_confidence", c.maneuver.min_confidence);
   get(pnh, "target_keepout_m", c.target_keepout_m);
   get(pnh, "target_keepout_gain_per_s", c.target_keepout_gain_per_s);
   if (pnh.hasParam("preferred_bearing_deg")) {  // absent: the bearing at which it entered TRACK

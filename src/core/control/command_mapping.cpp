@@ -115,6 +115,11 @@ void CommandMapper::resetDisturbance() { bias_B_.setZero(); }
 
 PlantEstimate CommandMapper::estimate() const { return identifier_ ? identifier_->estimate() : PlantEstimate(); }
 
+double CommandMapper::authorityRatio() const {
+  const MappingModel m = activeModel();
+  return m.drag_per_s * m.thrust_speed_mps / (config_.drag_per_s * config_.thrust_speed_mps);
+}
+
 MappingModel CommandMapper::activeModel() const {
   MappingModel m;
   m.drag_per_s = config_.drag_per_s;
@@ -162,19 +167,83 @@ Eigen::Vector2d rotate2(const Eigen::Vector2d& v, double yaw_rad) {
 
 }  // namespace
 
-MappingOutput CommandMapper::map(const MappingInput& in) {
-  // Validate everything before touching any state: a bad input produces no command.
+CommandMapper::Rollout CommandMapper::rollout(const MappingModel& m, bool with_dynamics, Eigen::Vector2d v,
+                                              Eigen::Vector2d f, double yaw_rad, const Eigen::Vector2d& bias_W,
+                                              double from_s, double to_s) const {
+  Rollout r;
+  AppliedCursor<Sent> applied(history_, m.latency_s);
+  const double lag = m.tilt_time_constant_s;
+  for (double t = from_s; t < to_s - 1e-12;) {
+    const double dt = std::min(kPredictionStep_s, to_s - t);
+    const int i = applied.at(t);
+    if (with_dynamics) {
+      v += dt * (m.drag_per_s * (m.thrust_speed_mps * f - v) + bias_W);
+      const Eigen::Vector2d target = i < 0 ? Eigen::Vector2d::Zero() : history_[i].tilt_W;
+      f += (target - f) * (1.0 - std::exp(-dt / lag));
+    }
+    r.displacement_W += dt * v;
+    if (i >= 0) yaw_rad += dt * history_[i].yaw_rate_radps;
+    t += dt;
+  }
+  r.velocity_W = v;
+  r.tilt_W = f;
+  r.yaw_rad = yaw_rad;
+  return r;
+}
+
+Eigen::Vector2d CommandMapper::tiltAt(const MappingModel& m, double measured_at, Eigen::Vector2d* predicted_velocity_W,
+                                      const Eigen::Vector2d& bias_W) const {
+  *predicted_velocity_W = last_velocity_W_;
+  if (!has_last_) return tilt_state_W_;
+  const double gap = measured_at - last_measurement_s_;
+  if (gap > 20.0 * m.tilt_time_constant_s) {
+    AppliedCursor<Sent> applied(history_, m.latency_s);
+    const int i = applied.at(measured_at);
+    return i < 0 ? Eigen::Vector2d::Zero() : history_[i].tilt_W;
+  }
+  if (gap <= 0.0) return tilt_state_W_;
+  const Rollout r = rollout(m, true, last_velocity_W_, tilt_state_W_, 0.0, bias_W, last_measurement_s_, measured_at);
+  *predicted_velocity_W = r.velocity_W;
+  return r.tilt_W;
+}
+
+namespace {
+void validateInput(const MappingInput& in, bool has_last, double last_stamp_s) {
   requireFinite("input.velocity_command_W", in.velocity_command_W);
   requireFinite("input.yaw_rate_command_radps", in.yaw_rate_command_radps);
   requireFinite("input.velocity_W", in.velocity_W);
   requireFinite("input.yaw_rad", in.yaw_rad);
   requireFinite("input.stamp_s", in.stamp_s);
   requireInRange("input.measurement_age_s", in.measurement_age_s, 0.0, kMaxMeasurementAge_s);
-  if (has_last_ && in.stamp_s < last_stamp_s_) {
+  if (has_last && in.stamp_s < last_stamp_s) {
     std::ostringstream msg;
-    msg << "input.stamp_s must not go backwards (last " << last_stamp_s_ << "), got " << in.stamp_s;
+    msg << "input.stamp_s must not go backwards (last " << last_stamp_s << "), got " << in.stamp_s;
     throw std::invalid_argument(msg.str());
   }
+}
+}  // namespace
+
+MappingPrediction CommandMapper::predict(const MappingInput& in) const {
+  validateInput(in, has_last_, last_stamp_s_);
+  MappingPrediction p;
+  p.velocity_W = in.velocity_W;
+  if (config_.kind != MappingKind::Model || !config_.predict_position) return p;
+  const MappingModel m = activeModel();
+  const Eigen::Vector2d bias_W =
+      config_.trim_compensation ? rotate2(bias_B_, in.yaw_rad) : Eigen::Vector2d::Zero();
+  const double measured_at = in.stamp_s - in.measurement_age_s;
+  Eigen::Vector2d unused;
+  const Eigen::Vector2d f = tiltAt(m, measured_at, &unused, bias_W);
+  const Rollout r = rollout(m, true, in.velocity_W.head<2>(), f, in.yaw_rad, bias_W, measured_at, in.stamp_s + m.latency_s);
+  p.horizon_s = in.stamp_s + m.latency_s - measured_at;
+  p.displacement_W << r.displacement_W, in.velocity_W.z() * p.horizon_s;
+  p.velocity_W << r.velocity_W, in.velocity_W.z();
+  return p;
+}
+
+MappingOutput CommandMapper::map(const MappingInput& in) {
+  // Validate everything before touching any state: a bad input produces no command.
+  validateInput(in, has_last_, last_stamp_s_);
 
   const DroneLimits& lim = config_.limits;
   const bool model_kind = config_.kind == MappingKind::Model;
@@ -187,10 +256,6 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   const double latency = out.model.latency_s;
   const double age = in.measurement_age_s;
   const Eigen::Vector2d v_meas = in.velocity_W.head<2>();
-  auto stepTilt = [&](Eigen::Vector2d* f, const Eigen::Vector2d& target, double dt) {
-    *f += (target - *f) * (1.0 - std::exp(-dt / tau));
-  };
-  auto tiltOf = [&](int i) -> Eigen::Vector2d { return i < 0 ? Eigen::Vector2d::Zero() : history_[i].tilt_W; };
 
   // 1. Bring the modelled (lagged) tilt from the last measurement's stamp to this one's (now - age)
   // and, along it, predict the velocity from the last measurement: the difference to this measurement
@@ -200,25 +265,15 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   const double measured_at = in.stamp_s - age;
   if (has_last_) {
     const double gap = measured_at - last_measurement_s_;
-    AppliedCursor<Sent> applied(history_, latency);
-    if (gap > 20.0 * tau) {
-      tilt_state_W_ = tiltOf(applied.at(measured_at));
-    } else if (gap > 0.0) {
-      Eigen::Vector2d v = last_velocity_W_;
-      const Eigen::Vector2d bias_W = rotate2(bias_B_, in.yaw_rad);
-      for (double t = last_measurement_s_; t < measured_at - 1e-12;) {
-        const double dt = std::min(kPredictionStep_s, measured_at - t);
-        v += dt * (c1 * (c2 * tilt_state_W_ - v) + (use_bias ? bias_W : Eigen::Vector2d::Zero()));
-        stepTilt(&tilt_state_W_, tiltOf(applied.at(t)), dt);
-        t += dt;
-      }
-      // Anti-windup: no update while the last command was clamped (the bias would be asked for tilt
-      // the drone cannot give) or after a gap the observer cannot bridge.
-      if (use_bias && !last_clamped_ && gap < 0.5) {
-        bias_B_ += rotate2(v_meas - v, -in.yaw_rad) / config_.trim_time_constant_s;
-        const double n = bias_B_.norm();
-        if (n > config_.trim_max_mps2) bias_B_ *= config_.trim_max_mps2 / n;
-      }
+    Eigen::Vector2d v_predicted;
+    tilt_state_W_ = tiltAt(out.model, measured_at, &v_predicted,
+                           use_bias ? rotate2(bias_B_, in.yaw_rad) : Eigen::Vector2d::Zero());
+    // Anti-windup: no update while the last command was clamped (the bias would be asked for tilt
+    // the drone cannot give) or after a gap the observer cannot bridge.
+    if (gap > 0.0 && gap <= 20.0 * tau && use_bias && !last_clamped_ && gap < 0.5) {
+      bias_B_ += rotate2(v_meas - v_predicted, -in.yaw_rad) / config_.trim_time_constant_s;
+      const double n = bias_B_.norm();
+      if (n > config_.trim_max_mps2) bias_B_ *= config_.trim_max_mps2 / n;
     }
   }
   const Eigen::Vector2d bias_W = use_bias ? rotate2(bias_B_, in.yaw_rad) : Eigen::Vector2d::Zero();
@@ -226,26 +281,12 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
 
   // 2. Predict velocity and heading at the moment the command sent now takes effect: from the
   // measurement's stamp (now - age) to now + latency.
-  Eigen::Vector2d v = v_meas;
-  Eigen::Vector2d f = tilt_state_W_;
-  double yaw_pred = in.yaw_rad;
-  {
-    const double t_from = measured_at, t_to = in.stamp_s + latency;
-    AppliedCursor<Sent> applied(history_, latency);
-    for (double t = t_from; t < t_to - 1e-12;) {
-      const double dt = std::min(kPredictionStep_s, t_to - t);
-      const int i = applied.at(t);
-      if (model_kind) {
-        v += dt * (c1 * (c2 * f - v) + bias_W);
-        stepTilt(&f, tiltOf(i), dt);
-      }
-      if (i >= 0) yaw_pred += dt * history_[i].yaw_rate_radps;
-      t += dt;
-    }
-    // The tilt follows a body-frame command with the lag tau, so under a steady turn the thrust
-    // direction lags by yaw rate x tau: the heading that matters is the one a tau later still.
-    yaw_pred += tau * in.yaw_rate_command_radps;
-  }
+  const Rollout ahead = rollout(out.model, model_kind, v_meas, tilt_state_W_, in.yaw_rad, bias_W, measured_at,
+                                in.stamp_s + latency);
+  const Eigen::Vector2d v = ahead.velocity_W;
+  // The tilt follows a body-frame command with the lag tau, so under a steady turn the thrust
+  // direction lags by yaw rate x tau: the heading that matters is the one a tau later still.
+  double yaw_pred = ahead.yaw_rad + tau * in.yaw_rate_command_radps;
   yaw_pred = wrapAngle(yaw_pred);
   const double yaw_cmd = model_kind && config_.heading_prediction ? yaw_pred : in.yaw_rad;
   out.model.predicted_yaw_rad = yaw_cmd;

@@ -18,6 +18,7 @@ void ControllerConfig::validate() const {
   geofence.validate();
   mission.validate();
   odometry_crosscheck.validate();
+  maneuver.validate();
   requirePositive("own_stale_after_s", own_stale_after_s);
   requirePositive("target_stale_after_s", target_stale_after_s);
   requirePositive("navdata_stale_after_s", navdata_stale_after_s);
@@ -120,7 +121,8 @@ ControllerCore::ControllerCore(const ControllerConfig& config)
       geofence_(config_.geofence),
       safety_(std::make_unique<SafetyFilter>(effectiveSafetyConfig(config_))),
       crosscheck_(config_.odometry_crosscheck),
-      ring_anchor_(config_.preferred_bearing_rad) {}
+      ring_anchor_(config_.preferred_bearing_rad),
+      maneuver_(config_.maneuver) {}
 
 void ControllerCore::setOwnState(const DroneState& drone, double stamp_s) {
   own_ = drone;
@@ -205,6 +207,11 @@ Transition ControllerCore::request(ModeRequest request, double now_s) {
   if (t.accepted && machine_.mode() == MissionMode::Hover && before != MissionMode::Hover) {
     captureHoldPoint(in);
   }
+  // The operator's word ends the identification flight; HOVER then holds where the drone is.
+  if (t.accepted && maneuver_.running() && request != ModeRequest::Takeoff) {
+    maneuver_.abort();
+    if (machine_.mode() == MissionMode::Hover) captureHoldPoint(in);
+  }
   return t;
 }
 
@@ -221,6 +228,10 @@ std::string ControllerCore::failsafe(const ControlStep& s) const {
   if (!s.degraded_reason.empty()) return "hold: " + s.degraded_reason;
   if (s.computed && s.safety.status == SafetyStatus::Infeasible) return "safety: infeasible";
   return "";
+}
+
+bool ControllerCore::identifyAfterTakeoff() const {
+  return config_.identify_after_takeoff && config_.mapping.kind == MappingKind::Model && config_.mapping.identify;
 }
 
 bool ControllerCore::holdPoint(Eigen::Vector3d* point_W, double* yaw_rad) const {
@@ -276,10 +287,17 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   }
   if (out.transition.changed && machine_.mode() == MissionMode::Hover) captureHoldPoint(in);
   out.mode = machine_.mode();
+  if (out.transition.changed && out.transition.from == MissionMode::TakingOff && out.mode == MissionMode::Hover &&
+      identifyAfterTakeoff()) {
+    maneuver_.start(now_s);
+  }
+  if (out.mode != MissionMode::Hover && maneuver_.running()) maneuver_.abort();
   if (out.mode != last_mode_) {
-    // A mode change starts the bias estimate afresh (a new phase of flight, maybe after a landing)
-    // and the preferred bearing on the ring.
-    mapper_->resetDisturbance();
+    // A new flight starts the bias estimate afresh (the trim of the last one, maybe another battery
+    // or a knock on landing, is not this one's); between HOVER and TRACK it carries over, since
+    // the trim is the airframe's, learnt in the hover and the identification flight. Every mode
+    // change restarts the preferred bearing on the ring.
+    if (out.mode == MissionMode::TakingOff || out.mode == MissionMode::Landed) mapper_->resetDisturbance();
     ring_anchor_.reset();
     last_mode_ = out.mode;
   }
@@ -367,18 +385,39 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   static const std::vector<ObstacleSample> kNone;
   const std::vector<ObstacleSample>& obstacles = config_.require_obstacles ? obstacles_ : kNone;
   try {
+    if (was_holding_) mapper_->reset();
+    MappingInput mi;
+    mi.velocity_W = own_.velocity_W;
+    mi.yaw_rad = own_.yaw_rad;
+    mi.stamp_s = now_s;
+    mi.measurement_age_s = std::clamp(now_s - own_stamp_s_, 0.0, 1.0);  // the mocap sample's age
+    // The field acts on the state the command will meet (MappingConfig::predict_position): the drone
+    // and the target (or slot) moved on by the measurement's age and the latency; the keep-out and
+    // the safety filter keep the measured state (they budget the latency themselves).
+    const MappingPrediction ahead = mapper_->predict(mi);
+    DroneState own_ahead = own_;
+    own_ahead.position_W += ahead.displacement_W;
+    own_ahead.velocity_W = ahead.velocity_W;
+    field_->setAuthority(mapper_->authorityRatio());
+    if (maneuver_.running()) maneuver_.update(now_s, mapper_->estimate());
+    out.identifying = maneuver_.running();
+    out.identification_done = maneuver_.identified();
     FieldOutput f;
     if (tracking && out.degraded_reason.empty()) {
       if (have_slot_) {
         // A formation slot: the field works on position and velocity relative to the slot.
-        f = field_->follow(own_, slot_.position_W, slot_.velocity_W, target_.position_W, obstacles, &escape_latch_);
+        requireFinite("slot position_W", slot_.position_W);  // before the prediction mixes them
+        requireFinite("slot velocity_W", slot_.velocity_W);
+        f = field_->follow(own_ahead, slot_.position_W + slot_.velocity_W * ahead.horizon_s, slot_.velocity_W,
+                           target_.position_W, obstacles, &escape_latch_);
         out.following_slot = true;
       } else {
         TargetState target = target_;
         target.preferred_bearing_rad =
             ring_anchor_.update(own_.position_W, target_.position_W, target_.velocity_W,
                                 config_.field.standoff_radius_m, config_.field.ring_restoring_fade_speed_mps);
-        f = field_->track(own_, target, obstacles, &escape_latch_);
+        target.position_W += target_.velocity_W * ahead.horizon_s;
+        f = field_->track(own_ahead, target, obstacles, &escape_latch_);
       }
       const Eigen::Vector3d clamped = geofence_.clampGoal(f.goal_W);
       const Eigen::Vector3d d = target_.position_W - own_.position_W;
@@ -389,18 +428,18 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
         // The way to the goal is blocked: the field attracts to the navigation function's carrot.
         Eigen::Vector3d c = waypoint_W_;
         c.z() = clamped.z();
-        f = field_->hold(own_, geofence_.clampGoal(c), face, obstacles, &escape_latch_);
+        f = field_->hold(own_ahead, geofence_.clampGoal(c), face, obstacles, &escape_latch_);
         out.following_waypoint = true;
       } else if (!clamped.isApprox(f.goal_W, 1e-12)) {
         // The standoff goal is outside the fence: hold the nearest point inside, still facing the target.
-        f = field_->hold(own_, clamped, face, obstacles, &escape_latch_);
+        f = field_->hold(own_ahead, clamped, face, obstacles, &escape_latch_);
         out.geofence_limited = true;
       }
       last_goal_W_ = clamped;
       last_goal_yaw_rad_ = face;
       goal_valid_ = true;
     } else if (out.mode == MissionMode::Track && infeasible_hold_) {
-      f = field_->hold(own_, infeasible_hold_W_, goal_valid_ ? last_goal_yaw_rad_ : own_.yaw_rad, obstacles, &escape_latch_);
+      f = field_->hold(own_ahead, infeasible_hold_W_, goal_valid_ ? last_goal_yaw_rad_ : own_.yaw_rad, obstacles, &escape_latch_);
     } else if (out.mode == MissionMode::Track) {
       // Target stale (or navdata/obstacles degraded): hold the last goal, still avoiding.
       if (!goal_valid_) {
@@ -408,9 +447,17 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
         last_goal_yaw_rad_ = own_.yaw_rad;
         goal_valid_ = true;
       }
-      f = field_->hold(own_, last_goal_W_, last_goal_yaw_rad_, obstacles, &escape_latch_);
+      f = field_->hold(own_ahead, last_goal_W_, last_goal_yaw_rad_, obstacles, &escape_latch_);
+    } else if (out.identifying) {
+      // The identification flight: follow its reference around the hover point (inside the fence),
+      // keeping the hover heading.
+      const IdentificationManeuver::Reference ref = maneuver_.reference(now_s);
+      const Eigen::Vector3d ahead_W(std::cos(hold_yaw_rad_), std::sin(hold_yaw_rad_), 0.0);
+      f = field_->follow(own_ahead, geofence_.clampGoal(hold_point_W_ + ref.offset_W), ref.velocity_W,
+                         own_ahead.position_W + 100.0 * ahead_W, obstacles, &escape_latch_);
+      goal_valid_ = false;
     } else {
-      f = field_->hold(own_, hold_point_W_, hold_yaw_rad_, obstacles, &escape_latch_);
+      f = field_->hold(own_ahead, hold_point_W_, hold_yaw_rad_, obstacles, &escape_latch_);
       goal_valid_ = false;
     }
     // The keep-out toward a fresh target holds in the infeasibility hold too (the target still moves),
@@ -433,14 +480,8 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
       if (infeasible_since_s_ < 0.0) infeasible_since_s_ = now_s;
     }
 
-    if (was_holding_) mapper_->reset();
-    MappingInput mi;
     mi.velocity_command_W = f.v_command_W;
     mi.yaw_rate_command_radps = f.yaw_rate_command_radps;
-    mi.velocity_W = own_.velocity_W;
-    mi.yaw_rad = own_.yaw_rad;
-    mi.stamp_s = now_s;
-    mi.measurement_age_s = std::clamp(now_s - own_stamp_s_, 0.0, 1.0);  // the mocap sample's age
     out.mapping = mapper_->map(mi);
     out.field = f;
     out.computed = true;

@@ -87,12 +87,22 @@ Eigen::Vector3d PotentialField::standoffGoal(const Eigen::Vector3d& drone_positi
   return goal;
 }
 
+void PotentialField::setAuthority(double ratio) {
+  requirePositive("authority ratio", ratio);
+  authority_ = ratio;
+}
+
+double PotentialField::approachAccel() const {
+  const double a = config_.approach_accel_mps2;
+  return config_.approach_scales_with_authority ? a * std::min(1.0, authority_) : a;
+}
+
 double PotentialField::attractivePotential(double goal_distance_m) const {
   requireNonNegative("goal_distance_m", goal_distance_m);
   const double s = goal_distance_m;
   const double l1 = config_.lambda1_per_s;
   const double vmax = config_.speed_limit_mps;
-  const double a = config_.approach_accel_mps2;
+  const double a = approachAccel();
   // Break points of phi(s) = min(l1 s, sqrt(2 a s), vmax).
   if (a > 0.0) {
     const double s1 = 2.0 * a / (l1 * l1);   // l1 s == sqrt(2 a s)
@@ -115,7 +125,8 @@ Eigen::Vector3d PotentialField::attractivePositionVelocity(const Eigen::Vector3d
   const double s = error_W.norm();
   if (s < kTinyDistance_m) return Eigen::Vector3d::Zero();
   double speed = std::min(config_.lambda1_per_s * s, config_.speed_limit_mps);
-  if (config_.approach_accel_mps2 > 0.0) speed = std::min(speed, std::sqrt(2.0 * config_.approach_accel_mps2 * s));
+  const double a = approachAccel();
+  if (a > 0.0) speed = std::min(speed, std::sqrt(2.0 * a * s));
   return speed / s * error_W;
 }
 

@@ -42,6 +42,7 @@ void ClosedLoopConfig::validate() const {
   requireInRange("ClosedLoopConfig.physics_dt_s", physics_dt_s, 0.0, 0.01);
   requirePositive("ClosedLoopConfig.duration_s", duration_s);
   requireInRange("ClosedLoopConfig.hover_before_track_s", hover_before_track_s, 0.0, 60.0);
+  maneuver.validate();
   requireNonNegative("ClosedLoopConfig.hull_radius_m", hull_radius_m);
   requirePositive("ClosedLoopConfig.settle_band_m", settle_band_m);
   requireFinite("ClosedLoopConfig.target.position_W", target.position_W);
@@ -60,7 +61,7 @@ void ClosedLoopConfig::validate() const {
 
 ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   config.validate();
-  const PotentialField field(config.field);
+  PotentialField field(config.field);
   CommandMapper mapper(config.mapping);
   DroneDynamics drone(config.dynamics, config.mapping.limits);
   drone.reset(config.initial);
@@ -76,7 +77,7 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   LinkImpairments link(config.link);
   std::mt19937 wind_rng(config.wind_seed);
   Eigen::Vector3d wind_W = Eigen::Vector3d::Zero();
-  double last_apply_s = -1.0;  // commands keep their order under jitter
+  double last_apply_s = -std::numeric_limits<double>::infinity();  // commands keep their order under jitter (t < 0 in the hover)
   const double tracking_from_s = config.tracking_from_s >= 0.0 ? config.tracking_from_s : 0.5 * config.duration_s;
   double yaw_sq_sum = 0.0;
   bool have_last_target = false;
@@ -92,6 +93,8 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   // HOVER before TRACK (t < 0): the field holds the start, the mapping (trim observer, identifier) runs.
   const long hover_steps = static_cast<long>(std::ceil(config.hover_before_track_s / config.physics_dt_s));
   const Eigen::Vector3d hold_point_W = config.initial.position_W;
+  IdentificationManeuver maneuver(config.maneuver);
+  if (config.identification_maneuver && hover_steps > 0) maneuver.start(-hover_steps * config.physics_dt_s);
   const double hold_yaw_rad = config.initial.yaw_rad;
   double next_control_s = -hover_steps * config.physics_dt_s;
   double last_outside_band_s = 0.0;
@@ -180,15 +183,36 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       if (!hovering) target.preferred_bearing_rad = anchor.update(measured.position_W, target.position_W, target.velocity_W,
                                                    config.field.standoff_radius_m,
                                                    config.field.ring_restoring_fade_speed_mps);
-      const FieldOutput out = hovering ? field.hold(measured, hold_point_W, hold_yaw_rad, seen_obstacles)
-                                       : field.track(measured, target, seen_obstacles);
       MappingInput in;
-      in.velocity_command_W = out.v_command_W;
-      in.yaw_rate_command_radps = out.yaw_rate_command_radps;
       in.velocity_W = measured.velocity_W;
       in.yaw_rad = measured.yaw_rad;
       in.stamp_s = t;
       in.measurement_age_s = config.measurement_latency_s;
+      // The field acts on the state the command will meet (MappingConfig::predict_position).
+      const MappingPrediction ahead = mapper.predict(in);
+      field.setAuthority(mapper.authorityRatio());
+      if (!hovering) maneuver.abort();  // TRACK ends it, as ControllerCore does
+      if (maneuver.running() && maneuver.update(t, mapper.estimate())) {
+        result.maneuver_done_s = t;
+        result.maneuver_identified = maneuver.identified();
+      }
+      DroneState predicted = measured;
+      predicted.position_W += ahead.displacement_W;
+      predicted.velocity_W = ahead.velocity_W;
+      target.position_W += target.velocity_W * ahead.horizon_s;
+      FieldOutput out;
+      if (hovering && maneuver.running()) {
+        // The identification manoeuvre: follow its reference, keeping the hover heading.
+        const IdentificationManeuver::Reference ref = maneuver.reference(t);
+        const Eigen::Vector3d ahead_W(std::cos(hold_yaw_rad), std::sin(hold_yaw_rad), 0.0);
+        out = field.follow(predicted, hold_point_W + ref.offset_W, ref.velocity_W,
+                           predicted.position_W + 100.0 * ahead_W, seen_obstacles);
+      } else {
+        out = hovering ? field.hold(predicted, hold_point_W, hold_yaw_rad, seen_obstacles)
+                       : field.track(predicted, target, seen_obstacles);
+      }
+      in.velocity_command_W = out.v_command_W;
+      in.yaw_rate_command_radps = out.yaw_rate_command_radps;
       const MappingOutput mapped = mapper.map(in);
       if (mapped.model.identified && result.identified_from_s < 0.0) result.identified_from_s = std::max(0.0, t);
       const bool within = std::abs(mapped.model.drag_per_s / config.dynamics.drag_per_s - 1.0) <= 0.1 &&

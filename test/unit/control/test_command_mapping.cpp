@@ -242,3 +242,55 @@ TEST(CommandMapping, ZeroRequestAtRestIsAnExactHoverCommand) {
     EXPECT_TRUE(mapper.map(input(Eigen::Vector3d::Zero(), 0.7)).command.isHover()) << toString(kind);
   }
 }
+
+// The state the field is evaluated at (MappingConfig::predict_position): with no tilt sent, the model
+// lets drag decay the velocity over the measurement's age plus the latency, dv/dt = -c1 v, so the
+// displacement is v0 (1 - exp(-c1 H)) / c1 and the velocity v0 exp(-c1 H); predict() changes nothing.
+TEST(CommandMapping, PredictIsWhereTheModelPutsTheDroneWhenTheCommandActs) {
+  MappingConfig mc = config(MappingKind::Model);
+  mc.identify = false;
+  mc.trim_compensation = false;
+  CommandMapper mapper(mc), twin(mc);
+  MappingInput in = input(Eigen::Vector3d(0.5, 0.0, 0.0), 0.0, 1.0, Eigen::Vector3d(1.0, -0.5, 0.2));
+  in.measurement_age_s = 0.05;
+  const MappingPrediction p = mapper.predict(in);
+  const double H = 0.05 + mc.prediction_horizon_s, c1 = mc.drag_per_s;
+  EXPECT_NEAR(p.horizon_s, H, 1e-12);
+  EXPECT_NEAR(p.displacement_W.x(), 1.0 * (1.0 - std::exp(-c1 * H)) / c1, 1e-4);
+  EXPECT_NEAR(p.displacement_W.y(), -0.5 * (1.0 - std::exp(-c1 * H)) / c1, 1e-4);
+  EXPECT_NEAR(p.displacement_W.z(), 0.2 * H, 1e-12);  // no vertical model: the measured climb rate
+  EXPECT_NEAR(p.velocity_W.x(), 1.0 * std::exp(-c1 * H), 1e-4);
+  EXPECT_DOUBLE_EQ(p.velocity_W.z(), 0.2);
+  // Nothing changed: the next map() equals the twin's, which was never asked to predict.
+  const MappingOutput a = mapper.map(in), b = twin.map(in);
+  EXPECT_EQ(a.command.linear_x, b.command.linear_x);
+  EXPECT_EQ(a.command.linear_y, b.command.linear_y);
+  // With a command sent the prediction moves on with it: 0.5 m/s asked at 1 m/s is a tilt back,
+  // which (after the latency) brakes harder than the drag alone.
+  MappingInput later = in;
+  later.stamp_s = 1.5;
+  const MappingPrediction q = mapper.predict(later);
+  EXPECT_LT(q.velocity_W.x(), 1.0 * std::exp(-c1 * (0.5 + H)) - 0.02);
+
+  // `paper`, or predict_position off: the measured state.
+  for (bool paper : {true, false}) {
+    MappingConfig off = config(paper ? MappingKind::Paper : MappingKind::Model);
+    off.predict_position = false;
+    if (paper) off.predict_position = true;
+    const MappingPrediction z = CommandMapper(off).predict(in);
+    EXPECT_TRUE(z.displacement_W.isZero());
+    EXPECT_EQ(z.horizon_s, 0.0);
+    EXPECT_TRUE(z.velocity_W.isApprox(in.velocity_W));
+  }
+  MappingInput bad = in;
+  bad.velocity_W.x() = kNaN;
+  EXPECT_NE(thrownMessage([&] { mapper.predict(bad); }).find("input.velocity_W.x"), std::string::npos);
+}
+
+TEST(CommandMapping, AuthorityRatioIsOneOnTheConfiguredConstants) {
+  MappingConfig mc = config(MappingKind::Model);
+  mc.identify = false;
+  EXPECT_DOUBLE_EQ(CommandMapper(mc).authorityRatio(), 1.0);
+  mc.identify = true;  // nothing identified yet: the constants
+  EXPECT_DOUBLE_EQ(CommandMapper(mc).authorityRatio(), 1.0);
+}

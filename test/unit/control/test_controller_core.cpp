@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <limits>
 #include <random>
@@ -522,4 +523,56 @@ TEST(ControllerCore, CheckAnswersLikeRequestWithoutChangingTheMode) {
   EXPECT_EQ(real.accepted, takeoff.accepted);
   EXPECT_EQ(real.to, takeoff.to);
   EXPECT_EQ(loop.core.mode(), MissionMode::TakingOff);
+}
+
+// Issue 12: after takeoff a `model` controller flies the identification manoeuvre around the hover
+// point until the identifier is confident, then holds the point again; the identified constants are
+// then in use. An operator's HOVER ends it where the drone is; `paper` and identify_after_takeoff off
+// never fly it.
+TEST(ControllerCore, IdentificationFlightAfterTakeoff) {
+  Loop l(baseConfig(), Eigen::Vector3d(-2.0, 0.0, 1.0));
+  l.takeoffToHover();
+  Eigen::Vector3d hover_W;
+  ASSERT_TRUE(l.core.holdPoint(&hover_W, nullptr));
+  double farthest = 0.0, flown_s = 0.0;
+  ControlStep s;
+  for (int k = 0; k < 14.0 / kDt; ++k) {
+    s = l.tick();
+    ASSERT_TRUE(s.computed) << s.hold_reason;
+    if (!s.identifying) break;
+    flown_s += kDt;
+    farthest = std::max(farthest, (l.dyn.state().position_W - hover_W).head<2>().norm());
+    EXPECT_LE(std::abs(l.dyn.state().position_W.z() - hover_W.z()), 0.1);
+  }
+  std::printf("identification flight: %.1f s, farthest %.2f m from the hover point\n", flown_s, farthest);
+  EXPECT_FALSE(s.identifying);
+  EXPECT_TRUE(s.identification_done);
+  EXPECT_GT(flown_s, 2.0);
+  EXPECT_LE(flown_s, l.core.config().maneuver.max_duration_s);
+  EXPECT_GT(farthest, 0.2);  // it did fly
+  EXPECT_LT(farthest, l.core.config().maneuver.amplitude_m + 0.3);
+  for (int k = 0; k < 3.0 / kDt; ++k) s = l.tick();
+  EXPECT_TRUE(s.mapping.model.identified);
+  EXPECT_NEAR(s.mapping.model.drag_per_s / DynamicsParams().drag_per_s, 1.0, 0.1);
+  EXPECT_LT((l.dyn.state().position_W - hover_W).norm(), 0.1);  // back at the hover point
+
+  // HOVER during the flight: it ends, and the drone holds where it was asked.
+  Loop h(baseConfig(), Eigen::Vector3d(-2.0, 0.0, 1.0));
+  h.takeoffToHover();
+  for (int k = 0; k < 1.0 / kDt; ++k) ASSERT_TRUE(h.tick().identifying);
+  ASSERT_TRUE(h.core.request(ModeRequest::Hover, h.t).accepted);
+  const Eigen::Vector3d asked_at = h.dyn.state().position_W;
+  for (int k = 0; k < 4.0 / kDt; ++k) EXPECT_FALSE(h.tick().identifying);
+  Eigen::Vector3d held;
+  ASSERT_TRUE(h.core.holdPoint(&held, nullptr));
+  EXPECT_LT((held - asked_at).norm(), 0.05);
+  EXPECT_FALSE(h.tick().identification_done);
+
+  for (bool paper : {true, false}) {
+    ControllerConfig c = baseConfig(paper ? MappingKind::Paper : MappingKind::Model);
+    c.identify_after_takeoff = paper;  // paper: asked for, but there is nothing to identify for
+    Loop n(c, Eigen::Vector3d(-2.0, 0.0, 1.0));
+    n.takeoffToHover();
+    for (int k = 0; k < 2.0 / kDt; ++k) EXPECT_FALSE(n.tick().identifying);
+  }
 }

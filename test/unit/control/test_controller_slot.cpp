@@ -53,9 +53,14 @@ TEST(ControllerSlot, AttractsToTheSlotMatchesItsVelocityAndFacesTheTarget) {
   const ControlStep st = core.step(0.01);
   ASSERT_TRUE(st.computed) << st.hold_reason;
   EXPECT_TRUE(st.following_slot);
-  EXPECT_TRUE(st.field.goal_W.isApprox(slot.position_W, 1e-12));
+  // The field acts where the slot will be when the command does (the mocap sample's 0.01 s age plus
+  // the predictor's latency ahead, MappingConfig::predict_position).
+  const double horizon_s = 0.01 + st.mapping.model.latency_s;
+  EXPECT_TRUE(st.field.goal_W.isApprox(slot.position_W + horizon_s * slot.velocity_W, 1e-12))
+      << st.field.goal_W.transpose();
   EXPECT_TRUE(st.field.v_feedforward_W.isApprox(slot.velocity_W, 1e-12)) << st.field.v_feedforward_W.transpose();
-  EXPECT_NEAR(st.field.yaw_reference_rad, std::atan2(2.0, 0.0), 1e-9);  // faces the target, not the slot
+  // Faces the target, not the slot (from the predicted position: at rest it moved by micrometres).
+  EXPECT_NEAR(st.field.yaw_reference_rad, std::atan2(2.0, 0.0), 1e-4);
   EXPECT_GT(st.mapping.command.angular_z, 0.0);  // turning CCW toward the target
   EXPECT_GT(st.field.v_command_W.x(), 0.0);  // toward the slot
 }

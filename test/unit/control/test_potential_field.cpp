@@ -511,3 +511,32 @@ TEST(PotentialFieldInput, ConfigValidationNamesFieldAndValue) {
   }
   EXPECT_NO_THROW(PotentialField(FieldConfig{}));
 }
+
+// The approach profile plans with approach_accel_mps2 x min(1, authority): a weaker airframe (the
+// identified c1 c2 below nominal) gets a gentler sqrt profile, a stronger one no harder; the profile
+// stays the gradient of the attractive potential; a bad ratio is refused and the last one kept.
+TEST(PotentialFieldApproach, ProfileScalesWithTheIdentifiedAuthority) {
+  FieldConfig c;
+  c.approach_accel_mps2 = 1.4;
+  c.lambda1_per_s = 3.0;
+  PotentialField field(c);
+  const Eigen::Vector3d e(1.0, 0.0, 0.0);  // beyond the lambda1 zone (2 a / lambda1^2 = 0.31 m)
+  EXPECT_NEAR(field.attractivePositionVelocity(e).x(), std::sqrt(2.0 * 1.4 * 1.0), 1e-12);
+  field.setAuthority(0.5);
+  EXPECT_DOUBLE_EQ(field.approachAccel(), 0.7);
+  EXPECT_NEAR(field.attractivePositionVelocity(e).x(), std::sqrt(2.0 * 0.7 * 1.0), 1e-12);
+  for (double s : {0.05, 0.3, 0.8, 1.5, 4.0, 9.0}) {
+    const double h = 1e-6;
+    const double grad = (field.attractivePotential(s + h) - field.attractivePotential(s - h)) / (2.0 * h);
+    EXPECT_NEAR(grad, field.attractivePositionVelocity(Eigen::Vector3d(s, 0.0, 0.0)).x(), 1e-5) << s;
+  }
+  field.setAuthority(2.0);  // stronger than nominal: no harder than tuned
+  EXPECT_DOUBLE_EQ(field.approachAccel(), 1.4);
+  EXPECT_THROW(field.setAuthority(0.0), std::invalid_argument);
+  EXPECT_THROW(field.setAuthority(kNaN), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(field.authority(), 2.0);
+  c.approach_scales_with_authority = false;
+  PotentialField fixed(c);
+  fixed.setAuthority(0.5);
+  EXPECT_DOUBLE_EQ(fixed.approachAccel(), 1.4);
+}

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
@@ -304,7 +305,8 @@ TEST(SweepCorners, TwoDegreeTrimRingDrift) {
 }
 
 // Issue 12: on a drag -30 % plant the identified constants take over and stay within 10 % (exp3, the
-// walking person, excites the model); the tracking RMS improves on the fixed constants' (0.052 vs 0.074 m).
+// walking person, excites the model). Before the position prediction the tracking RMS improved on the
+// fixed constants' (0.052 vs 0.074 m); with it both track well and identification must not cost.
 TEST(SweepCorners, DragMinus30PercentIsIdentified) {
   Corner k;
   k.drag_scale = 0.7;
@@ -314,7 +316,9 @@ TEST(SweepCorners, DragMinus30PercentIsIdentified) {
   EXPECT_NEAR(adaptive.final_model.drag_per_s, 0.58 * 0.7, 0.1 * 0.58 * 0.7);
   EXPECT_NEAR(adaptive.final_model.thrust_speed_mps, 17.8, 0.1 * 17.8);
   EXPECT_GE(adaptive.within_10pct_from_s, 0.0);
+  std::printf("exp3 drag -30 %%: RMS identified %.3f m, fixed constants %.3f m\n", adaptive.tracking_rms_m,
+              fixed.tracking_rms_m);
   EXPECT_LE(adaptive.tracking_rms_m, 0.06);
-  EXPECT_GE(fixed.tracking_rms_m, 0.07);
+  EXPECT_LE(adaptive.tracking_rms_m, fixed.tracking_rms_m + 0.005);
   EXPECT_FALSE(fixed.final_model.identified);
 }

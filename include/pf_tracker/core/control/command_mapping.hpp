@@ -105,6 +105,12 @@ struct MappingConfig {
   /// on the barrier loses whatever its velocity loop lags by; SafetyConfig::tracking_buffer_m now
   /// absorbs that.)
   bool heading_prediction = true;
+  /// `model`: the controller evaluates the field at the state the drone will be in when the command
+  /// takes effect (CommandMapper::predict: position and velocity from the measurement's stamp to now +
+  /// latency, on the same model as the velocity prediction), not at the measured one. Without it the
+  /// velocity loop is predicted but the position is not: at 2 m/s and 0.25 s of latency and tilt lag
+  /// the field asks for braking half a metre late (issue 12, doc/readme/controller.md).
+  bool predict_position = true;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;
@@ -147,6 +153,13 @@ struct MappingOutput {
   PlantEstimate estimate;  ///< the identifier's latest estimate (valid=false when identify is off)
 };
 
+/// Where the `model` predictor expects the drone when a command sent now takes effect.
+struct MappingPrediction {
+  Eigen::Vector3d displacement_W = Eigen::Vector3d::Zero();  ///< from the measured position [m]
+  Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();      ///< predicted velocity [m/s]
+  double horizon_s = 0.0;  ///< measurement age + latency the prediction spans (0: none) [s]
+};
+
 /// Maps field output to command fractions. The `model` mapping remembers the commands it sent during
 /// the last prediction horizon (to predict the velocity the drone will have when the new command
 /// arrives); call reset() when the command stream is interrupted (hover, mode change).
@@ -158,11 +171,18 @@ class CommandMapper {
   explicit CommandMapper(const MappingConfig& config);
 
   MappingOutput map(const MappingInput& input);
+  /// The state map() will predict for this input (its velocity_command_W is ignored), without changing
+  /// anything: zero displacement and the measured velocity for `paper` or with predict_position off.
+  /// Throws std::invalid_argument as map() does.
+  MappingPrediction predict(const MappingInput& input) const;
   /// The command stream was interrupted: forget the commands sent (the estimates stay).
   void reset();
   /// Mode change: also forget the bias estimate (it restarts from zero).
   void resetDisturbance();
   const MappingConfig& config() const { return config_; }
+  /// The horizontal authority of the model in use relative to the configured one: c1 c2 / (drag_per_s
+  /// thrust_speed_mps), 1 until identified (PotentialField::setAuthority).
+  double authorityRatio() const;
   /// The identifier's latest estimate (valid=false while it has none or when identify is off).
   PlantEstimate estimate() const;
 
@@ -173,6 +193,20 @@ class CommandMapper {
     double yaw_rate_radps;   // yaw rate commanded
   };
   MappingModel activeModel() const;
+  // The model integrated from (v, f, yaw) over [from, to] with the commands sent (each acting after
+  // the model's latency); with_dynamics false keeps v (the `paper` mapping only turns the heading).
+  struct Rollout {
+    Eigen::Vector2d velocity_W = Eigen::Vector2d::Zero();
+    Eigen::Vector2d tilt_W = Eigen::Vector2d::Zero();
+    Eigen::Vector2d displacement_W = Eigen::Vector2d::Zero();
+    double yaw_rad = 0.0;
+  };
+  Rollout rollout(const MappingModel& m, bool with_dynamics, Eigen::Vector2d v, Eigen::Vector2d f, double yaw_rad,
+                  const Eigen::Vector2d& bias_W, double from_s, double to_s) const;
+  // The modelled tilt at measured_at, from the last measurement's; *predicted_velocity_W gets the
+  // velocity the model expected there (the last measured one when nothing was integrated).
+  Eigen::Vector2d tiltAt(const MappingModel& m, double measured_at, Eigen::Vector2d* predicted_velocity_W,
+                         const Eigen::Vector2d& bias_W) const;
   MappingConfig config_;
   std::optional<PlantIdentifier> identifier_;  // empty when identify is off
   std::vector<Sent> history_;  // oldest first, within the prediction horizon + measurement age

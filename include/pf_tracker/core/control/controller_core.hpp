@@ -26,6 +26,7 @@
 #include "pf_tracker/core/control/odometry_crosscheck.hpp"
 #include "pf_tracker/core/control/potential_field.hpp"
 #include "pf_tracker/core/control/ring_anchor.hpp"
+#include "pf_tracker/core/ident/identification_maneuver.hpp"
 #include "pf_tracker/core/safety/safety_filter.hpp"
 
 #include <Eigen/Core>
@@ -83,6 +84,12 @@ struct ControllerConfig {
   /// The mocap own state checked against the navdata velocity (a fresh but wrong pose: stuck, jump,
   /// axis flip); once it trips, the own state is invalid until the drone is on the ground.
   OdometryCrosscheckConfig odometry_crosscheck;
+  /// After takeoff, fly the identification manoeuvre around the hover point (IdentificationManeuver)
+  /// until the identifier is confident, then hold the hover point: the first TRACK then flies on the
+  /// airframe's own constants (issue 12). Only with the `model` mapping and identify on. Any HOVER,
+  /// TRACK or LAND request ends it (TRACK is not refused: it then starts on the constants known so far).
+  bool identify_after_takeoff = true;
+  IdentificationManeuverConfig maneuver;
   /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
   /// `geofence`, `field.speed_limit_mps` and `mapping.limits` (effectiveSafetyConfig()).
   SafetyConfig safety;
@@ -122,6 +129,10 @@ struct ControlStep {
   Eigen::Vector3d v_desired_W = Eigen::Vector3d::Zero();  ///< field + keep-out (+ geofence), before the filter
   SafetyDecision safety;            ///< the filter's decision (status, worst row); v_safe_W is flown
   MappingOutput mapping;            ///< the command (all zero when hold_reason is set)
+  bool identifying = false;         ///< HOVER: the identification manoeuvre is being flown
+  /// The manoeuvre of this flight ended with a confident estimate (false: not flown, under way,
+  /// interrupted, or it gave up at maneuver.max_duration_s).
+  bool identification_done = false;
   double battery_percent = -1.0;
 };
 
@@ -192,6 +203,7 @@ class ControllerCore {
 
  private:
   MissionInputs inputs(double now_s) const;
+  bool identifyAfterTakeoff() const;
   void captureHoldPoint(const MissionInputs& in);
   /// The one safety arbiter: every constraint on the final command, in this order:
   ///  1. the field (its goal already clamped inside the geofence by step()),
@@ -247,6 +259,7 @@ class ControllerCore {
   bool was_holding_ = true;  // the mapper's memory is reset when a computed stream (re)starts
   MissionMode last_mode_ = MissionMode::Landed;  // a change resets the mapper's bias estimate
   RingAnchor ring_anchor_;  // the preferred bearing on the standoff ring in TRACK
+  IdentificationManeuver maneuver_;  // the identification flight after takeoff
 };
 
 }  // namespace pf_tracker

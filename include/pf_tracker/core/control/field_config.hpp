@@ -13,14 +13,22 @@ namespace pf_tracker {
 /// "field distance" of an obstacle (clearance from the drone's hull to the obstacle's surface, minus
 /// the safety margin), n the unit normal from the obstacle toward the drone.
 struct FieldConfig {
-  /// lambda1: attractive position gain [1/s]. v_att,pos = lambda1 * e near the goal.
-  double lambda1_per_s = 2.0;
+  /// lambda1: attractive position gain [1/s]. v_att,pos = lambda1 * e near the goal. 3 with the
+  /// `model` mapping's position prediction (MappingConfig::predict_position), which takes the command
+  /// latency out of this loop; 2 was the limit without it.
+  double lambda1_per_s = 3.0;
   /// lambda2: relative-velocity gain [-]. v_att,vel = lambda2 * (p_t - p_d) (paper eq. 6-7, sign fixed).
   double lambda2 = 0.0;
   /// Deceleration the approach profile plans with [m/s^2]: far from the goal the attractive position
   /// term is limited to sqrt(2 * a * |e|) so the drone can brake in time (a gradient of a potential too,
   /// see PotentialField::attractivePotential). 0 disables the profile (pure paper law lambda1 * e).
-  double approach_accel_mps2 = 1.2;
+  /// Tuned for the nominal airframe (c1 c2 = 10.3 m/s^2 per unit tilt: 1.4 is 65 % of its full-tilt
+  /// acceleration from rest); see approach_scales_with_authority.
+  double approach_accel_mps2 = 1.4;
+  /// Scale approach_accel_mps2 down with the identified authority (PotentialField::setAuthority): the
+  /// deceleration available at full tilt is proportional to c1 c2 (issue 12: a -30 % airframe
+  /// overshot experiment 1 by 0.2 m braking on the nominal one's profile).
+  bool approach_scales_with_authority = true;
   /// eta1: position-repulsion gain [m^4/s]. v_rep,pos = eta1 / d^3 * n inside the influence distance.
   double eta1_m4ps = 0.2;
   /// eta2: closing-speed repulsion gain [-]. v_rep,vel = eta2 * max(0, -(p_d - p_o).n) * n.

@@ -99,6 +99,16 @@ class PotentialField {
 
   const FieldConfig& config() const { return config_; }
 
+  /// The airframe's horizontal authority relative to the one approach_accel_mps2 is tuned for: the
+  /// identified c1 c2 over the nominal c1 c2 (CommandMapper::authorityRatio), > 0. With
+  /// approach_scales_with_authority the approach profile plans with approach_accel_mps2 x min(1, ratio):
+  /// a weaker airframe brakes less hard, a stronger one no harder than tuned. 1 until set. Throws
+  /// std::invalid_argument (and keeps the last one) when not finite and positive.
+  void setAuthority(double ratio);
+  double authority() const { return authority_; }
+  /// The deceleration the approach profile plans with now [m/s^2] (0: no profile).
+  double approachAccel() const;
+
   /// TRACK: follow the target at the standoff radius (horizontal), at the tracking altitude, facing it.
   /// latch (optional): escape sides per obstacle, read and updated.
   FieldOutput track(const DroneState& drone, const TargetState& target,
@@ -172,6 +182,7 @@ class PotentialField {
                       const std::vector<ObstacleSample>& obstacles, EscapeLatch* latch) const;
 
   FieldConfig config_;
+  double authority_ = 1.0;
 };
 
 }  // namespace pf_tracker

@@ -7,6 +7,7 @@
 #include "pf_tracker/core/sim/drone_dynamics.hpp"
 #include "pf_tracker/core/control/field_config.hpp"
 #include "pf_tracker/core/control/potential_field.hpp"
+#include "pf_tracker/core/ident/identification_maneuver.hpp"
 #include "pf_tracker/core/sim/link_impairments.hpp"
 #include "pf_tracker/core/sim/trajectory.hpp"
 
@@ -64,6 +65,11 @@ struct ClosedLoopConfig {
   /// before TRACK, as the full stack does after takeoff (scripts/metrics_node.py: 1 s in hover).
   /// Every time and metric counts from TRACK (t = 0); the target stays at its t = 0 pose meanwhile [s].
   double hover_before_track_s = 0.0;
+  /// Fly the identification manoeuvre (IdentificationManeuver, around the start) at the beginning of
+  /// the hover before TRACK, as ControllerCore does after takeoff with identify_after_takeoff; the rest
+  /// of hover_before_track_s the drone holds the start again.
+  bool identification_maneuver = false;
+  IdentificationManeuverConfig maneuver;
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
@@ -112,6 +118,10 @@ struct ClosedLoopResult {
   /// Time after which the estimate used (identified, else the constants) stays within 10 % of the
   /// plant's drag and thrust gain for the rest of the run; negative if never [s].
   double within_10pct_from_s = -1.0;
+  /// When the identification manoeuvre ended, counted from TRACK (so negative); +1 when it was not
+  /// flown or had not ended by TRACK [s].
+  double maneuver_done_s = 1.0;
+  bool maneuver_identified = false;  ///< the manoeuvre ended with a confident estimate
   /// The model the mapping used at the end.
   MappingModel final_model;
 };

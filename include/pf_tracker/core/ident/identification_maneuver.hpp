@@ -1,0 +1,65 @@
+// A short identification flight before TRACK (issue 12): a reference that sweeps back and forth
+// through the hover point at constant speed, first along world x, then along y, so that the identifier (PlantIdentifier) sees acceleration and drag in both
+// horizontal axes before the first approach, which otherwise has to be flown on the nominal constants
+// (the estimate needs ~4 s of excited flight; experiment 1 brakes 1.5 s after TRACK). Pure C++.
+#pragma once
+
+#include "pf_tracker/core/ident/plant_identifier.hpp"
+
+#include <Eigen/Core>
+
+namespace pf_tracker {
+
+struct IdentificationManeuverConfig {
+  /// Largest distance of the reference from the hold point [m], (0, 2]: a triangle wave of this
+  /// amplitude, so the drone stays inside a square of twice it around the hold point.
+  double amplitude_m = 0.5;
+  /// Period of the triangle wave [s], > 0. Speed 4 amplitude / period (1 m/s by default: the drag is
+  /// seen well above the mocap velocity noise); the reversals are where tilt and velocity decorrelate.
+  double period_s = 2.0;
+  /// Periods flown along x, then as many along y; the pattern repeats until the estimate is confident
+  /// or max_duration_s has passed [-], >= 1.
+  int periods_per_axis = 2;
+  double max_duration_s = 12.0;  ///< [s], >= period_s
+  /// Done once the estimate is valid with at least this confidence (PlantEstimate::confidence) [0, 1];
+  /// the hold point is then the one asked for again (the drone flies back to it).
+  double min_confidence = 0.5;
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// The hold-point offsets of the manoeuvre, as a function of the time since it started.
+class IdentificationManeuver {
+ public:
+  /// Throws std::invalid_argument (config.validate()).
+  explicit IdentificationManeuver(const IdentificationManeuverConfig& config = IdentificationManeuverConfig());
+
+  /// Starts (or restarts) at elapsed time 0.
+  void start(double now_s);
+  /// The reference at now_s, relative to the hold point: offset [m] and velocity [m/s] (z = 0); zero
+  /// once done() or before start().
+  struct Reference {
+    Eigen::Vector3d offset_W = Eigen::Vector3d::Zero();
+    Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();
+  };
+  Reference reference(double now_s) const;
+  /// Updates the completion from the latest estimate; true once the manoeuvre is over (confident at the
+  /// or max_duration_s reached). A finished manoeuvre stays finished until start().
+  bool update(double now_s, const PlantEstimate& estimate);
+  /// Ends it now (an operator's request): not identified.
+  void abort() { if (running()) done_ = true; }
+  bool running() const { return started_ && !done_; }
+  bool done() const { return done_; }
+  /// Whether the estimate was confident when it ended (false: it gave up at max_duration_s).
+  bool identified() const { return identified_; }
+  const IdentificationManeuverConfig& config() const { return config_; }
+
+ private:
+  IdentificationManeuverConfig config_;
+  bool started_ = false;
+  bool done_ = false;
+  bool identified_ = false;
+  double start_s_ = 0.0;
+};
+
+}  // namespace pf_tracker

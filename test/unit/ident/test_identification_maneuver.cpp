@@ -1,0 +1,152 @@
+// IdentificationManeuver: the reference's shape (a triangle wave along x, then along y, through the
+// hover point), its end (confident estimate, time up, abort), bad configuration named; and on the core
+// closed loop: the flight identifies a mismatched airframe before TRACK, so experiment 1 is flown on it.
+#include "pf_tracker/core/ident/identification_maneuver.hpp"
+#include "pf_tracker/core/sim/closed_loop_sim.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+using namespace pf_tracker;
+
+namespace {
+
+PlantEstimate confident() {
+  PlantEstimate e;
+  e.valid = true;
+  e.confidence = 0.9;
+  return e;
+}
+
+std::string errorOf(const IdentificationManeuverConfig& c) {
+  try {
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(IdentificationManeuver, TriangleAlongXThenY) {
+  IdentificationManeuverConfig c;
+  c.amplitude_m = 0.5;
+  c.period_s = 2.0;
+  c.periods_per_axis = 2;
+  IdentificationManeuver m(c);
+  EXPECT_FALSE(m.running());
+  EXPECT_TRUE(m.reference(0.0).offset_W.isZero());  // not started
+  m.start(10.0);
+  ASSERT_TRUE(m.running());
+  const double speed = 4.0 * 0.5 / 2.0;
+  // First period along x: 0 -> +A at P/4 -> -A at 3P/4 -> 0.
+  EXPECT_NEAR(m.reference(10.0).offset_W.x(), 0.0, 1e-12);
+  EXPECT_NEAR(m.reference(10.25).offset_W.x(), 0.25, 1e-12);
+  EXPECT_NEAR(m.reference(10.25).velocity_W.x(), speed, 1e-12);
+  EXPECT_NEAR(m.reference(10.5).offset_W.x(), 0.5, 1e-9);
+  EXPECT_NEAR(m.reference(11.0).velocity_W.x(), -speed, 1e-12);
+  EXPECT_NEAR(m.reference(11.5).offset_W.x(), -0.5, 1e-9);
+  EXPECT_NEAR(m.reference(11.9).velocity_W.x(), speed, 1e-12);
+  EXPECT_DOUBLE_EQ(m.reference(11.0).offset_W.y(), 0.0);
+  // The position is the velocity's integral (a reference the field can follow without jumps).
+  double x = 0.0;
+  const double dt = 1e-3;
+  for (double t = 10.0; t < 13.999; t += dt) x += dt * m.reference(t).velocity_W.x();
+  EXPECT_NEAR(x, m.reference(14.0 - 1e-9).offset_W.x(), 1e-2);
+  // After periods_per_axis periods: along y, x stays zero.
+  EXPECT_NEAR(m.reference(14.5).offset_W.y(), 0.5, 1e-9);
+  EXPECT_DOUBLE_EQ(m.reference(14.5).offset_W.x(), 0.0);
+  EXPECT_NEAR(m.reference(14.25).velocity_W.y(), speed, 1e-12);
+  // Then x again (the pattern repeats).
+  EXPECT_NEAR(m.reference(18.5).offset_W.x(), 0.5, 1e-9);
+  for (double t = 10.0; t < 22.0; t += 0.01) {
+    EXPECT_LE(m.reference(t).offset_W.norm(), 0.5 + 1e-9);
+  }
+}
+
+TEST(IdentificationManeuver, EndsWhenConfidentOrTimeIsUp) {
+  IdentificationManeuverConfig c;
+  c.max_duration_s = 6.0;
+  c.min_confidence = 0.5;
+  IdentificationManeuver m(c);
+  m.start(0.0);
+  PlantEstimate unsure = confident();
+  unsure.confidence = 0.4;
+  EXPECT_FALSE(m.update(1.0, unsure));
+  PlantEstimate invalid = confident();
+  invalid.valid = false;
+  EXPECT_FALSE(m.update(2.0, invalid));
+  EXPECT_TRUE(m.running());
+  EXPECT_TRUE(m.update(3.0, confident()));
+  EXPECT_TRUE(m.done());
+  EXPECT_TRUE(m.identified());
+  EXPECT_TRUE(m.reference(3.1).offset_W.isZero());  // back to the hover point
+  EXPECT_TRUE(m.update(3.2, unsure));               // stays finished
+
+  m.start(10.0);  // a new flight
+  EXPECT_FALSE(m.done());
+  EXPECT_FALSE(m.identified());
+  EXPECT_FALSE(m.update(15.9, unsure));
+  EXPECT_TRUE(m.update(16.0, unsure));  // gave up
+  EXPECT_FALSE(m.identified());
+
+  m.start(20.0);
+  m.abort();
+  EXPECT_TRUE(m.done());
+  EXPECT_FALSE(m.identified());
+  EXPECT_TRUE(m.reference(20.5).offset_W.isZero());
+}
+
+TEST(IdentificationManeuver, BadConfigurationIsNamed) {
+  IdentificationManeuverConfig c;
+  c.amplitude_m = 0.0;
+  EXPECT_NE(errorOf(c).find("amplitude_m"), std::string::npos);
+  c = IdentificationManeuverConfig();
+  c.period_s = -1.0;
+  EXPECT_NE(errorOf(c).find("period_s"), std::string::npos);
+  c = IdentificationManeuverConfig();
+  c.periods_per_axis = 0;
+  EXPECT_NE(errorOf(c).find("periods_per_axis"), std::string::npos);
+  c = IdentificationManeuverConfig();
+  c.max_duration_s = 1.0;  // shorter than one period
+  EXPECT_NE(errorOf(c).find("max_duration_s"), std::string::npos);
+  c = IdentificationManeuverConfig();
+  c.min_confidence = std::nan("");
+  EXPECT_NE(errorOf(c).find("min_confidence"), std::string::npos);
+  EXPECT_THROW(IdentificationManeuver{c}, std::invalid_argument);
+}
+
+// Experiment 1 on an airframe with 30 % less drag and 0.2 s of tilt lag (the core closed loop): flown
+// straight on the nominal constants it overshoots; after the identification flight it meets the
+// issue-12 goal (settle <= 3.2 s, overshoot <= 0.05 m), and the flight identified c1, c2 within 10 %.
+TEST(IdentificationManeuver, IdentifiesBeforeExperimentOne) {
+  auto run = [](bool maneuver) {
+    ClosedLoopConfig c = experiment1(MappingKind::Model);
+    c.dynamics.drag_per_s *= 0.7;
+    c.dynamics.tilt_time_constant_s = 0.2;
+    c.command_latency_s = 0.1;
+    c.link.latency_jitter_s = 0.025;
+    c.identification_maneuver = maneuver;
+    c.hover_before_track_s = maneuver ? c.maneuver.max_duration_s + 1.0 : 1.0;
+    return runClosedLoop(c);
+  };
+  const ClosedLoopResult without = run(false);
+  const ClosedLoopResult with = run(true);
+  std::printf("exp1, drag -30 %%, tilt lag 0.2 s: without the flight %.2f s / %.3f m, with %.2f s / %.3f m "
+              "(flight over %.1f s before TRACK)\n", without.settling_time_s, without.overshoot_m,
+              with.settling_time_s, with.overshoot_m, -with.maneuver_done_s);
+  EXPECT_GT(without.overshoot_m, 0.05);
+  ASSERT_TRUE(with.maneuver_identified);
+  EXPECT_LT(with.maneuver_done_s, -1.0);  // over before TRACK, with time to settle
+  EXPECT_GE(with.settling_time_s, 0.0);
+  EXPECT_LE(with.settling_time_s, 3.2);
+  EXPECT_LE(with.overshoot_m, 0.05);
+  const DynamicsParams nominal;
+  EXPECT_NEAR(with.final_model.drag_per_s / (0.7 * nominal.drag_per_s), 1.0, 0.1);
+  EXPECT_NEAR(with.final_model.thrust_speed_mps / nominal.thrust_speed_mps, 1.0, 0.1);
+}
