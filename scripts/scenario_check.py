@@ -51,6 +51,8 @@ class Scenario:
         self.lock = threading.Lock()
         self.truth = {n: [] for n in [d["name"] for d in self.drones] + self.people + [d["target"] for d in self.drones]}
         self.modes = {d["name"]: None for d in self.drones}
+        self.identifying = {d["name"]: False for d in self.drones}
+        self.identification_s = 0.0
         self.safety = {d["name"]: {} for d in self.drones}
         self.recording = False
         self.subs = []
@@ -70,6 +72,7 @@ class Scenario:
 
     def on_state(self, msg, name):
         self.modes[name] = msg.mode
+        self.identifying[name] = msg.identifying
         if self.recording and msg.mode == TRACK:
             with self.lock:
                 self.state_log[name].append((rospy.get_time(), msg.header.stamp.to_sec()))
@@ -98,6 +101,16 @@ class Scenario:
             rospy.sleep(2.0 if mode_name == "TAKEOFF" else 0.5)
         return False
 
+    def wait_identification(self, timeout_s=25.0):
+        """Until no drone flies its identification manoeuvre any more (as an operator starts TRACK)."""
+        start = rospy.get_time()
+        rospy.sleep(0.3)
+        while not rospy.is_shutdown() and rospy.get_time() - start < timeout_s:
+            if not any(self.identifying.values()):
+                break
+            rospy.sleep(0.1)
+        self.identification_s = rospy.get_time() - start
+
     def start_targets(self):
         """The people start walking (from the beginning of their trajectories) once every drone tracks."""
         from pf_tracker.srv import TargetControl
@@ -109,8 +122,11 @@ class Scenario:
     def run(self):
         if not self.until("TAKEOFF", HOVER, 60.0):
             return {"error": "takeoff failed: modes %s" % self.modes}
-        rospy.sleep(1.0)
+        # Judged from here on: the identification flight each `model` drone makes after takeoff
+        # (identify_after_takeoff) is flight too, among the same obstacles and neighbours.
         self.recording = True
+        self.wait_identification()
+        rospy.sleep(1.0)
         if not self.until("TRACK", TRACK, 10.0):
             return {"error": "TRACK refused: modes %s" % self.modes}
         self.track_start = rospy.get_time()
@@ -134,7 +150,7 @@ class Scenario:
         res = {"name": c["name"], "layer": "full stack", "samples": {n: len(v) for n, v in truth.items()},
                "safety_status_counts": self.safety, "drones": len(names),
                "feasible": c.get("feasible", True), "expect_reached": c.get("expect_reached", True),
-               "duration_s": c["duration_s"]}
+               "duration_s": c["duration_s"], "identification_flight_s": round(self.identification_s, 2)}
         res["infeasible_steps"] = sum(v.get("infeasible", 0) for v in self.safety.values())
         res["controller"] = self.controller_timing(states)
         def pairs(sa, sb):

@@ -379,6 +379,16 @@ def ident_table(lines, core):
                 100 * pct(e2, 0.5), 100 * max(e2), pct(conv, 0.5) if conv else float("nan"),
                 max(conv) if conv else float("nan"), lat))
     lines.append("")
+    # The identification flight before TRACK (pf_sweep_core: maneuver_s = its duration, null if it had
+    # not ended by TRACK).
+    rs = [r for r in core if r["mapping"] == "model" and not r["matched"] and in_goal_domain(r) and "maneuver_s" in r]
+    if rs:
+        flown = [r["maneuver_s"] for r in rs if r.get("maneuver_s") is not None]
+        ok = sum(1 for r in rs if r.get("maneuver_identified"))
+        lines += ["Identification flight before TRACK (`model`, goal domain, every experiment): %d runs, confident in %d"
+                  " (%.0f %%), duration median %.1f s, max %.1f s." % (
+                      len(rs), ok, 100.0 * ok / len(rs), pct(flown, 0.5) if flown else float("nan"),
+                      max(flown) if flown else float("nan")), ""]
 
 
 def markdown(records):
@@ -390,9 +400,10 @@ def markdown(records):
              "Goal domain: drag and gain +-30 %, tilt lag <= 0.2 s, latency 0.05-0.15 s of the grid with jitter, trim <= 2",
              "deg, no gusts. Latency jitter: uniform +-%d %% of the latency. Core = closed loop without ROS" % (JITTER_FRACTION * 100),
              "(field + mapping, no keep-out/geofence/safety filter); full stack = emulator, mocap_sim, UDP, ControllerCore.",
-             "Mappings: `model` = identification + trim estimate + ring restoring + latency-aware heading (the defaults);",
-             "`model_fixed` = the fixed constants without any of it (before issue 12); `paper`; `paper_trim` = the",
-             "paper's law + trim estimate + ring term.", "",
+             "Mappings: `model` = the identification flight after takeoff, then identification + trim estimate + ring",
+             "restoring + latency-aware heading (the defaults); `model_fixed` = the fixed constants without any of it;",
+             "both with the field acting on the predicted state and the approach scaled by the authority in use",
+             "(1 for the fixed constants); `paper`; `paper_trim` = the paper's law + trim estimate + ring term.", "",
              "## With and without identification (core, one parameter at a time, the others nominal)", "",
              "| mismatch | exp1 model | exp1 model_fixed | exp3 model | exp3 model_fixed | ring drift model | ring drift model_fixed | ring drift paper_trim | ring drift paper |",
              "|---|---|---|---|---|---|---|---|---|"]
