@@ -95,6 +95,11 @@ int main(int argc, char** argv) {
       // mapping running, before TRACK; every metric counts from TRACK. The core loop has a fixed
       // hover: the manoeuvre's longest duration plus that second (a drone done early holds longer).
       c.identification_maneuver = mapping == "model";
+      // The controller sees what the full stack's does: the mocap filter's estimate of 120 Hz poses
+      // with 1 mm noise, 5 ms old (mocap_sim's defaults), not the true state.
+      c.mocap_filter = true;
+      c.measurement_latency_s = 0.005;
+      c.mocap_seed = seed;
       c.hover_before_track_s = 1.0 + (c.identification_maneuver ? c.maneuver.max_duration_s : 0.0);
       if (exp == 5) {
         c.duration_s = 36.0;

@@ -1,5 +1,7 @@
 #include "pf_tracker/core/sim/closed_loop_sim.hpp"
 
+#include "pf_tracker/core/mocap/body_filter.hpp"
+
 #include "pf_tracker/core/control/frames.hpp"
 #include "pf_tracker/core/control/ring_anchor.hpp"
 #include "pf_tracker/core/util/validation.hpp"
@@ -43,6 +45,8 @@ void ClosedLoopConfig::validate() const {
   requirePositive("ClosedLoopConfig.duration_s", duration_s);
   requireInRange("ClosedLoopConfig.hover_before_track_s", hover_before_track_s, 0.0, 60.0);
   maneuver.validate();
+  requireInRange("ClosedLoopConfig.mocap_rate_hz", mocap_rate_hz, 1.0, 2000.0);
+  requireInRange("ClosedLoopConfig.mocap_noise_m", mocap_noise_m, 0.0, 0.1);
   requireNonNegative("ClosedLoopConfig.hull_radius_m", hull_radius_m);
   requirePositive("ClosedLoopConfig.settle_band_m", settle_band_m);
   requireFinite("ClosedLoopConfig.target.position_W", target.position_W);
@@ -72,7 +76,10 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
     CommandFractions command;
   };
   std::deque<Pending> in_flight;  // the command latency
-  std::deque<std::pair<double, DynamicsState>> history;  // true states, for the measurement latency
+  std::deque<std::pair<double, DynamicsState>> history;  // seen states (true or filtered), for the measurement latency
+  BodyFilter mocap;  // config.mocap_filter: the full stack's mocap filter
+  std::mt19937 mocap_rng(config.mocap_seed);
+  std::normal_distribution<double> mocap_normal(0.0, 1.0);
   std::deque<std::pair<double, TargetState>> target_history;  // true target, for the measurement latency
   LinkImpairments link(config.link);
   std::mt19937 wind_rng(config.wind_seed);
@@ -97,6 +104,7 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   if (config.identification_maneuver && hover_steps > 0) maneuver.start(-hover_steps * config.physics_dt_s);
   const double hold_yaw_rad = config.initial.yaw_rad;
   double next_control_s = -hover_steps * config.physics_dt_s;
+  double next_mocap_s = next_control_s;
   double last_outside_band_s = 0.0;
   bool ever_outside = false;
   double tracking_sq_sum = 0.0;
@@ -159,7 +167,25 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       ever_outside = true;
     }
 
-    history.emplace_back(t, s);
+    if (config.mocap_filter) {
+      // A mocap frame: the true pose plus noise through the filter; the controller sees its estimate.
+      if (t + 1e-12 >= next_mocap_s) {
+        next_mocap_s += 1.0 / config.mocap_rate_hz;
+        const Eigen::Vector3d noisy(s.position_W.x() + config.mocap_noise_m * mocap_normal(mocap_rng),
+                                    s.position_W.y() + config.mocap_noise_m * mocap_normal(mocap_rng),
+                                    s.position_W.z() + config.mocap_noise_m * mocap_normal(mocap_rng));
+        mocap.update(t, noisy, Eigen::Quaterniond(Eigen::AngleAxisd(s.yaw_rad, Eigen::Vector3d::UnitZ())));
+      }
+      DynamicsState filtered = s;
+      if (mocap.initialized()) {
+        filtered.position_W = mocap.estimate().position_W;
+        filtered.velocity_W = mocap.estimate().velocity_W;
+        filtered.yaw_rad = mocap.estimate().yaw_rad;
+      }
+      history.emplace_back(t, filtered);
+    } else {
+      history.emplace_back(t, s);
+    }
     while (history.size() > 1 && history[1].first <= t - config.measurement_latency_s + 1e-12) history.pop_front();
     target_history.emplace_back(t, target_now);
     while (target_history.size() > 1 && target_history[1].first <= t - config.measurement_latency_s + 1e-12) {

@@ -81,11 +81,15 @@ struct MappingConfig {
   double identify_min_confidence = 0.5;
   /// The estimator's tuning; its nominal c1, c2 and tilt lag are overwritten with the constants above.
   /// Its bank spans the delays and tilt lags 0.1 / 0.2 / 0.3 s (the chosen lag is used by the predictor);
-  /// 0.2 s windows: the velocity increment of a noisy mocap velocity over 0.1 s is mostly noise.
+  /// 0.4 s windows (10 of them before any confidence): the mocap filter's velocity (BodyFilter, a
+  /// constant-acceleration Kalman filter of ~2 Hz bandwidth) reshapes the response to a tilt change
+  /// over ~0.2 s; on 0.2 s windows that read as drag (c1 +20-30 %, c2 -12-20 % in the core loop with
+  /// the filter, as in the full stack), on 0.4 s windows c1 is within ~1 % (measured, issue 12).
   PlantIdentifierConfig identifier = [] {
     PlantIdentifierConfig c;
     c.tilt_candidates_s = {0.1, 0.2, 0.3};
-    c.window_s = 0.2;
+    c.window_s = 0.4;
+    c.min_updates = 10;
     c.delays_s = {0.05, 0.075, 0.10, 0.125, 0.15, 0.175, 0.20, 0.225, 0.25, 0.275, 0.30};
     return c;
   }();

@@ -70,6 +70,13 @@ struct ClosedLoopConfig {
   /// of hover_before_track_s the drone holds the start again.
   bool identification_maneuver = false;
   IdentificationManeuverConfig maneuver;
+  /// The controller sees the mocap filter's estimate (BodyFilter on noisy positions sampled at
+  /// mocap_rate_hz), as in the full stack, instead of the true state (both after
+  /// measurement_latency_s): the velocity is then the filter's, with its noise and lag.
+  bool mocap_filter = false;
+  double mocap_rate_hz = 120.0;   ///< [Hz]
+  double mocap_noise_m = 1e-3;    ///< position noise std per axis (mocap_sim's default) [m]
+  unsigned mocap_seed = 1;
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
