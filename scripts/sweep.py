@@ -361,8 +361,8 @@ def ident_table(lines, core):
               "Error = |used / true - 1| at the end of the run (the constants the mapping flew with: identified",
               "once confident, else the nominal ones). Converged = within 10 % for both c1 and c2 from then to the end.",
               "", "| experiment | runs | identified at the end | within 10 % | c1 error median / max | c2 error median / max |"
-              " converged by (median / max) | latency chosen = true +-0.05 s |",
-              "|---|---|---|---|---|---|---|---|"]
+              " c1 c2 error median / max | converged by (median / max) | latency chosen = true +-0.05 s |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for e in ALL_EXPS:
         for label, sel in (("all", lambda r: True), ("goal domain", in_goal_domain)):
             rs = [r for r in core if r["mapping"] == "model" and r["experiment"] == e and not r["matched"] and sel(r)]
@@ -374,9 +374,12 @@ def ident_table(lines, core):
             ident = sum(1 for r in rs if r["identified_from_s"] is not None and r["identified_from_s"] >= 0
                         and r["used_latency_s"] is not None)
             lat = sum(1 for r in rs if r["used_latency_s"] is not None and abs(r["used_latency_s"] - r["latency_s"]) <= 0.05 + 1e-9)
-            lines.append("| %d (%s) | %d | %d | %d (%.0f %%) | %.1f / %.1f %% | %.1f / %.1f %% | %.1f / %.1f s | %d |" % (
+            # The authority c1 c2 (what the approach profile and the inner loop's gain rest on).
+            e12 = [abs(r["used_drag_per_s"] * r["used_thrust_speed_mps"] / (r["true_drag_per_s"] * r["true_thrust_speed_mps"]) - 1)
+                   for r in rs]
+            lines.append("| %d (%s) | %d | %d | %d (%.0f %%) | %.1f / %.1f %% | %.1f / %.1f %% | %.1f / %.1f %% | %.1f / %.1f s | %d |" % (
                 e, label, len(rs), ident, len(conv), 100.0 * len(conv) / len(rs), 100 * pct(e1, 0.5), 100 * max(e1),
-                100 * pct(e2, 0.5), 100 * max(e2), pct(conv, 0.5) if conv else float("nan"),
+                100 * pct(e2, 0.5), 100 * max(e2), 100 * pct(e12, 0.5), 100 * max(e12), pct(conv, 0.5) if conv else float("nan"),
                 max(conv) if conv else float("nan"), lat))
     lines.append("")
     # The identification flight before TRACK (pf_sweep_core: maneuver_s = its duration, null if it had
