@@ -114,6 +114,10 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "identifier/min_excitation", m.identifier.min_excitation);
   get(pnh, "identifier/forgetting", m.identifier.forgetting);
   get(pnh, "identifier/window_s", m.identifier.window_s);
+  get(pnh, "identifier/min_updates", m.identifier.min_updates);
+  // The mocap filter the odometry came through (the mocap nodelet's ~jerk_psd / position noise); 0: none.
+  get(pnh, "identifier/velocity_filter_jerk_psd", m.identifier.velocity_filter_jerk_psd);
+  get(pnh, "identifier/velocity_filter_noise_m", m.identifier.velocity_filter_noise_m);
 
   GeofenceConfig& g = c.geofence;
   getVector(pnh, "geofence/min", g.min_W);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 
@@ -39,6 +40,11 @@ void PlantIdentifierConfig::validate() const {
   requirePositive("PlantIdentifierConfig.min_excitation", min_excitation);
   requirePositive("PlantIdentifierConfig.bound_low", bound_low);
   if (min_updates < 0) throw std::invalid_argument("PlantIdentifierConfig.min_updates must be >= 0");
+  requireNonNegative("PlantIdentifierConfig.velocity_filter_jerk_psd", velocity_filter_jerk_psd);
+  requirePositive("PlantIdentifierConfig.velocity_filter_noise_m", velocity_filter_noise_m);
+  requirePositive("PlantIdentifierConfig.velocity_filter_init_velocity_std_mps", velocity_filter_init_velocity_std_mps);
+  requirePositive("PlantIdentifierConfig.velocity_filter_init_acceleration_std_mps2",
+                  velocity_filter_init_acceleration_std_mps2);
   if (!(bound_high > bound_low && bound_low <= 1.0 && bound_high >= 1.0)) {
     throw std::invalid_argument("PlantIdentifierConfig: bounds must satisfy bound_low <= 1 <= bound_high, got [" +
                                 std::to_string(bound_low) + ", " + std::to_string(bound_high) + "]");
@@ -51,6 +57,7 @@ PlantIdentifier::PlantIdentifier(const PlantIdentifierConfig& config) : config_(
   lags_ = config_.tilt_candidates_s.empty() ? std::vector<double>{config_.tilt_time_constant_s}
                                             : config_.tilt_candidates_s;
   lagged_.resize(lags_.size());
+  if (filteringCommands()) command_filters_.resize(lags_.size());
   for (std::size_t l = 0; l < lags_.size(); ++l) {
     for (double d : config_.delays_s) {
       Candidate c;
@@ -82,6 +89,50 @@ void PlantIdentifier::addCommand(double stamp_s, const Eigen::Vector2d& f_B) {
   for (auto& lagged : lagged_) {
     while (lagged.size() > 2 && lagged[1].first < stamp_s - keep_s) lagged.pop_front();
   }
+  for (auto& cf : command_filters_) {
+    while (cf.out.size() > 2 && cf.out[1].first < stamp_s - keep_s) cf.out.pop_front();
+  }
+}
+
+void PlantIdentifier::filterCommands(double stamp_s, double yaw_rad) {
+  if (commands_.empty()) return;
+  extendLag(stamp_s);
+  const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
+  const double r = config_.velocity_filter_noise_m * config_.velocity_filter_noise_m;
+  for (std::size_t l = 0; l < lags_.size(); ++l) {
+    CommandFilter& cf = command_filters_[l];
+    const auto& lagged = lagged_[l];
+    if (!cf.started) cf.integrated_to_s = std::max(lagged.front().first, stamp_s - kLagGrid_s);
+    // The lagged command's integral, world frame at the current heading (it turns slowly against the
+    // filter's bandwidth), on the lag grid up to this sample.
+    Eigen::Vector2d f_W = Eigen::Vector2d::Zero();
+    auto it = lagged.end();
+    while (it != lagged.begin() && std::prev(it)->first > cf.integrated_to_s + 1e-12) --it;
+    for (; it != lagged.end() && it->first <= stamp_s + 1e-12; ++it) {
+      f_W = Eigen::Vector2d(c * it->second.x() - s * it->second.y(), s * it->second.x() + c * it->second.y());
+      cf.integral_W += (it->first - cf.integrated_to_s) * f_W;
+      cf.integrated_to_s = it->first;
+    }
+    if (!cf.started) {
+      // As the mocap's filter after a while at rest: the rate is the command (the steady state).
+      for (int i = 0; i < 2; ++i) {
+        cf.axis[i].x << cf.integral_W[i], f_W[i], 0.0;
+        const double v0 = config_.velocity_filter_init_velocity_std_mps;
+        const double a0 = config_.velocity_filter_init_acceleration_std_mps2;
+        cf.axis[i].P = Eigen::Vector3d(r, v0 * v0, a0 * a0).asDiagonal();
+      }
+      cf.started = true;
+    } else {
+      const double dt = stamp_s - cf.last_sample_s;
+      if (dt <= 0.0) continue;
+      for (int i = 0; i < 2; ++i) {
+        cf.axis[i].predict(dt, config_.velocity_filter_jerk_psd);
+        cf.axis[i].correct(cf.integral_W[i] - cf.axis[i].x[0], r);
+      }
+    }
+    cf.last_sample_s = stamp_s;
+    cf.out.emplace_back(stamp_s, Eigen::Vector2d(cf.axis[0].x[1], cf.axis[1].x[1]));
+  }
 }
 
 Eigen::Vector2d PlantIdentifier::commandAt(double t_s) const {
@@ -112,11 +163,25 @@ void PlantIdentifier::resetData() {
   commands_.clear();
   for (auto& lagged : lagged_) lagged.clear();
   info_.clear();
+  for (CommandFilter& cf : command_filters_) cf = CommandFilter();
   have_window_start_ = false;
   last_command_s_ = last_velocity_s_ = -1e300;
 }
 
 Eigen::Vector2d PlantIdentifier::meanCommand_W(std::size_t lag, double delay_s, const Window& w) const {
+  if (filteringCommands()) {
+    // Already in the world frame, at the velocity's sample stamps: the mean of those acting in the window.
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    int n = 0;
+    for (const auto& [t, u] : command_filters_[lag].out) {
+      const double acting_s = t + delay_s;
+      if (acting_s < w.t0 - 1e-9) continue;
+      if (acting_s > w.t1 + 1e-9) break;
+      sum += u;
+      ++n;
+    }
+    return n > 0 ? Eigen::Vector2d(sum / n) : Eigen::Vector2d::Zero();
+  }
   // Mean over the grid samples of the lagged body-frame command in [t0 - delay, t1 - delay], each turned
   // with the heading (linear between the window's samples) at the moment it acts, delay later.
   const auto& yaw = *w.yaw;
@@ -149,6 +214,7 @@ void PlantIdentifier::addVelocity(double stamp_s, const Eigen::Vector2d& v_W, do
     throw std::invalid_argument("PlantIdentifier velocity stamp went backwards");
   }
   last_velocity_s_ = stamp_s;
+  if (filteringCommands()) filterCommands(stamp_s, yaw_rad);
   const Eigen::Vector2d heading(std::cos(yaw_rad), std::sin(yaw_rad));
   // Unwrapped against the previous sample, so that the heading interpolates across +-pi.
   const double yaw_unwrapped =
@@ -188,6 +254,9 @@ void PlantIdentifier::update(const Window& w) {
   const double min_delay = *std::min_element(config_.delays_s.begin(), config_.delays_s.end());
   // Every candidate needs its commands: the oldest command must cover t0 - max delay.
   if (commands_.empty() || commands_.front().first > t0 - max_delay) return;
+  for (const CommandFilter& cf : command_filters_) {  // the filtered commands must cover it too
+    if (cf.out.empty() || cf.out.front().first > t0 - max_delay) return;
+  }
   extendLag(t1 - min_delay);
   const Eigen::Vector2d y = (w.v1 - w.v0) / h;
   const Eigen::Vector2d& v_mean = w.v_mean;

@@ -13,14 +13,6 @@ namespace {
 // A mocap driver sends unit quaternions; anything this far off is corrupt, not rounding.
 constexpr double kQuaternionNormTolerance = 0.1;
 
-Eigen::Matrix3d transition(double dt) {
-  Eigen::Matrix3d F;
-  F << 1.0, dt, 0.5 * dt * dt,  //
-      0.0, 1.0, dt,             //
-      0.0, 0.0, 1.0;
-  return F;
-}
-
 Eigen::Quaterniond yawRotation(double yaw) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
 }
@@ -76,26 +68,6 @@ bool BodyFilter::stale(double now_s) const {
 
 double BodyFilter::age(double now_s) const {
   return initialized_ ? now_s - last_accepted_s_ : std::numeric_limits<double>::infinity();
-}
-
-void BodyFilter::predictAxis(Axis& a, double dt, double q) {
-  const Eigen::Matrix3d F = transition(dt);
-  const double dt2 = dt * dt, dt3 = dt2 * dt, dt4 = dt3 * dt, dt5 = dt4 * dt;
-  Eigen::Matrix3d Q;
-  Q << dt5 / 20.0, dt4 / 8.0, dt3 / 6.0,  //
-      dt4 / 8.0, dt3 / 3.0, dt2 / 2.0,    //
-      dt3 / 6.0, dt2 / 2.0, dt;
-  a.x = F * a.x;
-  a.P = F * a.P * F.transpose() + q * Q;
-}
-
-double BodyFilter::correctAxis(Axis& a, double innovation, double r) {
-  const double S = a.P(0, 0) + r;
-  const Eigen::Vector3d K = a.P.col(0) / S;
-  a.x += K * innovation;
-  a.P -= K * a.P.row(0);
-  a.P = 0.5 * (a.P + a.P.transpose());
-  return S;
 }
 
 void BodyFilter::initialize(double stamp_s, const Eigen::Vector3d& p, double yaw) {
@@ -170,14 +142,14 @@ SampleStatus BodyFilter::update(double stamp_s, const Eigen::Vector3d& p_W, cons
   }
 
   const double dt = stamp_s - last_accepted_s_;
-  Axis predicted[3] = {axes_[0], axes_[1], axes_[2]};
-  Axis predicted_yaw = yaw_;
+  ConstantAccelerationAxis predicted[3] = {axes_[0], axes_[1], axes_[2]};
+  ConstantAccelerationAxis predicted_yaw = yaw_;
   Eigen::Vector3d innovation;
   for (int i = 0; i < 3; ++i) {
-    predictAxis(predicted[i], dt, config_.jerk_psd);
+    predicted[i].predict(dt, config_.jerk_psd);
     innovation[i] = p_W[i] - predicted[i].x[0];
   }
-  predictAxis(predicted_yaw, dt, config_.yaw_jerk_psd);
+  predicted_yaw.predict(dt, config_.yaw_jerk_psd);
   const double yaw_innovation = wrapAngle(yaw_meas - predicted_yaw.x[0]);
 
   if (innovation.norm() > config_.jump_gate_m || std::abs(yaw_innovation) > config_.yaw_gate_rad) {
@@ -191,10 +163,10 @@ SampleStatus BodyFilter::update(double stamp_s, const Eigen::Vector3d& p_W, cons
   const double r = config_.position_noise_m * config_.position_noise_m;
   for (int i = 0; i < 3; ++i) {
     axes_[i] = predicted[i];
-    correctAxis(axes_[i], innovation[i], r);
+    axes_[i].correct(innovation[i], r);
   }
   yaw_ = predicted_yaw;
-  correctAxis(yaw_, yaw_innovation, config_.yaw_noise_rad * config_.yaw_noise_rad);
+  yaw_.correct(yaw_innovation, config_.yaw_noise_rad * config_.yaw_noise_rad);
   // Keep the yaw state near (-pi, pi] so precision does not degrade after many turns.
   const double wrapped = wrapAngle(yaw_.x[0]);
   yaw_.x[0] = wrapped;
@@ -211,16 +183,16 @@ BodyEstimate BodyFilter::predict(double t_s) const {
   if (!initialized_ || !(t_s > e.stamp_s)) return e;
   const double dt = t_s - e.stamp_s;
   for (int i = 0; i < 3; ++i) {
-    Axis a = axes_[i];
-    predictAxis(a, dt, config_.jerk_psd);
+    ConstantAccelerationAxis a = axes_[i];
+    a.predict(dt, config_.jerk_psd);
     e.position_W[i] = a.x[0];
     e.velocity_W[i] = a.x[1];
     e.acceleration_W[i] = a.x[2];
     e.position_var_m2[i] = a.P(0, 0);
     e.velocity_var_m2ps2[i] = a.P(1, 1);
   }
-  Axis y = yaw_;
-  predictAxis(y, dt, config_.yaw_jerk_psd);
+  ConstantAccelerationAxis y = yaw_;
+  y.predict(dt, config_.yaw_jerk_psd);
   e.yaw_rad = wrapAngle(y.x[0]);
   e.yaw_rate_radps = y.x[1];
   e.yaw_var_rad2 = y.P(0, 0);

@@ -66,7 +66,10 @@ void ClosedLoopConfig::validate() const {
 ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   config.validate();
   PotentialField field(config.field);
-  CommandMapper mapper(config.mapping);
+  // The identifier is told what the velocity went through: the mocap filter, or nothing (the truth).
+  MappingConfig mapping = config.mapping;
+  if (!config.mocap_filter) mapping.identifier.velocity_filter_jerk_psd = 0.0;
+  CommandMapper mapper(mapping);
   DroneDynamics drone(config.dynamics, config.mapping.limits);
   drone.reset(config.initial);
   drone.setHover();

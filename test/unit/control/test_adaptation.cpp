@@ -69,6 +69,7 @@ MappingConfig model(bool identify = false) {
   MappingConfig c;
   c.kind = MappingKind::Model;
   c.identify = identify;
+  c.identifier.velocity_filter_jerk_psd = 0.0;  // fly() measures the true velocity: no mocap filter
   return c;
 }
 

@@ -150,3 +150,41 @@ TEST(IdentificationManeuver, IdentifiesBeforeExperimentOne) {
   EXPECT_NEAR(with.final_model.drag_per_s / (0.7 * nominal.drag_per_s), 1.0, 0.1);
   EXPECT_NEAR(with.final_model.thrust_speed_mps / nominal.thrust_speed_mps, 1.0, 0.1);
 }
+
+// The identification flight through the mocap filter (the core loop's controller sees BodyFilter's
+// estimate of noisy 120 Hz poses, as in the full stack): with the filter modelled in the identifier
+// (velocity_filter_jerk_psd, the default) c1 and c2 come out within 6 % and c1 c2 within 3 %; taken as
+// the truth, the filter's gain peak shows in c1 c2 (and, on shorter windows, as +20-30 % of drag).
+TEST(IdentificationManeuver, IdentifiesThroughTheMocapFilter) {
+  for (const auto& [drag, gain] : {std::pair<double, double>{1.0, 1.0}, {0.7, 1.3}}) {
+    auto flight = [&](bool model_the_filter) {
+      ClosedLoopConfig c = experiment1(MappingKind::Model);
+      c.dynamics.drag_per_s *= drag;
+      c.dynamics.thrust_speed_mps *= gain;
+      c.mocap_filter = true;
+      c.measurement_latency_s = 0.005;
+      c.identification_maneuver = true;
+      c.hover_before_track_s = c.maneuver.max_duration_s + 1.0;
+      c.duration_s = 0.5;  // the estimate the flight leaves for TRACK
+      if (!model_the_filter) c.mapping.identifier.velocity_filter_jerk_psd = 0.0;
+      return runClosedLoop(c);
+    };
+    const ClosedLoopResult modelled = flight(true), naive = flight(false);
+    const DynamicsParams nominal;
+    const double c1 = nominal.drag_per_s * drag, c2 = nominal.thrust_speed_mps * gain;
+    auto err = [&](const ClosedLoopResult& r) {
+      return Eigen::Vector3d(r.final_model.drag_per_s / c1 - 1.0, r.final_model.thrust_speed_mps / c2 - 1.0,
+                             r.final_model.drag_per_s * r.final_model.thrust_speed_mps / (c1 * c2) - 1.0);
+    };
+    const Eigen::Vector3d m = err(modelled), n = err(naive);
+    std::printf("flight through the mocap filter, drag x%.1f gain x%.1f: c1 / c2 / c1 c2 %+.1f / %+.1f / %+.1f %% "
+                "with the filter modelled, %+.1f / %+.1f / %+.1f %% without\n", drag, gain, 100 * m.x(), 100 * m.y(),
+                100 * m.z(), 100 * n.x(), 100 * n.y(), 100 * n.z());
+    ASSERT_TRUE(modelled.maneuver_identified);
+    ASSERT_TRUE(modelled.final_model.identified);
+    EXPECT_LE(std::abs(m.x()), 0.06);
+    EXPECT_LE(std::abs(m.y()), 0.06);
+    EXPECT_LE(std::abs(m.z()), 0.03);
+    EXPECT_LT(std::abs(m.z()), std::abs(n.z()));
+  }
+}

@@ -2,6 +2,7 @@
 // velocity): a mismatched plant is identified within 10 %, hovering teaches nothing, a trim shows as
 // a bias, an absurd plant is rejected (the nominal model stays), bad input is named.
 #include "pf_tracker/core/ident/plant_identifier.hpp"
+#include "pf_tracker/core/mocap/body_filter.hpp"
 #include "pf_tracker/core/sim/drone_dynamics.hpp"
 
 #include <gtest/gtest.h>
@@ -23,6 +24,9 @@ struct Flight {
   bool excite = true;
   unsigned seed = 7;
   double yaw_fraction = 0.0;  // angular_z held through the flight (the drone turns)
+  /// The velocity is the mocap filter's (BodyFilter on 120 Hz positions with 1 mm noise), as the
+  /// controller gets it, instead of the truth plus white noise.
+  bool mocap_filter = false;
 };
 
 // Flies `seconds` of random tilt steps (every 0.4-1.2 s, fractions in [-0.6, 0.6]) through the latency,
@@ -38,6 +42,8 @@ PlantIdentifier fly(const Flight& f, double seconds, PlantIdentifierConfig cfg =
   std::mt19937 rng(f.seed);
   std::uniform_real_distribution<double> frac(-0.6, 0.6), hold(0.4, 1.2);
   std::normal_distribution<double> noise(0.0, f.noise_mps);
+  std::normal_distribution<double> position_noise(0.0, 1.0);
+  BodyFilter mocap;
   std::deque<std::pair<double, CommandFractions>> in_flight;
   const double dt = 1.0 / 120.0;
   double next_change = 0.0;
@@ -58,6 +64,12 @@ PlantIdentifier fly(const Flight& f, double seconds, PlantIdentifierConfig cfg =
     }
     dyn.step(dt);
     const Eigen::Vector3d v = dyn.state().velocity_W;
+    if (f.mocap_filter) {
+      const Eigen::Vector3d p = dyn.state().position_W + 1e-3 * Eigen::Vector3d(position_noise(rng), position_noise(rng), 0.0);
+      mocap.update(t + dt, p, Eigen::Quaterniond(Eigen::AngleAxisd(dyn.state().yaw_rad, Eigen::Vector3d::UnitZ())));
+      id.addVelocity(t + dt, mocap.estimate().velocity_W.head<2>(), mocap.estimate().yaw_rad);
+      continue;
+    }
     id.addVelocity(t + dt, Eigen::Vector2d(v.x() + noise(rng), v.y() + noise(rng)), dyn.state().yaw_rad);
   }
   return id;
@@ -192,4 +204,33 @@ TEST(PlantIdentifier, BadInputAndConfigurationAreNamed) {
   bad = PlantIdentifierConfig();
   bad.delays_s.clear();
   EXPECT_THROW(PlantIdentifier{bad}, std::invalid_argument);
+}
+
+// Open loop through the mocap filter (a constant-acceleration Kalman filter that amplifies a tilt
+// change's response by up to 1.4x around 2 Hz): with velocity_filter_jerk_psd the command regressor
+// goes through the same filter and the constants come out within 5 %. (Open loop the naive estimate is
+// close too, printed; the closed loop of the identification flight is where it was biased:
+// test_identification_maneuver.)
+TEST(PlantIdentifier, TheMocapFiltersVelocityIsMatchedByFilteringTheCommands) {
+  for (const auto& [drag, gain] : {std::pair<double, double>{1.0, 1.0}, {0.7, 1.3}}) {
+    Flight f;
+    f.params.drag_per_s = 0.58 * drag;
+    f.params.thrust_speed_mps = 17.8 * gain;
+    f.mocap_filter = true;
+    PlantIdentifierConfig cfg;
+    cfg.window_s = 0.4;  // the controller's
+    cfg.velocity_filter_jerk_psd = BodyFilterConfig().jerk_psd;
+    const PlantEstimate matched = fly(f, 40.0, cfg).estimate();
+    cfg.velocity_filter_jerk_psd = 0.0;
+    const PlantEstimate naive = fly(f, 40.0, cfg).estimate();
+    const double c1 = f.params.drag_per_s, c2 = f.params.thrust_speed_mps;
+    std::printf("drag x%.1f gain x%.1f through the mocap filter: c1 %+.1f %% / c2 %+.1f %% with the filter "
+                "modelled, %+.1f %% / %+.1f %% without\n", drag, gain, 100 * (matched.drag_per_s / c1 - 1),
+                100 * (matched.thrust_speed_mps / c2 - 1), 100 * (naive.drag_per_s / c1 - 1),
+                100 * (naive.thrust_speed_mps / c2 - 1));
+    ASSERT_TRUE(matched.valid);
+    EXPECT_NEAR(matched.drag_per_s / c1, 1.0, 0.05);
+    EXPECT_NEAR(matched.thrust_speed_mps / c2, 1.0, 0.05);
+    EXPECT_NEAR(matched.delay_s, f.latency_s, 0.026);
+  }
 }

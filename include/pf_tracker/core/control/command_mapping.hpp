@@ -81,15 +81,18 @@ struct MappingConfig {
   double identify_min_confidence = 0.5;
   /// The estimator's tuning; its nominal c1, c2 and tilt lag are overwritten with the constants above.
   /// Its bank spans the delays and tilt lags 0.1 / 0.2 / 0.3 s (the chosen lag is used by the predictor);
-  /// 0.4 s windows (10 of them before any confidence): the mocap filter's velocity (BodyFilter, a
-  /// constant-acceleration Kalman filter of ~2 Hz bandwidth) reshapes the response to a tilt change
-  /// over ~0.2 s; on 0.2 s windows that read as drag (c1 +20-30 %, c2 -12-20 % in the core loop with
-  /// the filter, as in the full stack), on 0.4 s windows c1 is within ~1 % (measured, issue 12).
+  /// The velocity it learns from is the mocap filter's (BodyFilter, a constant-acceleration Kalman
+  /// filter that amplifies a tilt change's response by up to 1.4x around 2 Hz): the identifier passes
+  /// its command regressor through the same filter (velocity_filter_jerk_psd = the mocap nodelet's
+  /// jerk_psd); taken as the truth it read as drag (c1 +20-30 % in the core loop with the filter, as in
+  /// the full stack). 0.4 s windows, 10 before any confidence: the identification flight then ends
+  /// confident in all but 1 of experiment 1's 162 goal-domain runs (14 with 0.2 s windows).
   PlantIdentifierConfig identifier = [] {
     PlantIdentifierConfig c;
     c.tilt_candidates_s = {0.1, 0.2, 0.3};
     c.window_s = 0.4;
     c.min_updates = 10;
+    c.velocity_filter_jerk_psd = 2.0;  // the mocap nodelet's BodyFilter (its default jerk_psd)
     c.delays_s = {0.05, 0.075, 0.10, 0.125, 0.15, 0.175, 0.20, 0.225, 0.25, 0.275, 0.30};
     return c;
   }();

@@ -19,6 +19,8 @@
 // Bounds: an estimate outside [bound_low, bound_high] x nominal is not used (nominal is kept).
 #pragma once
 
+#include "pf_tracker/core/util/constant_acceleration_kalman.hpp"
+
 #include <Eigen/Core>
 
 #include <deque>
@@ -44,6 +46,17 @@ struct PlantIdentifierConfig {
   double bound_low = 0.5, bound_high = 2.0;  ///< accepted range, as factors of nominal
   /// Confidence stays 0 until this many excited windows have been used [-].
   int min_updates = 20;
+  /// The velocities given to addVelocity come out of a constant-acceleration Kalman filter (the mocap's
+  /// BodyFilter) with this white-jerk spectral density [m^2/s^5] on positions of velocity_filter_noise_m
+  /// noise: the command regressor is then passed through the same filter, at the velocity samples'
+  /// stamps, so that both sides of the regression have been through it (the filter is linear: the
+  /// model holds exactly for the filtered signals). 0: the velocity is taken as it is. The filter's
+  /// ~2-4 Hz bandwidth amplifies the velocity's response to a tilt change by up to 1.4x at 2 Hz, which
+  /// the model would otherwise read as drag (doc/readme/ident.md).
+  double velocity_filter_jerk_psd = 0.0;
+  double velocity_filter_noise_m = 1e-3;              ///< [m], > 0
+  double velocity_filter_init_velocity_std_mps = 2.0;      ///< the filter's prior at start [m/s]
+  double velocity_filter_init_acceleration_std_mps2 = 5.0; ///< [m/s^2]
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
@@ -105,8 +118,21 @@ class PlantIdentifier {
     Eigen::Vector2d v0, v1, v_mean, heading_mean;  // heading_mean = (mean cos yaw, mean sin yaw)
     const std::vector<std::pair<double, double>>* yaw;  // (stamp, unwrapped yaw) over [t0, t1], oldest first
   };
-  // Window mean of R(yaw(t)) f_B,lag(t - delay) over [w.t0, w.t1], world frame.
+  // Window mean of R(yaw(t)) f_B,lag(t - delay) over [w.t0, w.t1], world frame (through the
+  // velocity's filter when velocity_filter_jerk_psd > 0).
   Eigen::Vector2d meanCommand_W(std::size_t lag, double delay_s, const Window& w) const;
+  // The command regressor through the velocity's filter, per tilt-lag candidate: the world-frame
+  // integral of the lagged command is the filter's "position", its rate the filtered command.
+  struct CommandFilter {
+    ConstantAccelerationAxis axis[2];
+    Eigen::Vector2d integral_W = Eigen::Vector2d::Zero();
+    double integrated_to_s = 0.0;
+    double last_sample_s = 0.0;
+    bool started = false;
+    std::deque<std::pair<double, Eigen::Vector2d>> out;  // (velocity sample stamp, filtered command, world)
+  };
+  void filterCommands(double stamp_s, double yaw_rad);
+  bool filteringCommands() const { return config_.velocity_filter_jerk_psd > 0.0; }
   void extendLag(double until_s);
   Eigen::Vector2d commandAt(double t_s) const;
   void update(const Window& w);
@@ -118,6 +144,7 @@ class PlantIdentifier {
   std::vector<double> lags_;                                  // candidate tilt lags [s]
   std::vector<std::deque<std::pair<double, Eigen::Vector2d>>> lagged_;  // per lag: f_B lagged, 5 ms grid
   std::vector<Candidate> bank_;
+  std::vector<CommandFilter> command_filters_;                // per lag, when filteringCommands()
   std::deque<std::pair<double, Eigen::Matrix4d>> info_;      // per-window phi phi^T, for the gate
   bool have_window_start_ = false;
   double window_start_s_ = 0.0;

@@ -9,6 +9,8 @@
 // doc/readme/mocap.md). The filter runs at each sample's own stamp, so any rate and jitter work.
 #pragma once
 
+#include "pf_tracker/core/util/constant_acceleration_kalman.hpp"
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -97,12 +99,6 @@ class BodyFilter {
   void reset();
 
  private:
-  struct Axis {  // value, rate, acceleration with covariance
-    Eigen::Vector3d x = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d P = Eigen::Matrix3d::Identity();
-  };
-  static void predictAxis(Axis& a, double dt, double q);
-  static double correctAxis(Axis& a, double innovation, double r);
   void initialize(double stamp_s, const Eigen::Vector3d& p, double yaw);
   void publishEstimate(double stamp_s);
 
@@ -112,8 +108,8 @@ class BodyFilter {
   int consecutive_jumps_ = 0;
   double last_stamp_s_ = 0.0;       // newest stamp seen (accepted or jump), for duplicate detection
   double last_accepted_s_ = 0.0;    // newest accepted stamp, for staleness
-  Axis axes_[3];
-  Axis yaw_;
+  ConstantAccelerationAxis axes_[3];  // x, y, z
+  ConstantAccelerationAxis yaw_;
   Eigen::Quaterniond tilt_ = Eigen::Quaterniond::Identity();  // roll/pitch part of the newest sample
   Eigen::Matrix<double, 7, 1> last_raw_pose_ = Eigen::Matrix<double, 7, 1>::Zero();  // p, q as received
   int identical_repeats_ = 0;       // consecutive samples equal to last_raw_pose_ (0 = the first)
