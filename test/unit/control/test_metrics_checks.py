@@ -23,6 +23,7 @@ class FakeRecorder:
         self.estimate_err = list(estimate_err)
         self.spec = spec or {"drone": "d", "target": "p", "mapping": "model", "geofence": BOX, "checks": {}}
         self.ident = None  # identification fields seen in TRACK (none in these runs)
+        self.identification_flight = {"duration_s": 5.0, "identified": True}  # the flight before TRACK
 
 
 def sample(t, x, y, tx, ty, yaw_err=0.0, mode=3):
@@ -81,6 +82,10 @@ class MetricsChecks(unittest.TestCase):
         self.assertEqual(mn.drone_geofence({"controller": {"geofence": BOX}}, {"geofence": {"min": [0] * 3, "max": [1] * 3}}), BOX)
         self.assertEqual(mn.drone_geofence({}, {"geofence": BOX}), BOX)
         self.assertIsNone(mn.drone_geofence({}, {}))
+
+    def test_identification_flight_is_reported(self):
+        m = self.metrics(*tracking_run())
+        self.assertEqual(m["identification_flight"], {"duration_s": 5.0, "identified": True})
 
     def test_static_settling_and_overshoot(self):
         # Approach from 4 m, overshoot to 0.9 m, settle at 1.0 m after t = 5 s.
