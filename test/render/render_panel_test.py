@@ -217,8 +217,9 @@ class RenderPanelTest(unittest.TestCase):
         ok = ru.wait_for(lambda: self.mode(drone) == ControllerState.HOVER and self.position(drone)[2] > 0.5,
                          self.takeoff_timeout_s)
         self.assertTrue(ok, "%s did not take off: mode %s, position %s" % (drone, self.mode(drone), self.position(drone)))
-        lay = self.wait_layout(lambda l: l.drones[drone][0] == "HOVER" and l.button(track)[2], 5.0,
-                               "HOVER shown, Track enabled")
+        # HOVER, or "HOVER (identifying)" while the drone flies its identification manoeuvre after takeoff.
+        lay = self.wait_layout(lambda l: l.drones[drone][0] in ("HOVER", "HOVER (identifying)") and l.button(track)[2],
+                               5.0, "HOVER shown, Track enabled")
         self.assertFalse(lay.button(takeoff)[2], "Takeoff must be disabled in HOVER")
 
         # 4. Track from the panel: the drone reaches the standoff circle around the target.
