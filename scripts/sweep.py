@@ -6,8 +6,8 @@
 Core closed loop (pf_sweep_core: identified-model dynamics with the mismatch, the potential field and
 the command mapping, no ROS) for the whole grid, both mappings:
     drag and thrust gain x0.7 / x1.0 / x1.3, tilt lag 0.1 / 0.2 / 0.3 s, command latency 0.05 / 0.1 /
-    0.15 / 0.25 s with uniform jitter of +-25 %, flat-trim bias 0 / 1 / 2 deg (roll and pitch), wind
-    gusts 0 / 0.5 m/s^2; plus the matched plant (identified model, 0.1 s latency without jitter),
+    0.15 / 0.2 / 0.25 s with uniform jitter of +-25 % (each grid point its own seed), flat-trim bias
+    0 / 1 / 2 deg (roll and pitch), wind gusts 0 / 0.5 m/s^2; plus the matched plant (identified model, 0.1 s latency without jitter),
 then the full stack (emulator with the same plant through full_stack.launch's `plant`, mocap_sim,
 real UDP) for a handful of corners (FULL_STACK_CORNERS), through the experiments' rostests.
 Writes DIR/sweep.json (one record per run: layer, experiment, mapping, parameters, settle,
@@ -34,7 +34,7 @@ GRID = {
     "drag_scale": [0.7, 1.0, 1.3],
     "gain_scale": [0.7, 1.0, 1.3],
     "tilt_lag_s": [0.1, 0.2, 0.3],
-    "latency_s": [0.05, 0.1, 0.15, 0.25],
+    "latency_s": [0.05, 0.1, 0.15, 0.2, 0.25],
     "trim_deg": [0.0, 1.0, 2.0],
     "gust_mps2": [0.0, 0.5],
 }
@@ -48,11 +48,14 @@ EXPERIMENTS = [1, 2, 3, 4]
 # Experiment 5: experiment 1's scene for 36 s, the drift along the standoff ring over the last 30 s,
 # on a smaller grid (no gusts, tilt lag <= 0.2 s).
 RING_GRID = {"drag_scale": [0.7, 1.0, 1.3], "gain_scale": [0.7, 1.0, 1.3], "tilt_lag_s": [0.1, 0.2],
-             "latency_s": [0.05, 0.1, 0.15, 0.25], "trim_deg": [0.0, 1.0, 2.0], "gust_mps2": [0.0]}
+             "latency_s": [0.05, 0.1, 0.15, 0.2, 0.25], "trim_deg": [0.0, 1.0, 2.0], "gust_mps2": [0.0]}
 # The issue-12 goal domain: drag and gain +-30 %, tilt lag <= 0.2 s, latency 0.05-0.2 s with jitter,
 # trim <= 2 deg (no gusts: a gust moves a static drone out of the 5 cm band whatever the mapping).
 def in_goal_domain(r):
     return r["tilt_lag_s"] <= 0.2 + 1e-9 and r["latency_s"] <= 0.2 + 1e-9 and r["gust_mps2"] == 0.0
+# Each grid point gets its own seed (SEED + its index in the grid, the same for every mapping and
+# experiment): the jitter, mocap noise and gust realisations differ from point to point, so that a
+# goal met "in every run" is not one lucky draw of the link.
 SEED = 7
 EXP_NAMES = {1: "exp1_static", 2: "exp2_obstacle", 3: "exp3_person", 4: "exp4_rectangle"}
 EXP_TESTS = {1: "experiment_1_static.test", 2: "experiment_2_obstacle.test", 3: "experiment_3_person.test",
@@ -168,12 +171,12 @@ def core_runs(small=False):
     runs = []
     for exp in EXPERIMENTS:
         for mapping in MAPPINGS:
-            for values in itertools.product(*(grid[p] for p in PARAMS)):
-                runs.append(dict(zip(PARAMS, values), experiment=exp, mapping=mapping))
+            for k, values in enumerate(itertools.product(*(grid[p] for p in PARAMS))):
+                runs.append(dict(zip(PARAMS, values), experiment=exp, mapping=mapping, seed=SEED + k))
     ring = {k: ([NOMINAL[k]] + [v for v in vals if v != NOMINAL[k]][-1:] if small else vals) for k, vals in RING_GRID.items()}
     for mapping in MAPPINGS:
-        for values in itertools.product(*(ring[p] for p in PARAMS)):
-            runs.append(dict(zip(PARAMS, values), experiment=5, mapping=mapping))
+        for k, values in enumerate(itertools.product(*(ring[p] for p in PARAMS))):
+            runs.append(dict(zip(PARAMS, values), experiment=5, mapping=mapping, seed=SEED + k))
     # The matched plant: exactly the model the `model` mapping inverts, over a link without jitter.
     for exp in EXPERIMENTS + [5]:
         for mapping in MAPPINGS:
@@ -182,13 +185,14 @@ def core_runs(small=False):
         r["id"] = i
         r.setdefault("jitter_fraction", JITTER_FRACTION)
         r.setdefault("matched", False)
+        r.setdefault("seed", SEED)
     return runs
 
 
 def run_line(r):
     return "%d %d %s %g %g %g %g %g %g %g %d\n" % (
         r["id"], r["experiment"], r["mapping"], r["drag_scale"], r["gain_scale"], r["tilt_lag_s"], r["latency_s"],
-        r["jitter_fraction"] * r["latency_s"], r["trim_deg"], r["gust_mps2"], SEED)
+        r["jitter_fraction"] * r["latency_s"], r["trim_deg"], r["gust_mps2"], r["seed"])
 
 
 class Progress:

@@ -321,7 +321,7 @@ std::vector<PlantIdentifier::CandidateView> PlantIdentifier::candidates() const 
   std::vector<CandidateView> out;
   for (const Candidate& c : bank_) {
     const double c1 = c.theta[1];
-    out.push_back({c.delay_s, lags_[c.lag], c1, c1 > 0.0 ? c.theta[0] / c1 : 0.0, residualRms(c)});
+    out.push_back({c.delay_s, lags_[c.lag], c1, c1 > 0.0 ? c.theta[0] / c1 : 0.0, residualRms(c), c.weight});
   }
   return out;
 }
@@ -331,11 +331,27 @@ void PlantIdentifier::choose() {
   for (const Candidate& c : bank_) {
     if (c.cost < best->cost) best = &c;
   }
-  const double theta1 = best->theta[0], theta2 = best->theta[1];
-  estimate_.delay_s = best->delay_s;
-  estimate_.tilt_time_constant_s = lags_[best->lag];
+  // Average the candidates by their likelihood (Gaussian residuals of the best fit's variance),
+  // exp(-(J - J_min) / (2 sigma^2)), instead of taking the best one: c1 moves ~1 % per ms of delay,
+  // and on a jittered link the best delay flips between neighbours (c1 -12 % or +2 % in two runs of
+  // the same rostest, measured); the average moves smoothly between them.
+  const double sigma2 = std::max(1e-12, residualRms(*best) * residualRms(*best));
+  Eigen::Vector4d theta = Eigen::Vector4d::Zero();
+  double weight_sum = 0.0, delay = 0.0, lag = 0.0;
+  for (Candidate& c : bank_) {
+    c.weight = std::exp(-std::max(0.0, c.cost - best->cost) / (2.0 * sigma2));
+    theta += c.weight * c.theta;
+    delay += c.weight * c.delay_s;
+    lag += c.weight * lags_[c.lag];
+    weight_sum += c.weight;
+  }
+  for (Candidate& c : bank_) c.weight /= weight_sum;
+  theta /= weight_sum;
+  const double theta1 = theta[0], theta2 = theta[1];
+  estimate_.delay_s = delay / weight_sum;
+  estimate_.tilt_time_constant_s = lag / weight_sum;
   estimate_.residual_rms_mps2 = residualRms(*best);
-  estimate_.bias_mps2_B = best->theta.tail<2>();
+  estimate_.bias_mps2_B = theta.tail<2>();
   const double cy = last_sample_heading_.x(), sy = last_sample_heading_.y();
   estimate_.bias_mps2_W = Eigen::Vector2d(cy * estimate_.bias_mps2_B.x() - sy * estimate_.bias_mps2_B.y(),
                                           sy * estimate_.bias_mps2_B.x() + cy * estimate_.bias_mps2_B.y());

@@ -107,7 +107,7 @@ TEST(PlantIdentifier, TheCommandLatencyIsIdentifiedFromTheBank) {
   }
 }
 
-TEST(PlantIdentifier, TheChosenCandidateIsTheOneWithTheBestFit) {
+TEST(PlantIdentifier, TheEstimateIsTheBanksLikelihoodWeightedAverage) {
   Flight f;
   f.latency_s = 0.15;
   PlantIdentifierConfig cfg;
@@ -115,18 +115,33 @@ TEST(PlantIdentifier, TheChosenCandidateIsTheOneWithTheBestFit) {
   const PlantIdentifier id = fly(f, 40.0, cfg);
   const auto bank = id.candidates();
   ASSERT_EQ(bank.size(), cfg.delays_s.size() * 2);
-  double best = 1e9, best_delay = -1.0, best_lag = -1.0;
+  double best = 1e9, best_delay = -1.0, best_lag = -1.0, best_weight = -1.0, max_weight = 0.0;
+  double weight_sum = 0.0, delay = 0.0, lag = 0.0, theta1 = 0.0, theta2 = 0.0;
   for (const auto& c : bank) {
     if (c.residual_rms_mps2 < best) {
       best = c.residual_rms_mps2;
       best_delay = c.delay_s;
       best_lag = c.tilt_time_constant_s;
+      best_weight = c.weight;
     }
+    max_weight = std::max(max_weight, c.weight);
+    weight_sum += c.weight;
+    delay += c.weight * c.delay_s;
+    lag += c.weight * c.tilt_time_constant_s;
+    theta1 += c.weight * c.drag_per_s * c.thrust_speed_mps;
+    theta2 += c.weight * c.drag_per_s;
   }
-  EXPECT_DOUBLE_EQ(id.estimate().delay_s, best_delay);
-  EXPECT_DOUBLE_EQ(id.estimate().tilt_time_constant_s, best_lag);
+  EXPECT_NEAR(weight_sum, 1.0, 1e-9);
+  EXPECT_DOUBLE_EQ(best_weight, max_weight) << "the best fit weighs most";
+  const PlantEstimate& e = id.estimate();
+  EXPECT_NEAR(e.delay_s, delay, 1e-9);
+  EXPECT_NEAR(e.tilt_time_constant_s, lag, 1e-9);
+  EXPECT_NEAR(e.drag_per_s, theta2, 1e-9);
+  EXPECT_NEAR(e.thrust_speed_mps, theta1 / theta2, 1e-6);
   EXPECT_NEAR(best_delay, 0.15, 0.026);
+  EXPECT_NEAR(e.delay_s, 0.15, 0.02);
   EXPECT_DOUBLE_EQ(best_lag, 0.1) << "the airframe's tilt lag";
+  EXPECT_NEAR(e.tilt_time_constant_s, 0.1, 0.02);
 }
 
 TEST(PlantIdentifier, TheHeadingDoesNotMatter) {

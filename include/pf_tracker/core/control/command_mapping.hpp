@@ -93,7 +93,10 @@ struct MappingConfig {
     c.window_s = 0.4;
     c.min_updates = 10;
     c.velocity_filter_jerk_psd = 2.0;  // the mocap nodelet's BodyFilter (its default jerk_psd)
-    c.delays_s = {0.05, 0.075, 0.10, 0.125, 0.15, 0.175, 0.20, 0.225, 0.25, 0.275, 0.30};
+    // 12.5 ms apart: c1 moves ~1 % per ms of delay error, and a jittered link's effective delay falls
+    // between 25 ms candidates (at 120 Hz, +-25 ms jitter: c1 -8 % with 25 ms steps, measured).
+    c.delays_s.clear();
+    for (int i = 0; i <= 20; ++i) c.delays_s.push_back(0.05 + 0.0125 * i);
     return c;
   }();
   /// `model`: estimate the steady acceleration bias (flat trim, steady wind) and cancel it.

@@ -11,7 +11,7 @@
 // world-frame bias, or a tilt lagged in the world frame at the heading the mapper predicted, cannot fit
 // a drone that yaws, and the drag absorbed the difference (10-40 % in make sweep's runs, measured).
 // One recursive-least-squares estimator per candidate delay and tilt lag (a bank), compared on their
-// a-priori residuals; the regressors are window means matched to the velocity increment over the
+// a-priori residuals and averaged with likelihood weights (the delay comes out between candidates); the regressors are window means matched to the velocity increment over the
 // window (the velocity's and the heading's means integrated over every sample of the window, not the
 // mean of its two ends).
 // Excitation gate: an estimator forgets (and so can move) only while the windowed information matrix
@@ -99,6 +99,7 @@ class PlantIdentifier {
   /// One candidate of the bank as it stands (for diagnostics and tests).
   struct CandidateView {
     double delay_s, tilt_time_constant_s, drag_per_s, thrust_speed_mps, residual_rms_mps2;
+    double weight;  ///< its share of the estimate (likelihood weights, summing to 1; 0 before any update)
   };
   std::vector<CandidateView> candidates() const;
   const PlantIdentifierConfig& config() const { return config_; }
@@ -111,6 +112,7 @@ class PlantIdentifier {
     Eigen::Matrix4d P;
     double cost = 0.0;          // weighted least-squares cost of the current fit [m^2/s^4]
     double count = 0.0;         // weighted number of equations in it
+    double weight = 0.0;        // share of the estimate, set by choose()
   };
   // One window [t0, t1]: velocity increment v1 - v0, the window means of v and of (cos, sin) yaw.
   struct Window {
