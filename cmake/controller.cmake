@@ -25,9 +25,7 @@ if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones
             experiment_1_drag_minus30 experiment_3_drag_minus30  # sweep corners (make sweep)
-            # not here: identification.test (issue 12; 10 of 13 runs passed on the ident-convergence branch,
-            # drone_a's c1 up to +20 % in the full stack, doc/readme/ident.md); run it by hand with
-            # scripts/rostest_isolated.py
+            identification  # a mismatched airframe converges, a bad estimate is rejected (issue 12)
             fleet_transaction
             remote_machines  # two drones' stacks on a second machine through ssh (scripts/remote_stack.py)
             safety_head_on safety_person_crossing safety_u_shape  # safety scenarios (make scenarios)
