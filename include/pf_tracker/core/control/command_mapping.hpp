@@ -67,6 +67,12 @@ struct MappingConfig {
   double vertical_rate_per_s = 1.4;      ///< dvz/dt = k (u_z vz_max - vz) [1/s]
   /// Bandwidth of the inner horizontal velocity loop: commanded acceleration K (v_des - v_pred) [1/s].
   double velocity_loop_gain_per_s = 10.0;
+  /// Cap on that gain from the tilt lag tau of the model in use (identified or configured): the gain
+  /// is min(velocity_loop_gain_per_s, velocity_loop_lag_product / tau) [-]. The loop K / (s (tau s + 1))
+  /// under the position loop and the link's jitter loses its phase margin as K tau grows: at tau 0.2 s
+  /// and K 10 experiment 1 limit-cycled (+-4 cm, full tilt, 1 Hz) in 61 of 648 core runs with 0.05-0.2 s
+  /// latency, 5 with K 8 (1.6 / 0.2 s); at tau 0.1 s the cap (16) does not bite. 0: no cap.
+  double velocity_loop_lag_product = 1.6;
   /// Horizon the model predicts the drone's velocity over before closing the loop, to cover the
   /// command latency (100 ms default of the emulator; set it to the real link's latency) [s]. 0: off.
   double prediction_horizon_s = 0.1;
@@ -148,6 +154,7 @@ struct MappingModel {
   double thrust_speed_mps = 17.8;  ///< c2 used [m/s]
   double latency_s = 0.1;          ///< prediction horizon after the measurement's age [s]
   double tilt_time_constant_s = 0.1;  ///< tilt lag the predictor used [s]
+  double velocity_loop_gain_per_s = 10.0;  ///< inner-loop gain used, after the tilt-lag cap [1/s]
   bool identified = false;         ///< the identifier's estimates are in use (else the fixed constants)
   Eigen::Vector2d bias_mps2_W = Eigen::Vector2d::Zero();  ///< bias estimate cancelled (zero when off) [m/s^2]
   double predicted_yaw_rad = 0.0;  ///< heading the command was rotated with [rad]
