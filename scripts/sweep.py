@@ -404,7 +404,7 @@ def markdown(records):
              "Goals of the `model` mapping (issue 12): exp1 settle (5 cm band) <= 3.2 s and overshoot <= 0.05 m; exp2",
              "drone centre to obstacle surface >= 1.0 m and reached; exp3 tracking RMS <= 0.15 m and yaw RMS <= 10 deg;",
              "exp4 RMS <= 0.15 m; exp5 (exp1's scene for 36 s) drift along the standoff ring over the last 30 s <= 0.1 m.",
-             "Goal domain: drag and gain +-30 %, tilt lag <= 0.2 s, latency 0.05-0.15 s of the grid with jitter, trim <= 2",
+             "Goal domain: drag and gain +-30 %, tilt lag <= 0.2 s, latency 0.05-0.2 s of the grid with jitter, trim <= 2",
              "deg, no gusts. Latency jitter: uniform +-%d %% of the latency. Core = closed loop without ROS" % (JITTER_FRACTION * 100),
              "(field + mapping, no keep-out/geofence/safety filter); full stack = emulator, mocap_sim, UDP, ControllerCore.",
              "Mappings: `model` = the identification flight after takeoff, then identification + trim estimate + ring",

@@ -97,6 +97,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "paper_climb_per_mps", m.paper_climb_per_mps);
   get(pnh, "velocity_loop_gain_per_s", m.velocity_loop_gain_per_s);
   get(pnh, "velocity_loop_lag_product", m.velocity_loop_lag_product);
+  get(pnh, "velocity_loop_gain_min_per_s", m.velocity_loop_gain_min_per_s);
   get(pnh, "prediction_horizon_s", m.prediction_horizon_s);
   get(pnh, "drag_per_s", m.drag_per_s);
   get(pnh, "thrust_speed_mps", m.thrust_speed_mps);

@@ -83,6 +83,7 @@ void MappingConfig::validate() const {
   requirePositive("MappingConfig.vertical_rate_per_s", vertical_rate_per_s);
   requirePositive("MappingConfig.velocity_loop_gain_per_s", velocity_loop_gain_per_s);
   requireNonNegative("MappingConfig.velocity_loop_lag_product", velocity_loop_lag_product);
+  requirePositive("MappingConfig.velocity_loop_gain_min_per_s", velocity_loop_gain_min_per_s);
   requireInRange("MappingConfig.prediction_horizon_s", prediction_horizon_s, 0.0, 1.0);
   requireInRange("MappingConfig.identify_min_confidence", identify_min_confidence, 0.0, 1.0);
   requireInRange("MappingConfig.trim_time_constant_s", trim_time_constant_s, 0.05, 100.0);
@@ -312,9 +313,11 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
 
     // 3. Inner loop with drag feed-forward (derivation above), the bias cancelled.
     const Eigen::Vector2d v_des = in.velocity_command_W.head<2>();
-    const double gain = config_.velocity_loop_lag_product > 0.0
-                            ? std::min(config_.velocity_loop_gain_per_s, config_.velocity_loop_lag_product / tau)
-                            : config_.velocity_loop_gain_per_s;
+    const double gain =
+        config_.velocity_loop_lag_product > 0.0
+            ? std::min(config_.velocity_loop_gain_per_s,
+                       std::max(config_.velocity_loop_gain_min_per_s, config_.velocity_loop_lag_product / tau))
+            : config_.velocity_loop_gain_per_s;
     out.model.velocity_loop_gain_per_s = gain;
     const Eigen::Vector2d f_W = (c1 * v + gain * (v_des - v) - bias_W) / (c1 * c2);
     Eigen::Vector3d f_B = worldToBody(Eigen::Vector3d(f_W.x(), f_W.y(), 0.0), yaw_cmd);

@@ -73,6 +73,10 @@ struct MappingConfig {
   /// and K 10 experiment 1 limit-cycled (+-4 cm, full tilt, 1 Hz) in 61 of 648 core runs with 0.05-0.2 s
   /// latency, 5 with K 8 (1.6 / 0.2 s); at tau 0.1 s the cap (16) does not bite. 0: no cap.
   double velocity_loop_lag_product = 1.6;
+  /// The cap never takes the gain below this [1/s]: with a slower inner loop the position loop outruns
+  /// it (tau 0.3 s, K 5.3: experiment 1 overshot 0.28-0.30 m against 0.12-0.14 m with K 10, 0.15-0.19 m
+  /// with K 8).
+  double velocity_loop_gain_min_per_s = 8.0;
   /// Horizon the model predicts the drone's velocity over before closing the loop, to cover the
   /// command latency (100 ms default of the emulator; set it to the real link's latency) [s]. 0: off.
   double prediction_horizon_s = 0.1;
