@@ -105,6 +105,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   // Adaptation (issue 12): identification, trim estimate, latency-aware heading.
   get(pnh, "identify", m.identify);
   get(pnh, "identify_min_confidence", m.identify_min_confidence);
+  get(pnh, "identify_release_confidence", m.identify_release_confidence);
   get(pnh, "trim_compensation", m.trim_compensation);
   get(pnh, "paper_trim", m.paper_trim);
   get(pnh, "trim_time_constant_s", m.trim_time_constant_s);

@@ -86,6 +86,8 @@ void MappingConfig::validate() const {
   requirePositive("MappingConfig.velocity_loop_gain_min_per_s", velocity_loop_gain_min_per_s);
   requireInRange("MappingConfig.prediction_horizon_s", prediction_horizon_s, 0.0, 1.0);
   requireInRange("MappingConfig.identify_min_confidence", identify_min_confidence, 0.0, 1.0);
+  requireInRange("MappingConfig.identify_release_confidence", identify_release_confidence, 0.0,
+                 identify_min_confidence);
   requireInRange("MappingConfig.trim_time_constant_s", trim_time_constant_s, 0.05, 100.0);
   requireInRange("MappingConfig.trim_max_mps2", trim_max_mps2, 0.0, 5.0);
   if (identify) identifierConfigFor(*this).validate();
@@ -122,6 +124,11 @@ double CommandMapper::authorityRatio() const {
   return m.drag_per_s * m.thrust_speed_mps / (config_.drag_per_s * config_.thrust_speed_mps);
 }
 
+bool identifiedModelInUse(bool was_in_use, const PlantEstimate& e, double min_confidence, double release_confidence) {
+  if (!e.valid) return false;
+  return e.confidence >= min_confidence || (was_in_use && e.confidence >= release_confidence);
+}
+
 MappingModel CommandMapper::activeModel() const {
   MappingModel m;
   m.drag_per_s = config_.drag_per_s;
@@ -131,7 +138,7 @@ MappingModel CommandMapper::activeModel() const {
   if (identifier_) {
     const PlantEstimate& e = identifier_->estimate();
     // Bounded (valid = inside the identifier's bounds) and confident, or not at all.
-    if (e.valid && e.confidence >= config_.identify_min_confidence) {
+    if (e.valid && (e.confidence >= config_.identify_min_confidence || estimate_in_use_)) {
       m.drag_per_s = e.drag_per_s;
       m.thrust_speed_mps = e.thrust_speed_mps;
       m.latency_s = e.delay_s;
@@ -354,6 +361,8 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
       last_identifier_velocity_s_ = measured_at;
     }
     out.estimate = identifier_->estimate();
+    estimate_in_use_ = identifiedModelInUse(estimate_in_use_, out.estimate, config_.identify_min_confidence,
+                                            config_.identify_release_confidence);
   }
   // Keep the newest entry at or before the oldest time a prediction can start from, minus the longest
   // latency a model can have, and everything after it.

@@ -294,3 +294,25 @@ TEST(CommandMapping, AuthorityRatioIsOneOnTheConfiguredConstants) {
   mc.identify = true;  // nothing identified yet: the constants
   EXPECT_DOUBLE_EQ(CommandMapper(mc).authorityRatio(), 1.0);
 }
+
+// The identified model comes into use at identify_min_confidence and stays in use down to
+// identify_release_confidence, never while the estimate is invalid (outside the bounds).
+TEST(CommandMapping, IdentifiedModelInUseHasHysteresis) {
+  PlantEstimate e;
+  e.valid = true;
+  const double on = 0.5, off = 0.25;
+  e.confidence = 0.4;
+  EXPECT_FALSE(identifiedModelInUse(false, e, on, off)) << "not yet confident";
+  EXPECT_TRUE(identifiedModelInUse(true, e, on, off)) << "in use: a dip to 0.4 keeps it";
+  e.confidence = 0.5;
+  EXPECT_TRUE(identifiedModelInUse(false, e, on, off));
+  e.confidence = 0.2;
+  EXPECT_FALSE(identifiedModelInUse(true, e, on, off)) << "below the release level";
+  e.confidence = 0.9;
+  e.valid = false;
+  EXPECT_FALSE(identifiedModelInUse(true, e, on, off)) << "an invalid estimate is never used";
+  MappingConfig c;
+  c.identify_release_confidence = 0.6;  // above identify_min_confidence
+  EXPECT_THROW(CommandMapper m(c), std::invalid_argument);
+}
+

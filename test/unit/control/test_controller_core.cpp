@@ -551,8 +551,14 @@ TEST(ControllerCore, IdentificationFlightAfterTakeoff) {
   EXPECT_LE(flown_s, l.core.config().maneuver.max_duration_s);
   EXPECT_GT(farthest, 0.2);  // it did fly
   EXPECT_LT(farthest, l.core.config().maneuver.amplitude_m + 0.3);
-  for (int k = 0; k < 3.0 / kDt; ++k) s = l.tick();
-  EXPECT_TRUE(s.mapping.model.identified);
+  // The flight ends confident, and the identified model stays in use from there on (the confidence
+  // may dip below identify_min_confidence in the hover: identify_release_confidence keeps it).
+  int nominal_steps = 0;
+  for (int k = 0; k < 3.0 / kDt; ++k) {
+    s = l.tick();
+    if (!s.mapping.model.identified) ++nominal_steps;
+  }
+  EXPECT_EQ(nominal_steps, 0);
   EXPECT_NEAR(s.mapping.model.drag_per_s / DynamicsParams().drag_per_s, 1.0, 0.1);
   EXPECT_LT((l.dyn.state().position_W - hover_W).norm(), 0.1);  // back at the hover point
 

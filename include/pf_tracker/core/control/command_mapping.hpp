@@ -89,6 +89,11 @@ struct MappingConfig {
   /// Confidence (PlantEstimate::confidence) from which the estimates replace the constants [0, 1]
   /// (0.5: relative standard deviation of c1 and c2 at most 10 %).
   double identify_min_confidence = 0.5;
+  /// Once in use, the estimate stays in use while it is valid and its confidence >= this (hysteresis,
+  /// <= identify_min_confidence): the confidence hovers around 0.5 after a short flight, and a drone
+  /// that fell back to the nominal constants at TRACK and switched to the identified ones mid-approach
+  /// overshot experiment 1 by 0.13 m (full stack, drag -30 %, measured).
+  double identify_release_confidence = 0.25;
   /// The estimator's tuning; its nominal c1, c2 and tilt lag are overwritten with the constants above.
   /// Its bank spans the delays and tilt lags 0.1 / 0.2 / 0.3 s (the chosen lag is used by the predictor);
   /// The velocity it learns from is the mocap filter's (BodyFilter, a constant-acceleration Kalman
@@ -174,6 +179,11 @@ struct MappingOutput {
   PlantEstimate estimate;  ///< the identifier's latest estimate (valid=false when identify is off)
 };
 
+/// Whether the identified model is in use after this estimate, given whether it was before: it
+/// starts at min_confidence and stays down to release_confidence (hysteresis); never when not valid.
+bool identifiedModelInUse(bool was_in_use, const PlantEstimate& estimate, double min_confidence,
+                          double release_confidence);
+
 /// Where the `model` predictor expects the drone when a command sent now takes effect.
 struct MappingPrediction {
   Eigen::Vector3d displacement_W = Eigen::Vector3d::Zero();  ///< from the measured position [m]
@@ -237,6 +247,7 @@ class CommandMapper {
   bool has_last_ = false;
   Eigen::Vector2d last_velocity_W_ = Eigen::Vector2d::Zero();  // measured at the last step
   bool last_clamped_ = false;
+  bool estimate_in_use_ = false;  // the identified model is in use (identify_release_confidence hysteresis)
   Eigen::Vector2d bias_B_ = Eigen::Vector2d::Zero();  // trim estimate, body frame [m/s^2]
   double last_identifier_velocity_s_ = -1e300;
 };
