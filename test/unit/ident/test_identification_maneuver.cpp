@@ -122,11 +122,10 @@ TEST(IdentificationManeuver, BadConfigurationIsNamed) {
 }
 
 // Experiment 1 on an airframe with 30 % less drag and 0.2 s of tilt lag (the core closed loop): flown
-// straight on the nominal constants it overshoots; after the identification flight the overshoot is
-// within the issue-12 goal (<= 0.05 m) and the flight identified c1, c2 within 10 %. This plant sits at
-// the edge of the 3.2 s settling goal (its time-optimal bound is 2.97 s, scripts/sweep.py): over 12 link
-// seeds it settles in 3.17-3.35 s, 9 of them within 3.2 s; asserted here is 3.3 s (1.11 x the bound),
-// the 3.2 s goal is counted by make sweep.
+// straight on the nominal constants it overshoots; after the identification flight it meets the
+// issue-12 goal (settle <= 3.2 s, overshoot <= 0.05 m) and the flight identified c1, c2 within 10 %.
+// The plant is near the goal's edge (its time-optimal bound is 2.97 s, scripts/sweep.py): over 12 link
+// seeds it settles in 3.04-3.18 s (3.17-3.35 s before the inner loop's gain was capped by the tilt lag).
 TEST(IdentificationManeuver, IdentifiesBeforeExperimentOne) {
   auto run = [](bool maneuver) {
     ClosedLoopConfig c = experiment1(MappingKind::Model);
@@ -147,7 +146,7 @@ TEST(IdentificationManeuver, IdentifiesBeforeExperimentOne) {
   ASSERT_TRUE(with.maneuver_identified);
   EXPECT_LT(with.maneuver_done_s, -1.0);  // over before TRACK, with time to settle
   EXPECT_GE(with.settling_time_s, 0.0);
-  EXPECT_LE(with.settling_time_s, 3.3);
+  EXPECT_LE(with.settling_time_s, 3.2);
   EXPECT_LE(with.overshoot_m, 0.05);
   const DynamicsParams nominal;
   EXPECT_NEAR(with.final_model.drag_per_s / (0.7 * nominal.drag_per_s), 1.0, 0.1);
