@@ -26,6 +26,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(t experiment_1_static experiment_2_obstacle experiment_3_person experiment_4_rectangle two_drones
             experiment_1_drag_minus30 experiment_3_drag_minus30  # sweep corners (make sweep)
             identification  # a mismatched airframe converges, a bad estimate is rejected (issue 12)
+            weak_airframe  # experiment 3 on a weak airframe at the recommended tilt limit (issue 12)
             fleet_transaction
             remote_machines  # two drones' stacks on a second machine through ssh (scripts/remote_stack.py)
             safety_head_on safety_person_crossing safety_u_shape  # safety scenarios (make scenarios)

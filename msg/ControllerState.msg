@@ -40,6 +40,7 @@ bool model_identified                # the identified c1, c2, latency are in use
 float64 model_drag_per_s             # c1 used [1/s]
 float64 model_thrust_speed_mps       # c2 used [m/s]
 float64 model_latency_s              # command latency the predictor used (after the mocap sample's age) [s]
+float64 recommended_euler_angle_max  # tilt limit at which this airframe (model in use) accelerates at full tilt like the nominal one at 0.21 rad: set it as the drone's euler_angle_max (fleet file) on a weak airframe [rad]
 geometry_msgs/Vector3 trim_bias      # steady acceleration bias estimate cancelled, world frame (zero when off) [m/s^2]
 float64 predicted_yaw_rad            # heading the command was rotated into the body frame with [rad]
 bool ident_enabled                   # the identifier runs (parameter identify)

@@ -16,6 +16,9 @@ Fleet YAML (top-level keys; the same file configures the simulated world, see do
         target: person          # mocap body this drone tracks
         mapping: model          # paper | model
         controller: {...}       # optional ControllerNodelet parameters (gains, geofence, ...)
+        euler_angle_max: 0.30   # optional: this drone's tilt limit [rad] (0, 0.52], driver and
+                                # controller (default 0.21); raise it on a weak airframe to the
+                                # controller's recommended_euler_angle_max (doc/readme/sweep.md)
         own_manager: true       # optional: driver and controller in a nodelet manager of their own
                                 # (/<name>/manager, respawned) instead of the shared one: a crash of
                                 # this drone's nodelets takes down nothing else (doc/readme/faults.md)
@@ -45,7 +48,7 @@ import xml.sax.saxutils as su
 import yaml
 
 DRONE_KEYS = {"name", "ip", "real_ip", "driver_ip", "x", "y", "z", "yaw", "target", "mapping", "controller",
-              "machine", "plant", "own_manager"}  # plant: the emulator's airframe/link parameters of this drone (sim only)
+              "machine", "plant", "own_manager", "euler_angle_max"}  # plant: the emulator's airframe/link parameters of this drone (sim only)
 
 
 def in_loopback_net(ip):
@@ -137,6 +140,11 @@ def parse_fleet(doc, where="fleet"):
         merged = dict(common)
         merged.update(d.get("controller", {}))
         d["controller"] = merged
+        if "euler_angle_max" in d:
+            e = d["euler_angle_max"]
+            if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0.0 < e <= 0.52:
+                raise FleetError("%s.euler_angle_max must be a tilt limit in (0, 0.52] rad (the firmware's range), got %r"
+                                 % (field, e))
         if "own_manager" in d and not isinstance(d["own_manager"], bool):
             raise FleetError("%s.own_manager must be true or false" % field)
         if d.get("machine"):
@@ -254,6 +262,8 @@ def generate(drones, sim=True, manager="", extra_args=None, map_config="", map_i
             args["manager"] = ""  # its own manager, on its machine
         if d.get("own_manager"):
             args["manager"] = ""
+        if "euler_angle_max" in d:
+            args["euler_angle_max"] = repr(float(d["euler_angle_max"]))
         args.update(extra_args or {})
         for k, v in args.items():
             lines.append("    <arg name=%s value=%s/>" % (q(k), q(str(v))))

@@ -39,7 +39,8 @@ Checks (asserted when ~test is true; each only if present):
   started fails; required for kind tracking), max_target_path_m (a generous upper bound),
   max_ident_error (the controller's identified c1 and c2, last reported in TRACK, are in use and within
   this fraction of ~plant_truth), ident_rejected (bool: the identifier learnt but its estimate is not
-  valid and not in use: out of its bounds).
+  valid and not in use: out of its bounds), recommended_euler_angle_max_rad ([lo, hi]: the tilt limit the
+  controller last recommended in TRACK, ControllerState.recommended_euler_angle_max, lies in it).
 
 Metrics (horizontal distances from truth; d = drone centre to target centre):
   settling_time_s     time after TRACK from which |d - r_s| stays inside the band (-1: never)
@@ -147,7 +148,8 @@ class DroneRecorder:
                               "delay_s": msg.ident_delay_s, "confidence": msg.ident_confidence,
                               "updates": msg.ident_updates, "used_drag_per_s": msg.model_drag_per_s,
                               "used_thrust_speed_mps": msg.model_thrust_speed_mps, "used_latency_s": msg.model_latency_s,
-                              "trim_bias": [msg.trim_bias.x, msg.trim_bias.y]}
+                              "trim_bias": [msg.trim_bias.x, msg.trim_bias.y],
+                              "recommended_euler_angle_max_rad": msg.recommended_euler_angle_max}
                 if msg.model_identified and self.ident_from_s is None and self.t0 is not None:
                     self.ident_from_s = msg.header.stamp.to_sec() - self.t0
 
@@ -556,13 +558,20 @@ def failures(m, checks):
         elif ident["valid"] or ident["in_use"] or ident["updates"] == 0:
             out.append("estimate not rejected: valid %s, in use %s, %d windows (c1 %.3f, c2 %.2f)" % (
                 ident["valid"], ident["in_use"], ident["updates"], ident["drag_per_s"], ident["thrust_speed_mps"]))
+    if "recommended_euler_angle_max_rad" in checks:  # what the controller tells the operator to set
+        lo, hi = checks["recommended_euler_angle_max_rad"]
+        if ident is None:
+            out.append("no identification reported in TRACK")
+        elif not lo <= ident["recommended_euler_angle_max_rad"] <= hi:
+            out.append("recommended euler_angle_max %.3f rad outside [%.3f, %.3f]" % (
+                ident["recommended_euler_angle_max_rad"], lo, hi))
     return out
 
 
 KNOWN_CHECKS = {"min_target_distance_m", "min_obstacle_distance_m", "reached", "geofence", "max_settling_time_s",
                 "max_overshoot_m", "max_tracking_rms_m", "max_yaw_rms_deg", "max_estimate_position_rms_m",
                 "max_estimate_velocity_rms_mps", "min_target_path_m", "max_target_path_m", "max_ident_error",
-                "ident_rejected"}
+                "ident_rejected", "recommended_euler_angle_max_rad"}
 
 
 def check_result(tc, result, specs):

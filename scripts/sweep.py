@@ -44,6 +44,9 @@ JITTER_FRACTION = 0.25  # uniform +-25 % of the latency
 # model_fixed = today's fixed constants without any of it; paper = the paper's law; paper_trim = the
 # paper's law with the trim estimate and the ring term (issue 12).
 MAPPINGS = ["model", "model_fixed", "paper", "paper_trim"]
+# model_tilt = `model` on an airframe whose tilt limit is raised to tiltLimitForNominalAuthority of its
+# c1 c2 (what the controller recommends, set per drone in the fleet file): the goal domain only.
+TILT_VARIANT = "model_tilt"
 EXPERIMENTS = [1, 2, 3, 4]
 # Experiment 5: experiment 1's scene for 36 s, the drift along the standoff ring over the last 30 s,
 # on a smaller grid (no gusts, tilt lag <= 0.2 s).
@@ -101,14 +104,14 @@ NOMINAL_THRUST_SPEED_MPS = 17.8
 
 
 @functools.lru_cache(maxsize=None)
-def exp1_min_settle_s(drag_scale, gain_scale, tilt_lag_s, latency_s, dt=0.001):
+def exp1_min_settle_s(drag_scale, gain_scale, tilt_lag_s, latency_s, euler_angle_max_rad=EULER_ANGLE_MAX_RAD, dt=0.001):
     """A lower bound on experiment 1's settling time on this plant: full tilt toward the target, then
     full tilt back, switched so that the drone stops exactly at the band's far edge (bang-bang, the
     time-optimal control under the tilt limit), after the command latency and through the tilt lag;
     the time it first enters the band. dv/dt = c1 (c2 f - v), df/dt = (u - f) / tau (DESIGN.md 5)."""
     c1 = NOMINAL_DRAG_PER_S * drag_scale
     c2 = NOMINAL_THRUST_SPEED_MPS * gain_scale
-    full = math.sin(EULER_ANGLE_MAX_RAD)
+    full = math.sin(euler_angle_max_rad)
     lag = 1.0 - math.exp(-dt / tilt_lag_s)
 
     def fly(switch_s):
@@ -147,11 +150,13 @@ def exp1_bound_table(lines, core):
               " A run whose bound exceeds %.1f s cannot meet the goal under any controller." % bound, "",
               "| mapping | runs | bound > %.1f s (cannot) | reachable | goal met among reachable | achieved / bound, median (matched plant) |" % bound,
               "|---|---|---|---|---|---|"]
-    for mapping in ("model", "model_fixed"):
+    for mapping in ("model", "model_fixed", TILT_VARIANT):
         rs = [r for r in core if r["mapping"] == mapping and r["experiment"] == 1 and not r["matched"] and in_goal_domain(r)]
         if not rs:
             continue
-        b = {r["id"]: exp1_min_settle_s(r["drag_scale"], r["gain_scale"], r["tilt_lag_s"], 0.75 * r["latency_s"]) for r in rs}
+        # (model_tilt: on its raised tilt limit)
+        b = {r["id"]: exp1_min_settle_s(r["drag_scale"], r["gain_scale"], r["tilt_lag_s"], 0.75 * r["latency_s"],
+                                        r.get("euler_angle_max_rad") or EULER_ANGLE_MAX_RAD) for r in rs}
         cannot = [r for r in rs if b[r["id"]] > bound]
         reach = [r for r in rs if b[r["id"]] <= bound]
         met = sum(meets(r) for r in reach)
@@ -177,6 +182,16 @@ def core_runs(small=False):
     for mapping in MAPPINGS:
         for k, values in enumerate(itertools.product(*(ring[p] for p in PARAMS))):
             runs.append(dict(zip(PARAMS, values), experiment=5, mapping=mapping, seed=SEED + k))
+    # The raised tilt limit, on the goal domain (the same seeds as `model` at the same points).
+    for exp in EXPERIMENTS:
+        for k, values in enumerate(itertools.product(*(grid[p] for p in PARAMS))):
+            r = dict(zip(PARAMS, values), experiment=exp, mapping=TILT_VARIANT, seed=SEED + k)
+            if in_goal_domain(r):
+                runs.append(r)
+    for k, values in enumerate(itertools.product(*(ring[p] for p in PARAMS))):
+        r = dict(zip(PARAMS, values), experiment=5, mapping=TILT_VARIANT, seed=SEED + k)
+        if in_goal_domain(r):
+            runs.append(r)
     # The matched plant: exactly the model the `model` mapping inverts, over a link without jitter.
     for exp in EXPERIMENTS + [5]:
         for mapping in MAPPINGS:
@@ -340,9 +355,9 @@ def worst_of(rs, e):
     return min(rs, key=lambda r: r[key] if r[key] is not None else -1e9)
 
 
-def grid_table(lines, core, select):
+def grid_table(lines, core, select, mappings=MAPPINGS):
     lines += ["| mapping | experiment | runs | goal met | worst |", "|---|---|---|---|---|"]
-    for mapping in MAPPINGS:
+    for mapping in mappings:
         for e in ALL_EXPS:
             rs = [r for r in core if r["mapping"] == mapping and r["experiment"] == e and not r["matched"] and select(r)]
             if not rs:
@@ -352,6 +367,37 @@ def grid_table(lines, core, select):
             lines.append("| %s | %d | %d | %d (%.0f %%) | %s at %s |" % (
                 mapping, e, len(rs), n, 100.0 * n / len(rs), cell(worst, e),
                 ", ".join("%s=%g" % (p, worst[p]) for p in PARAMS if worst[p] != NOMINAL[p]) or "nominal"))
+    lines.append("")
+
+
+def authority(r):
+    return r["drag_scale"] * r["gain_scale"]
+
+
+def tilt_table(lines, core):
+    """The goal domain by airframe authority (c1 c2 over the nominal), `model` at the 0.21 rad tilt limit
+    against `model_tilt` at the raised one: where the misses are, and whether the tilt limit is why."""
+    rs = [r for r in core if r["mapping"] in ("model", TILT_VARIANT) and not r["matched"] and in_goal_domain(r)]
+    if not any(r["mapping"] == TILT_VARIANT for r in rs):
+        return
+    classes = sorted({round(authority(r), 2) for r in rs})
+    lines += ["## A weak airframe: the tilt limit raised (`model` vs `model_tilt`, core, goal domain)", "",
+              "Authority = c1 c2 over the nominal airframe's (drag scale x gain scale). `model_tilt` flies the same",
+              "runs (same seeds) with the firmware's tilt limit raised to tiltLimitForNominalAuthority (asin(sin(0.21) /",
+              "authority), the controller's `recommended_euler_angle_max`), so full tilt accelerates like the nominal",
+              "airframe at 0.21 rad. Walking speed and acceleration of the person (exp3): up to 1 m/s and 1 m/s^2.", "",
+              "| authority | tilt limit [rad] | full-tilt accel. at 0.21 rad [m/s^2] | " +
+              " | ".join("exp%d model / model_tilt" % e for e in ALL_EXPS) + " |",
+              "|---|---|---|" + "---|" * len(ALL_EXPS)]
+    for a in classes:
+        cells = []
+        for e in ALL_EXPS:
+            m = [r for r in rs if r["mapping"] == "model" and r["experiment"] == e and round(authority(r), 2) == a]
+            t = [r for r in rs if r["mapping"] == TILT_VARIANT and r["experiment"] == e and round(authority(r), 2) == a]
+            cells.append("%d / %d of %d" % (sum(map(meets, m)), sum(map(meets, t)), len(m)))
+        limit = next((r.get("euler_angle_max_rad") for r in rs if r["mapping"] == TILT_VARIANT and round(authority(r), 2) == a), None)
+        accel = a * NOMINAL_DRAG_PER_S * NOMINAL_THRUST_SPEED_MPS * math.sin(EULER_ANGLE_MAX_RAD)
+        lines.append("| %.2f | %s | %.2f | %s |" % (a, fmt(limit, "%.3f"), accel, " | ".join(cells)))
     lines.append("")
 
 
@@ -410,7 +456,8 @@ def markdown(records):
              "Mappings: `model` = the identification flight after takeoff, then identification + trim estimate + ring",
              "restoring + latency-aware heading (the defaults); `model_fixed` = the fixed constants without any of it;",
              "both with the field acting on the predicted state and the approach scaled by the authority in use",
-             "(1 for the fixed constants); `paper`; `paper_trim` = the paper's law + trim estimate + ring term.", "",
+             "(1 for the fixed constants); `paper`; `paper_trim` = the paper's law + trim estimate + ring term;",
+             "`model_tilt` (goal domain only) = `model` with the airframe's tilt limit raised to the recommended one.", "",
              "## With and without identification (core, one parameter at a time, the others nominal)", "",
              "| mismatch | exp1 model | exp1 model_fixed | exp3 model | exp3 model_fixed | ring drift model | ring drift model_fixed | ring drift paper_trim | ring drift paper |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -426,8 +473,9 @@ def markdown(records):
             c.append(cell(find(core, m, e, params or {}, matched=params is None), e))
         lines.append("| %s | %s |" % (label, " | ".join(c)))
     lines += ["", "## Goal domain (core closed loop, every run inside the issue-12 ranges)", ""]
-    grid_table(lines, core, in_goal_domain)
+    grid_table(lines, core, in_goal_domain, MAPPINGS + [TILT_VARIANT])
     exp1_bound_table(lines, core)
+    tilt_table(lines, core)
     ident_table(lines, core)
     lines += ["## One parameter at a time per mapping (core closed loop, the others nominal)", ""]
     for mapping in MAPPINGS:

@@ -290,6 +290,11 @@ class ControllerNodelet : public nodelet::Nodelet {
       m->model_drag_per_s = s.computed ? model.drag_per_s : mc.drag_per_s;
       m->model_thrust_speed_mps = s.computed ? model.thrust_speed_mps : mc.thrust_speed_mps;
       m->model_latency_s = s.computed ? model.latency_s : mc.prediction_horizon_s;
+      // What the firmware's tilt limit would have to be for this airframe to accelerate at full tilt
+      // like the nominal one at the default limit (0.21 rad), whatever limit it flies with now (the
+      // authority of the model in use, 1 until identified).
+      const double authority = s.computed ? model.drag_per_s * model.thrust_speed_mps / (mc.drag_per_s * mc.thrust_speed_mps) : 1.0;
+      m->recommended_euler_angle_max = tiltLimitForNominalAuthority(DroneLimits().euler_angle_max_rad, authority);
       m->trim_bias.x = model.bias_mps2_W.x();
       m->trim_bias.y = model.bias_mps2_W.y();
       m->predicted_yaw_rad = model.predicted_yaw_rad;

@@ -272,7 +272,8 @@ void ControlPanel::updateRow(const std::string& /*name*/, Row& row) {
                          .arg(s.ident_enabled ? QString(" (%1 %)").arg(100.0 * s.ident_confidence, 0, 'f', 0) : QString()));
   row.model->setToolTip(
       QString("identifier %1: c1 %2 /s, c2 %3 m/s, latency %4 s, confidence %5, excitation %6, %7 windows\n"
-              "trim bias %8 %9 m/s^2 (world), heading used %10 deg")
+              "trim bias %8 %9 m/s^2 (world), heading used %10 deg\n"
+              "tilt limit for the nominal full-tilt acceleration: %11 rad (the drone's euler_angle_max)")
           .arg(!s.ident_enabled ? "off" : s.ident_valid ? "valid" : "no estimate yet")
           .arg(s.ident_drag_per_s, 0, 'f', 3)
           .arg(s.ident_thrust_speed_mps, 0, 'f', 2)
@@ -282,7 +283,8 @@ void ControlPanel::updateRow(const std::string& /*name*/, Row& row) {
           .arg(s.ident_updates)
           .arg(s.trim_bias.x, 0, 'f', 3)
           .arg(s.trim_bias.y, 0, 'f', 3)
-          .arg(s.predicted_yaw_rad * 180.0 / M_PI, 0, 'f', 1));
+          .arg(s.predicted_yaw_rad * 180.0 / M_PI, 0, 'f', 1)
+          .arg(s.recommended_euler_angle_max, 0, 'f', 2));
   std::string tip = s.hold_reason.empty() ? "" : "own hover: " + s.hold_reason;
   if (!s.last_refusal.empty()) {
     tip += (tip.empty() ? "" : "\n") + std::string("last refusal: ") + s.last_refusal;

@@ -129,6 +129,17 @@ bool identifiedModelInUse(bool was_in_use, const PlantEstimate& e, double min_co
   return e.confidence >= min_confidence || (was_in_use && e.confidence >= release_confidence);
 }
 
+double tiltLimitForNominalAuthority(double nominal_limit_rad, double authority_ratio, double firmware_max_rad) {
+  requirePositive("nominal_limit_rad", nominal_limit_rad);
+  requirePositive("authority_ratio", authority_ratio);
+  requirePositive("firmware_max_rad", firmware_max_rad);
+  if (nominal_limit_rad >= firmware_max_rad) return nominal_limit_rad;
+  if (authority_ratio >= 1.0) return nominal_limit_rad;
+  const double wanted = std::sin(nominal_limit_rad) / authority_ratio;
+  if (wanted >= std::sin(firmware_max_rad)) return firmware_max_rad;
+  return std::asin(wanted);
+}
+
 MappingModel CommandMapper::activeModel() const {
   MappingModel m;
   m.drag_per_s = config_.drag_per_s;

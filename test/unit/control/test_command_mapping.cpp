@@ -293,6 +293,8 @@ TEST(CommandMapping, AuthorityRatioIsOneOnTheConfiguredConstants) {
   EXPECT_DOUBLE_EQ(CommandMapper(mc).authorityRatio(), 1.0);
   mc.identify = true;  // nothing identified yet: the constants
   EXPECT_DOUBLE_EQ(CommandMapper(mc).authorityRatio(), 1.0);
+  mc.limits.euler_angle_max_rad = 0.3;  // a raised tilt limit does not count (see authorityRatio)
+  EXPECT_DOUBLE_EQ(CommandMapper(mc).authorityRatio(), 1.0);
 }
 
 // The identified model comes into use at identify_min_confidence and stays in use down to
@@ -316,3 +318,28 @@ TEST(CommandMapping, IdentifiedModelInUseHasHysteresis) {
   EXPECT_THROW(CommandMapper m(c), std::invalid_argument);
 }
 
+
+// The tilt limit that restores the nominal full-tilt acceleration on a weaker airframe: c1 c2 sin(e)
+// is the same as the nominal one's at 0.21 rad; a stronger airframe keeps the nominal limit; the
+// firmware's 0.52 rad caps it; bad inputs are refused by name.
+TEST(CommandMapping, TiltLimitForNominalAuthorityRestoresFullTiltAcceleration) {
+  const double nominal = 0.21;
+  EXPECT_DOUBLE_EQ(tiltLimitForNominalAuthority(nominal, 1.0), nominal);
+  EXPECT_DOUBLE_EQ(tiltLimitForNominalAuthority(nominal, 1.69), nominal) << "a stronger airframe keeps it";
+  for (double ratio : {0.9, 0.7, 0.49}) {
+    const double e = tiltLimitForNominalAuthority(nominal, ratio);
+    EXPECT_GT(e, nominal);
+    EXPECT_NEAR(ratio * std::sin(e), std::sin(nominal), 1e-12) << "ratio " << ratio;
+  }
+  EXPECT_NEAR(tiltLimitForNominalAuthority(nominal, 0.49), 0.4397, 1e-3);  // drag and gain both -30 %
+  EXPECT_DOUBLE_EQ(tiltLimitForNominalAuthority(nominal, 0.2), 0.52) << "capped at the firmware's range";
+  EXPECT_DOUBLE_EQ(tiltLimitForNominalAuthority(nominal, 0.2, 0.35), 0.35);
+  try {
+    tiltLimitForNominalAuthority(nominal, std::nan(""));
+    FAIL() << "NaN accepted";
+  } catch (const std::invalid_argument& ex) {
+    EXPECT_NE(std::string(ex.what()).find("authority_ratio"), std::string::npos) << ex.what();
+  }
+  EXPECT_THROW(tiltLimitForNominalAuthority(0.0, 0.5), std::invalid_argument);
+  EXPECT_THROW(tiltLimitForNominalAuthority(nominal, -1.0), std::invalid_argument);
+}

@@ -47,6 +47,18 @@ class FleetLaunchTest(unittest.TestCase):
         with self.assertRaisesRegex(fleet_launch.FleetError, r"drones\[0\].own_manager must be true or false"):
             fleet_launch.parse_fleet({"drones": [{"name": "a", "ip": "1", "target": "p", "own_manager": "yes"}]})
 
+    def test_euler_angle_max_reaches_the_drone_launch_and_bad_values_are_named(self):
+        doc = {"drones": [{"name": "a", "ip": "127.0.0.20", "target": "p", "euler_angle_max": 0.44},
+                          {"name": "b", "ip": "127.0.0.21", "target": "p"}]}
+        root = ET.fromstring(fleet_launch.generate(fleet_launch.parse_fleet(doc)))
+        includes = {inc.find("arg[@name='drone']").get("value"): {a.get("name"): a.get("value") for a in inc}
+                    for inc in root.findall("include")}
+        self.assertEqual(includes["a"]["euler_angle_max"], "0.44")
+        self.assertNotIn("euler_angle_max", includes["b"], "drone.launch's default (0.21) for the others")
+        for bad in (0.0, 0.6, "0.3", True, -0.1):
+            with self.assertRaisesRegex(fleet_launch.FleetError, r"drones\[0\].euler_angle_max must be a tilt limit in \(0, 0.52\]"):
+                fleet_launch.parse_fleet({"drones": [{"name": "a", "ip": "1", "target": "p", "euler_angle_max": bad}]})
+
     def test_unknown_machine_and_bad_machine_entries_are_named(self):
         bad = {"drones": [{"name": "a", "ip": "127.0.0.20", "target": "p", "machine": "nowhere"}]}
         with self.assertRaisesRegex(fleet_launch.FleetError, "machine 'nowhere' is not in the fleet's machines"):

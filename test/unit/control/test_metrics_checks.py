@@ -5,6 +5,7 @@ import math
 import os
 import sys
 import unittest
+from unittest import mock
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "scripts"))
 import metrics_node as mn  # noqa: E402
@@ -86,6 +87,20 @@ class MetricsChecks(unittest.TestCase):
     def test_identification_flight_is_reported(self):
         m = self.metrics(*tracking_run())
         self.assertEqual(m["identification_flight"], {"duration_s": 5.0, "identified": True})
+
+    def test_recommended_tilt_limit_is_checked_against_its_range(self):
+        rec = FakeRecorder(*tracking_run())
+        m = mn.compute_metrics(rec, CFG)
+        self.assertIn("no identification", mn.failures(m, {"recommended_euler_angle_max_rad": [0.41, 0.48]})[0])
+        rec.ident_from_s = 0.5
+        rec.ident = {"valid": True, "in_use": True, "updates": 20, "drag_per_s": 0.41, "thrust_speed_mps": 12.5,
+                     "confidence": 0.8, "recommended_euler_angle_max_rad": 0.44}
+        with mock.patch.object(mn.rospy, "get_param", return_value={}):  # ~plant_truth: none, no master
+            m = mn.compute_metrics(rec, CFG)
+        self.assertEqual(mn.failures(m, {"recommended_euler_angle_max_rad": [0.41, 0.48]}), [])
+        f = mn.failures(m, {"recommended_euler_angle_max_rad": [0.2, 0.25]})
+        self.assertEqual(len(f), 1, f)
+        self.assertIn("recommended euler_angle_max 0.440 rad outside", f[0])
 
     def test_static_settling_and_overshoot(self):
         # Approach from 4 m, overshoot to 0.9 m, settle at 1.0 m after t = 5 s.

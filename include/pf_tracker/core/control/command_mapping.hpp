@@ -184,6 +184,15 @@ struct MappingOutput {
 bool identifiedModelInUse(bool was_in_use, const PlantEstimate& estimate, double min_confidence,
                           double release_confidence);
 
+/// The tilt limit (the firmware's control:euler_angle_max) that gives an airframe of authority_ratio
+/// (its c1 c2 over the nominal airframe's: drag_per_s thrust_speed_mps) the full-tilt acceleration the
+/// nominal airframe has at nominal_limit_rad: asin(sin(nominal) / ratio), never below the nominal
+/// limit (a stronger airframe keeps it), at most firmware_max_rad (0.52 rad, the firmware's range).
+/// On a weak airframe the acceleration a person walking demands can exceed what full tilt gives at
+/// 0.21 rad (issue 12: experiment 3 misses only there); the operator sets this per drone in the fleet
+/// file (`euler_angle_max`). Throws std::invalid_argument when an input is not finite and positive.
+double tiltLimitForNominalAuthority(double nominal_limit_rad, double authority_ratio, double firmware_max_rad = 0.52);
+
 /// Where the `model` predictor expects the drone when a command sent now takes effect.
 struct MappingPrediction {
   Eigen::Vector3d displacement_W = Eigen::Vector3d::Zero();  ///< from the measured position [m]
@@ -212,7 +221,9 @@ class CommandMapper {
   void resetDisturbance();
   const MappingConfig& config() const { return config_; }
   /// The horizontal authority of the model in use relative to the configured one: c1 c2 / (drag_per_s
-  /// thrust_speed_mps), 1 until identified (PotentialField::setAuthority).
+  /// thrust_speed_mps), 1 until identified (PotentialField::setAuthority). The tilt limit does not
+  /// count: a weak airframe flown at a raised limit (tiltLimitForNominalAuthority) keeps its gentler
+  /// approach (with it counted, experiment 1 met its goal in 188 instead of 197 of 216 sweep runs).
   double authorityRatio() const;
   /// The identifier's latest estimate (valid=false while it has none or when identify is off).
   PlantEstimate estimate() const;
