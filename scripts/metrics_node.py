@@ -105,6 +105,8 @@ class DroneRecorder:
         self.ident = None         # last identification fields seen in TRACK
         self.ident_from_s = None  # first time the identified constants were in use
         self.identification_flight = None  # {duration_s, identified} of the flight before TRACK
+        self.flight_start_s = None  # stamps of the first state with `identifying` set, and the first after it
+        self.flight_end_s = None
         self.recording = False
         self.t0 = None
         self.samples = []
@@ -141,6 +143,11 @@ class DroneRecorder:
     def on_state(self, msg):
         with self.lock:
             self.state = msg
+            stamp = msg.header.stamp.to_sec()
+            if msg.identifying and self.flight_start_s is None:
+                self.flight_start_s = stamp
+            elif not msg.identifying and self.flight_start_s is not None and self.flight_end_s is None:
+                self.flight_end_s = stamp
             if self.recording and msg.mode == ControllerState.TRACK:
                 # the identification as the controller last reported it in TRACK (issue 12)
                 self.ident = {"enabled": msg.ident_enabled, "valid": msg.ident_valid, "in_use": msg.model_identified,
@@ -422,7 +429,8 @@ class Experiment:
         self.events.append({"t": rospy.get_time(), "request": "identification flight over after %.1f s" %
                             (rospy.get_time() - start), "identified": done})
         for r in self.recorders:
-            r.identification_flight = {"duration_s": rospy.get_time() - start, "identified": done[r.name]}
+            r.identification_flight = {"duration_s": flight_duration_s(r.flight_start_s, r.flight_end_s, rospy.get_time()),
+                                       "identified": done[r.name]}
 
     def start_targets(self):
         """Simulation: targets start (from the beginning of their trajectories) when tracking starts,
@@ -566,6 +574,16 @@ def failures(m, checks):
             out.append("recommended euler_angle_max %.3f rad outside [%.3f, %.3f]" % (
                 ident["recommended_euler_angle_max_rad"], lo, hi))
     return out
+
+
+def flight_duration_s(start_s, end_s, now_s):
+    """The identification flight's duration from the controller's own states (the first with
+    `identifying`, the first after it without), not from when this node began to wait: a drone that
+    reached HOVER before the others had flown part of it by then. 0 if it never flew; to now if it has
+    not ended."""
+    if start_s is None:
+        return 0.0
+    return (end_s if end_s is not None else now_s) - start_s
 
 
 KNOWN_CHECKS = {"min_target_distance_m", "min_obstacle_distance_m", "reached", "geofence", "max_settling_time_s",

@@ -102,6 +102,11 @@ class MetricsChecks(unittest.TestCase):
         self.assertEqual(len(f), 1, f)
         self.assertIn("recommended euler_angle_max 0.440 rad outside", f[0])
 
+    def test_identification_flight_duration_comes_from_the_controller_states(self):
+        self.assertEqual(mn.flight_duration_s(None, None, 10.0), 0.0, "never flew")
+        self.assertAlmostEqual(mn.flight_duration_s(2.0, 7.6, 10.0), 5.6)
+        self.assertAlmostEqual(mn.flight_duration_s(2.0, None, 10.0), 8.0, msg="still flying: until now")
+
     def test_static_settling_and_overshoot(self):
         # Approach from 4 m, overshoot to 0.9 m, settle at 1.0 m after t = 5 s.
         samples = []
