@@ -129,7 +129,7 @@ ScenarioResult runScenario(const Scenario& s) {
     ControllerConfig cc = s.controller;
     cc.name = s.drones[i].name;
     agents[i].core = std::make_unique<ControllerCore>(cc);
-    agents[i].dyn = std::make_unique<DroneDynamics>(DynamicsParams(), s.controller.mapping.limits);
+    agents[i].dyn = std::make_unique<DroneDynamics>(s.plant, s.controller.mapping.limits);
     DynamicsState st;
     st.position_W = s.drones[i].start_W;
     st.yaw_rad = s.drones[i].yaw_rad;

@@ -3,6 +3,8 @@
 // arrive arrives; the infeasible ones are flagged by the filter itself.
 #include "pf_tracker/core/sim/scenario_sim.hpp"
 
+#include "pf_tracker/core/control/command_mapping.hpp"
+
 #include <gtest/gtest.h>
 
 using namespace pf_tracker;
@@ -37,6 +39,30 @@ TEST(Scenarios, FeasibleOnesKeepEveryMarginAndArrive) {
     }
   }
   EXPECT_GE(feasible, 15);
+}
+
+// On a weak airframe (drag and thrust gain both -30 %: full tilt at 0.21 rad gives 1.05 m/s^2, less
+// than the 1.5 m/s^2 the filter's barriers plan with) the guarantee does not hold at the default tilt
+// limit: the 2 m/s corridor runner and the person walking through the fleet come inside the people
+// margin. At the recommended limit (tiltLimitForNominalAuthority, README "A weak airframe") both keep
+// every margin again. Measured: 0.123 / 0.427 m at 0.21 rad, 0.529 / 0.562 m at 0.44 rad (margin 0.5 m).
+TEST(Scenarios, AWeakAirframeKeepsThePeopleMarginOnlyAtTheRecommendedTiltLimit) {
+  const std::vector<Scenario> suite = scenarioSuite();
+  for (const char* name : {"corridor_runner_2mps", "person_through_fleet"}) {
+    Scenario s = byName(suite, name);
+    ASSERT_TRUE(s.feasible) << name;
+    s.plant.drag_per_s *= 0.7;
+    s.plant.thrust_speed_mps *= 0.7;
+    const ScenarioResult at_default = runScenario(s);
+    EXPECT_FALSE(at_default.contact) << name;
+    EXPECT_FALSE(at_default.margin_kept) << name << ": people " << at_default.min_body_clearance_m
+                                         << " m (the limit this test documents is gone: update the README)";
+    s.controller.mapping.limits.euler_angle_max_rad = tiltLimitForNominalAuthority(0.21, 0.49);
+    const ScenarioResult raised = runScenario(s);
+    EXPECT_FALSE(raised.contact) << name;
+    EXPECT_TRUE(raised.margin_kept) << name << ": map " << raised.min_static_clearance_m << " people "
+                                    << raised.min_body_clearance_m << " drones " << raised.min_peer_ellipsoid_m;
+  }
 }
 
 TEST(Scenarios, TheNarrowGapIsNotSqueezedThrough) {

@@ -94,6 +94,9 @@ struct Scenario {
   double control_rate_hz = 50.0;
   double sensing_range_m = 3.5;  ///< obstacles reported up to this hull clearance (the map's influence)
   double hull_radius_m = 0.3;
+  /// The airframe every drone flies (nominal: the model the `model` mapping starts from); its tilt
+  /// limit is the controller's (controller.mapping.limits), as the firmware's is the driver's.
+  DynamicsParams plant;
   /// Each drone follows the navigation function's carrot over the static obstacles (false: the
   /// paper's field alone, for comparison), replanned every replan_period_s and when the goal moves.
   bool navigation = true;
