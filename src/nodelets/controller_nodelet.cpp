@@ -281,6 +281,7 @@ class ControllerNodelet : public nodelet::Nodelet {
       m->safety_min_distance_m = s.safety.min_distance_m;
       m->safety_relaxation_mps = s.safety.relaxation_mps;
       m->safety_measured_violation = s.safety.measured_violation;
+      m->safety_horizontal_decel_mps2 = s.safety.horizontal_decel_mps2;
     }
     {
       const MappingConfig& mc = core_->config().mapping;

@@ -172,6 +172,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "safety/reaction_time_s", s.reaction_time_s);
   get(pnh, "safety/vertical_reaction_time_s", s.vertical_reaction_time_s);
   get(pnh, "safety/horizontal_decel_mps2", s.horizontal_decel_mps2);
+  get(pnh, "safety/horizontal_decel_fraction", s.horizontal_decel_fraction);
   get(pnh, "safety/vertical_decel_mps2", s.vertical_decel_mps2);
   get(pnh, "safety/max_measurement_age_s", s.max_measurement_age_s);
   get(pnh, "safety/peer_priority_bias", s.peer_priority_bias);

@@ -268,7 +268,15 @@ Eigen::Vector3d ControllerCore::arbitrate(const FieldOutput& f, bool tracking, d
   }
   out->v_desired_W = v;
   // 4. the safety filter: the last word
-  out->safety = safety_->filter(own_.position_W, own_.velocity_W, v, hazardsFrom(obstacles, obstacle_age_s, config_.name, config_.safety.peer_priority_bias));
+  // Braking planned on the airframe the mapping flies (identified once confident): a weak one cannot
+  // brake at the configured 1.5 m/s^2 (issue 12: 2 of 19 scenarios lost the people margin).
+  const MappingModel model = mapper_->modelInUse();
+  SafetyAirframe airframe;
+  airframe.drag_per_s = model.drag_per_s;
+  airframe.full_tilt_speed_mps = model.thrust_speed_mps * std::sin(config_.mapping.limits.euler_angle_max_rad);
+  out->safety = safety_->filter(own_.position_W, own_.velocity_W, v,
+                                hazardsFrom(obstacles, obstacle_age_s, config_.name, config_.safety.peer_priority_bias),
+                                airframe);
   if (out->safety.worst_id.rfind("geofence:", 0) == 0) out->geofence_limited = true;
   return out->safety.v_safe_W;
 }

@@ -15,15 +15,17 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kUnitTolerance = 1e-3;
 constexpr double kMeasuredViolation_mps = 0.05;
 constexpr double kMinStallSpeed_mps = 0.2;  // below this wish there is no deadlock to break
+constexpr double kMinDecel_mps2 = 0.05;     // SafetyFilter::horizontalDecel's floor
 
 /// Reaction time and deceleration along a unit direction u, blended by its vertical share: the
 /// horizontal and vertical loops of the AR.Drone are separate, a slanted row needs both.
-void directional(const SafetyConfig& c, const Eigen::Vector3d& u, double age_s, double* T, double* a) {
+void directional(const SafetyConfig& c, double horizontal_decel_mps2, const Eigen::Vector3d& u, double age_s,
+                 double* T, double* a) {
   const double z2 = std::min(1.0, u.z() * u.z());
   const double h2 = 1.0 - z2;
   *T = h2 * c.reaction_time_s + z2 * c.vertical_reaction_time_s + age_s;
   // Harmonic blend: the time to brake along u is the sum of the per-axis shares.
-  *a = 1.0 / (h2 / c.horizontal_decel_mps2 + z2 / c.vertical_decel_mps2);
+  *a = 1.0 / (h2 / horizontal_decel_mps2 + z2 / c.vertical_decel_mps2);
 }
 
 }  // namespace
@@ -49,6 +51,7 @@ void SafetyConfig::validate() const {
   requirePositive("SafetyConfig.vertical_reaction_time_s", vertical_reaction_time_s);
   requirePositive("SafetyConfig.horizontal_decel_mps2", horizontal_decel_mps2);
   requirePositive("SafetyConfig.vertical_decel_mps2", vertical_decel_mps2);
+  requireInRange("SafetyConfig.horizontal_decel_fraction", horizontal_decel_fraction, 0.0, 1.0);
   requirePositive("SafetyConfig.speed_limit_mps", speed_limit_mps);
   requirePositive("SafetyConfig.vertical_speed_limit_mps", vertical_speed_limit_mps);
   if (speed_polygon_sides < 4 || speed_polygon_sides > 64) {
@@ -120,8 +123,40 @@ SafetyFilter::SafetyFilter(const SafetyConfig& config) : config_(config) {
   }
 }
 
+void SafetyAirframe::validate() const {
+  requireFinite("SafetyAirframe.drag_per_s", drag_per_s);
+  requirePositive("SafetyAirframe.drag_per_s", drag_per_s);
+  requireFinite("SafetyAirframe.full_tilt_speed_mps", full_tilt_speed_mps);
+  requirePositive("SafetyAirframe.full_tilt_speed_mps", full_tilt_speed_mps);
+}
+
+double SafetyFilter::horizontalDecel(const SafetyAirframe& airframe, double approach_mps) const {
+  if (config_.horizontal_decel_fraction <= 0.0) return config_.horizontal_decel_mps2;
+  // Escaping ends at the hazard's speed along the normal; drag takes the most there.
+  const double speed_left = airframe.full_tilt_speed_mps - std::max(0.0, approach_mps);
+  const double available = config_.horizontal_decel_fraction * airframe.drag_per_s * speed_left;
+  return std::max(kMinDecel_mps2, std::min(config_.horizontal_decel_mps2, available));
+}
+
 std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
                                           const std::vector<SafetyHazard>& hazards) const {
+  return rowsWith(position_W, hazards, nullptr);
+}
+
+std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W, const std::vector<SafetyHazard>& hazards,
+                                          const SafetyAirframe& airframe) const {
+  airframe.validate();
+  return rowsWith(position_W, hazards, &airframe);
+}
+
+std::vector<SafetyRow> SafetyFilter::rowsWith(const Eigen::Vector3d& position_W,
+                                              const std::vector<SafetyHazard>& hazards,
+                                              const SafetyAirframe* airframe) const {
+  // The deceleration a row plans with, for a hazard coming at the drone at approach (<= 0: not coming).
+  auto decelFor = [&](double approach_mps) {
+    return airframe ? horizontalDecel(*airframe, approach_mps) : config_.horizontal_decel_mps2;
+  };
+  const double map_decel = decelFor(0.0);
   requireFinite("position_W", position_W);
   std::vector<SafetyRow> out;
   out.reserve(hazards.size() + 6 + fixed_rows_.size());
@@ -150,7 +185,8 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
       w.z() *= s;                   // S n': d(d')/dt = (S n') . (v_i - v_j)
       const double w_norm = w.norm();
       const Eigen::Vector3d u = w / w_norm;
-      directional(c, u, h.age_s, &T, &a);
+      // A cooperative peer brakes too (its share): the drone's own braking from its own speed.
+      directional(c, decelFor(h.cooperative ? 0.0 : u.dot(h.velocity_W)), u, h.age_s, &T, &a);
       // Barrier in physical metres along u: the scaled gap divided by |S n'|.
       r.distance_m = (L - c.peer_horizontal_m - c.peer_margin_m - c.tracking_buffer_m) / w_norm;
       r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
@@ -174,7 +210,7 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
         throw std::invalid_argument(msg.str());
       }
       const Eigen::Vector3d n = h.normal_W / norm;
-      directional(c, n, h.age_s, &T, &a);
+      directional(c, decelFor(n.dot(h.velocity_W)), n, h.age_s, &T, &a);
       const double margin = h.kind == SafetyHazard::Kind::Static ? c.static_margin_m : c.body_margin_m;
       r.distance_m = h.clearance_m - margin - c.tracking_buffer_m;
       r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
@@ -197,7 +233,7 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
         const double wall = side == 0 ? position_W(axis) - c.geofence_min_W(axis)
                                       : c.geofence_max_W(axis) - position_W(axis);
         double T = 0.0, a = 0.0;
-        directional(c, n, 0.0, &T, &a);
+        directional(c, map_decel, n, 0.0, &T, &a);
         r.distance_m = wall - c.geofence_stop_margin_m;
         r.max_closing_mps = maxClosingSpeed(r.distance_m, T, a);
         r.row.normal = n;
@@ -214,16 +250,30 @@ std::vector<SafetyRow> SafetyFilter::rows(const Eigen::Vector3d& position_W,
 SafetyDecision SafetyFilter::filter(const Eigen::Vector3d& position_W, const Eigen::Vector3d& velocity_W,
                                     const Eigen::Vector3d& v_desired_W,
                                     const std::vector<SafetyHazard>& hazards) const {
+  return filterWith(position_W, velocity_W, v_desired_W, hazards, nullptr);
+}
+
+SafetyDecision SafetyFilter::filter(const Eigen::Vector3d& position_W, const Eigen::Vector3d& velocity_W,
+                                    const Eigen::Vector3d& v_desired_W, const std::vector<SafetyHazard>& hazards,
+                                    const SafetyAirframe& airframe) const {
+  airframe.validate();
+  return filterWith(position_W, velocity_W, v_desired_W, hazards, &airframe);
+}
+
+SafetyDecision SafetyFilter::filterWith(const Eigen::Vector3d& position_W, const Eigen::Vector3d& velocity_W,
+                                        const Eigen::Vector3d& v_desired_W, const std::vector<SafetyHazard>& hazards,
+                                        const SafetyAirframe* airframe) const {
   requireFinite("velocity_W", velocity_W);
   requireFinite("v_desired_W", v_desired_W);
   SafetyDecision d;
   d.v_desired_W = v_desired_W;
   d.v_safe_W = v_desired_W;
+  d.horizontal_decel_mps2 = airframe ? horizontalDecel(*airframe, 0.0) : config_.horizontal_decel_mps2;
   if (!config_.enabled) {
     d.status = SafetyStatus::Disabled;
     return d;
   }
-  d.rows = rows(position_W, hazards);
+  d.rows = rowsWith(position_W, hazards, airframe);
   std::vector<QpRow> qp;
   qp.reserve(d.rows.size());
   d.min_distance_m = std::numeric_limits<double>::infinity();

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <deque>
 
 using namespace pf_tracker;
@@ -18,6 +20,8 @@ struct WallLoop {
   double latency_s = 0.1, age_s = 0.05;
   double wall_x = 0.0;  // a plane x = wall_x, the drone on -x
   double hull_m = 0.3;
+  DynamicsParams plant;          // the airframe flown
+  double last_decel_mps2 = 0.0;  // the horizontal braking the filter planned with, last step
   ControllerConfig config;
   WallLoop() {
     config.mapping.kind = MappingKind::Model;
@@ -40,7 +44,7 @@ struct WallLoop {
   /// Flies from start_x toward a target behind the wall; returns the min true hull clearance.
   double fly(double start_x, double seconds, double* max_speed) {
     ControllerCore core(config);
-    DroneDynamics dyn(DynamicsParams(), config.mapping.limits);
+    DroneDynamics dyn(plant, config.mapping.limits);
     DynamicsState st;
     st.position_W = Eigen::Vector3d(start_x, 0, 1);
     dyn.reset(st);
@@ -72,6 +76,7 @@ struct WallLoop {
       feed();
       const ControlStep s = core.step(t);
       EXPECT_TRUE(s.computed) << s.hold_reason;
+      last_decel_mps2 = s.safety.horizontal_decel_mps2;
       in_flight.emplace_back(t + latency_s, s.mapping.command);
       for (int i = 0; i < 5; ++i) {
         while (!in_flight.empty() && in_flight.front().first <= t + 1e-9) {
@@ -105,6 +110,31 @@ TEST(ControllerSafety, WithoutTheFilterTheSameApproachHitsTheWall) {
   double vmax = 0.0;
   const double clearance = w.fly(-12.0, 12.0, &vmax);
   EXPECT_LT(clearance, w.config.safety.static_margin_m);
+}
+
+TEST(ControllerSafety, AWeakAirframeBrakesAsItCanAndKeepsTheMargin) {
+  // Drag and gain -30 %: full tilt gives 1.05 m/s^2, less than the configured 1.5 the barrier would
+  // plan with. The controller plans with 0.7 of the airframe the mapping flies (here configured; in
+  // flight the identified one once confident: CommandMapper::modelInUse). Against a wall drag helps
+  // the braking (the scenario suite shows where the planned braking decides: people coming at it).
+  WallLoop w;
+  w.plant.drag_per_s *= 0.7;
+  w.plant.thrust_speed_mps *= 0.7;
+  w.config.mapping.drag_per_s = w.plant.drag_per_s;
+  w.config.mapping.thrust_speed_mps = w.plant.thrust_speed_mps;
+  w.config.mapping.identify = false;
+  double vmax = 0.0;
+  const double clearance = w.fly(-12.0, 14.0, &vmax);
+  const double full_tilt = w.plant.drag_per_s * w.plant.thrust_speed_mps * std::sin(0.21);
+  std::printf("weak airframe: planned braking %.2f m/s^2 (full tilt %.2f), peak speed %.2f m/s, min clearance %.3f m\n",
+              w.last_decel_mps2, full_tilt, vmax, clearance);
+  EXPECT_NEAR(w.last_decel_mps2, 0.7 * full_tilt, 1e-9);
+  EXPECT_GT(vmax, 2.0);
+  EXPECT_GE(clearance, w.config.safety.static_margin_m);
+  // The nominal airframe plans with the configured cap.
+  WallLoop nominal;
+  nominal.fly(-12.0, 2.0, &vmax);
+  EXPECT_DOUBLE_EQ(nominal.last_decel_mps2, 1.5);
 }
 
 TEST(ControllerSafety, DecisionIsReportedWithTheWorstRow) {

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 namespace pf_tracker {
 namespace {
@@ -325,6 +327,49 @@ TEST(SafetyFilter, TheTrackingBufferMovesEveryBarrierOutByItsSize) {
   EXPECT_NEAR(d.v_safe_W.x(), 0.0, 1e-9);
   buffered.tracking_buffer_m = -0.01;
   EXPECT_THROW(buffered.validate(), std::invalid_argument);
+}
+
+TEST(SafetyFilter, TheBrakingFollowsTheAirframeAndTheSpeedTheEscapeEndsAt) {
+  const SafetyFilter f{exactMargins()};
+  SafetyAirframe nominal;  // c1 0.58, c2 sin(0.21) 3.71: full tilt 2.15 m/s^2, 0.7 of it > 1.5
+  SafetyAirframe weak;     // drag and gain -30 %: full tilt 1.05 m/s^2
+  weak.drag_per_s = 0.58 * 0.7;
+  weak.full_tilt_speed_mps = 17.8 * 0.7 * std::sin(0.21);
+  EXPECT_DOUBLE_EQ(f.horizontalDecel(nominal, 0.0), 1.5);                  // the configured cap
+  EXPECT_NEAR(f.horizontalDecel(weak, 0.0), 0.7 * 0.406 * 2.598, 2e-3);   // 0.74 m/s^2
+  // Fleeing a body at 2 m/s ends at 2 m/s, where drag takes most of full tilt.
+  EXPECT_NEAR(f.horizontalDecel(nominal, 2.0), 0.7 * 0.58 * (3.71 - 2.0), 3e-3);
+  EXPECT_DOUBLE_EQ(f.horizontalDecel(nominal, -1.0), 1.5);  // moving away: as the map
+  EXPECT_DOUBLE_EQ(f.horizontalDecel(weak, 3.0), 0.05);     // faster than the drone: the floor
+  // The rows use it: a wall, and a person walking at the drone.
+  SafetyHazard body = wall("person", 1.2, Eigen::Vector3d::UnitY());
+  body.kind = SafetyHazard::Kind::Body;
+  body.velocity_W = Eigen::Vector3d(0, 1.5, 0);
+  const std::vector<SafetyHazard> hz = {wall("w", 1.5, -Eigen::Vector3d::UnitX()), body};
+  const std::vector<SafetyRow> rows = f.rows(Eigen::Vector3d::Zero(), hz, weak);
+  EXPECT_NEAR(rows[0].max_closing_mps, maxClosingSpeed(1.0, kT, f.horizontalDecel(weak, 0.0)), 1e-12);
+  EXPECT_NEAR(rows[1].max_closing_mps, maxClosingSpeed(0.7, kT, f.horizontalDecel(weak, 1.5)), 1e-12);
+  EXPECT_LT(rows[1].max_closing_mps, f.rows(Eigen::Vector3d::Zero(), hz)[1].max_closing_mps);
+  const SafetyDecision d = f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), hz, weak);
+  EXPECT_NEAR(d.horizontal_decel_mps2, f.horizontalDecel(weak, 0.0), 1e-12);
+  EXPECT_NEAR(d.v_safe_W.y(), 1.5 - rows[1].max_closing_mps, 1e-9);  // flees earlier than on the nominal one
+  // Without an airframe every row plans with the configured 1.5 m/s^2.
+  EXPECT_DOUBLE_EQ(f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), hz)
+                       .horizontal_decel_mps2, 1.5);
+  // A bad airframe is named; a fraction of 0 turns the scaling off.
+  SafetyAirframe bad = weak;
+  bad.drag_per_s = std::nan("");
+  try {
+    f.filter(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), hz, bad);
+    ADD_FAILURE() << "a NaN drag was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("SafetyAirframe.drag_per_s"), std::string::npos) << e.what();
+  }
+  SafetyConfig off = exactMargins();
+  off.horizontal_decel_fraction = 0.0;
+  EXPECT_DOUBLE_EQ(SafetyFilter(off).horizontalDecel(weak, 2.0), 1.5);
+  off.horizontal_decel_fraction = 1.5;
+  EXPECT_THROW(off.validate(), std::invalid_argument);
 }
 
 }  // namespace

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 using namespace pf_tracker;
 
 namespace {
@@ -46,23 +48,50 @@ TEST(Scenarios, FeasibleOnesKeepEveryMarginAndArrive) {
 // limit: the 2 m/s corridor runner and the person walking through the fleet come inside the people
 // margin. At the recommended limit (tiltLimitForNominalAuthority, README "A weak airframe") both keep
 // every margin again. Measured: 0.123 / 0.427 m at 0.21 rad, 0.529 / 0.562 m at 0.44 rad (margin 0.5 m).
-TEST(Scenarios, AWeakAirframeKeepsThePeopleMarginOnlyAtTheRecommendedTiltLimit) {
+TEST(Scenarios, AWeakAirframeKeepsThePeopleMarginWhereItsBrakingAllows) {
+  // Drag and gain -30 %: full tilt gives 1.05 m/s^2 at 0.21 rad and 2.6 m/s at most. The filter plans
+  // its braking on the airframe the mapping flies (the identified one once confident, here configured):
+  // 0.7 of what full tilt has left at the speed the escape ends at (SafetyConfig::horizontal_decel_fraction).
   const std::vector<Scenario> suite = scenarioSuite();
-  for (const char* name : {"corridor_runner_2mps", "person_through_fleet"}) {
+  auto weak = [&](const char* name, bool model_known, double tilt_rad) {
     Scenario s = byName(suite, name);
-    ASSERT_TRUE(s.feasible) << name;
+    EXPECT_TRUE(s.feasible) << name;
     s.plant.drag_per_s *= 0.7;
     s.plant.thrust_speed_mps *= 0.7;
-    const ScenarioResult at_default = runScenario(s);
-    EXPECT_FALSE(at_default.contact) << name;
-    EXPECT_FALSE(at_default.margin_kept) << name << ": people " << at_default.min_body_clearance_m
-                                         << " m (the limit this test documents is gone: update the README)";
-    s.controller.mapping.limits.euler_angle_max_rad = tiltLimitForNominalAuthority(0.21, 0.49);
-    const ScenarioResult raised = runScenario(s);
-    EXPECT_FALSE(raised.contact) << name;
-    EXPECT_TRUE(raised.margin_kept) << name << ": map " << raised.min_static_clearance_m << " people "
-                                    << raised.min_body_clearance_m << " drones " << raised.min_peer_ellipsoid_m;
+    if (model_known) {
+      s.controller.mapping.drag_per_s = s.plant.drag_per_s;
+      s.controller.mapping.thrust_speed_mps = s.plant.thrust_speed_mps;
+    }
+    s.controller.mapping.limits.euler_angle_max_rad = tilt_rad;
+    const ScenarioResult r = runScenario(s);
+    std::printf("%-22s weak airframe, model %s, tilt %.2f rad: people %.3f m, map %.3f m, infeasible steps %d\n", name,
+                model_known ? "known" : "nominal", tilt_rad, r.min_body_clearance_m, r.min_static_clearance_m,
+                r.infeasible_steps);
+    EXPECT_FALSE(r.contact) << name;
+    return r;
+  };
+  const double raised = tiltLimitForNominalAuthority(0.21, 0.49);
+  for (const char* name : {"corridor_runner_2mps", "person_through_fleet"}) {
+    // at the recommended tilt limit every margin is kept, whatever the model
+    for (bool known : {false, true}) {
+      const ScenarioResult r = weak(name, known, raised);
+      EXPECT_TRUE(r.margin_kept) << name << ": people " << r.min_body_clearance_m << " map " << r.min_static_clearance_m;
+    }
   }
+  // At 0.21 rad, with the model known: the person walking at 1 m/s is escaped with the margin (it was
+  // lost, 0.43 m, when the filter planned with the configured 1.5 m/s^2)...
+  EXPECT_TRUE(weak("person_through_fleet", true, 0.21).margin_kept);
+  // ... the runner at 2 m/s in the corridor is beyond this airframe: at 2 m/s full tilt has 0.24 m/s^2
+  // left, and getting ahead of the runner needs ~4.8 m of warning (estimated from its full-tilt acceleration and 0.7 s reaction), the map reports 3.5 m. The filter
+  // says so (infeasible) while it keeps the walls and loses part of the margin, not the drone.
+  const ScenarioResult runner = weak("corridor_runner_2mps", true, 0.21);
+  EXPECT_GT(runner.infeasible_steps, 0);
+  EXPECT_GE(runner.min_static_clearance_m, 0.5);
+  EXPECT_GT(runner.min_body_clearance_m, 0.25) << "half the margin at least";
+  // With the nominal constants on this airframe (before the identification flight) nothing is
+  // guaranteed: reported above (people 0.48 / 0.46 m, no contact).
+  weak("corridor_runner_2mps", false, 0.21);
+  weak("person_through_fleet", false, 0.21);
 }
 
 TEST(Scenarios, TheNarrowGapIsNotSqueezedThrough) {

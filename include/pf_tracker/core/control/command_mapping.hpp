@@ -225,6 +225,9 @@ class CommandMapper {
   /// count: a weak airframe flown at a raised limit (tiltLimitForNominalAuthority) keeps its gentler
   /// approach (with it counted, experiment 1 met its goal in 188 instead of 197 of 216 sweep runs).
   double authorityRatio() const;
+  /// The model the mapping flies now: the identified one once confident (identified = true), else
+  /// the configured constants (the safety filter plans its braking with it).
+  MappingModel modelInUse() const { return activeModel(); }
   /// The identifier's latest estimate (valid=false while it has none or when identify is off).
   PlantEstimate estimate() const;
 

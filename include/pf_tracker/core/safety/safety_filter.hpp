@@ -53,6 +53,14 @@ struct SafetyConfig {
   double vertical_reaction_time_s = 1.5;
   /// Deceleration the barrier plans with, horizontally [m/s^2]: a fraction of c1 c2 sin(tilt max).
   double horizontal_decel_mps2 = 1.5;
+  /// When the airframe is known (SafetyAirframe; ControllerCore: the model the mapping flies,
+  /// identified or configured), a row plans with min(horizontal_decel_mps2, this fraction of the
+  /// acceleration full tilt gives at the speed the escape ends at) [0, 1]: c1 (c2 sin(tilt max) - s),
+  /// s = how fast the hazard comes at the drone (0 for the map). 1.5 m/s^2 is 0.70 of the nominal
+  /// airframe's 2.15 at 0.21 rad and more than full tilt gives on a weak one (1.05 m/s^2 at drag and
+  /// gain -30 %: issue 12); and fleeing a person at 2 m/s the nominal airframe has only 0.99 m/s^2
+  /// left. 0: always horizontal_decel_mps2.
+  double horizontal_decel_fraction = 0.7;
   double vertical_decel_mps2 = 0.7;  ///< [m/s^2]
   /// Speed polygon: |v_horizontal| <= speed_limit_mps (a regular polygon circumscribing that circle,
   /// speed_polygon_sides edges), |v_z| <= vertical_speed_limit_mps [m/s].
@@ -85,6 +93,14 @@ struct SafetyConfig {
   double max_measurement_age_s = 1.0;
 
   /// Throws std::invalid_argument naming the bad field ("SafetyConfig.reaction_time_s must be > 0 ...").
+  void validate() const;
+};
+
+/// What the filter knows of the airframe it protects: the horizontal model dv/dt = c1 (c2 f - v).
+struct SafetyAirframe {
+  double drag_per_s = 0.58;           ///< c1 [1/s]
+  double full_tilt_speed_mps = 3.71;  ///< c2 sin(tilt max): the terminal speed at full tilt [m/s]
+  /// Throws std::invalid_argument naming the field unless both are finite and positive.
   void validate() const;
 };
 
@@ -139,6 +155,8 @@ struct SafetyDecision {
   double worst_distance_m = 0.0;  ///< its barrier value d - m [m]
   /// The smallest barrier value d - m over the hazard rows (negative: inside a margin) [m].
   double min_distance_m = 0.0;
+  /// The horizontal deceleration the barriers plan with against the map (the largest any row uses) [m/s^2].
+  double horizontal_decel_mps2 = 0.0;
   /// The measured velocity already violates a hazard row by more than 0.05 m/s: no command is
   /// guaranteed to recover (SAFETY.md: publish it, brake).
   bool measured_violation = false;
@@ -165,12 +183,32 @@ class SafetyFilter {
   /// std::invalid_argument naming the hazard for non-finite values, a non-unit normal, an age beyond
   /// max_measurement_age_s, or a peer at the drone's own centre.
   std::vector<SafetyRow> rows(const Eigen::Vector3d& position_W, const std::vector<SafetyHazard>& hazards) const;
+  /// The same with the airframe known (see horizontal_decel_fraction); throws std::invalid_argument
+  /// also for a bad airframe (SafetyAirframe::validate).
+  std::vector<SafetyRow> rows(const Eigen::Vector3d& position_W, const std::vector<SafetyHazard>& hazards,
+                              const SafetyAirframe& airframe) const;
 
   /// The safe command nearest to v_desired_W. Throws like rows() and for non-finite input.
   SafetyDecision filter(const Eigen::Vector3d& position_W, const Eigen::Vector3d& velocity_W,
                         const Eigen::Vector3d& v_desired_W, const std::vector<SafetyHazard>& hazards) const;
+  /// The same with the airframe known (rows()).
+  SafetyDecision filter(const Eigen::Vector3d& position_W, const Eigen::Vector3d& velocity_W,
+                        const Eigen::Vector3d& v_desired_W, const std::vector<SafetyHazard>& hazards,
+                        const SafetyAirframe& airframe) const;
+  /// The horizontal deceleration a row plans with on that airframe against a hazard coming at the
+  /// drone at approach_mps (<= 0: not coming; the map) [m/s^2]: min(horizontal_decel_mps2,
+  /// horizontal_decel_fraction c1 (c2 sin(tilt max) - approach)), at least 0.05 m/s^2 (a body faster
+  /// than the drone: the row then asks for nearly its speed, and is infeasible when it cannot be had).
+  double horizontalDecel(const SafetyAirframe& airframe, double approach_mps) const;
 
  private:
+  // airframe null: every row plans with horizontal_decel_mps2
+  std::vector<SafetyRow> rowsWith(const Eigen::Vector3d& position_W, const std::vector<SafetyHazard>& hazards,
+                                  const SafetyAirframe* airframe) const;
+  SafetyDecision filterWith(const Eigen::Vector3d& position_W, const Eigen::Vector3d& velocity_W,
+                            const Eigen::Vector3d& v_desired_W, const std::vector<SafetyHazard>& hazards,
+                            const SafetyAirframe* airframe) const;
+
   SafetyConfig config_;
   std::vector<SafetyRow> fixed_rows_;  // speed polygon (position independent)
 };
