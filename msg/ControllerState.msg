@@ -41,6 +41,7 @@ bool model_identified                # the identified c1, c2, latency are in use
 float64 model_drag_per_s             # c1 used [1/s]
 float64 model_thrust_speed_mps       # c2 used [m/s]
 float64 model_latency_s              # command latency the predictor used (after the mocap sample's age) [s]
+float64 euler_angle_max  # the firmware tilt limit the mapping scales its fractions to now (raised after the identification flight when auto_tilt_limit) [rad]
 float64 recommended_euler_angle_max  # tilt limit at which this airframe (model in use) accelerates at full tilt like the nominal one at 0.21 rad: set it as the drone's euler_angle_max (fleet file) on a weak airframe [rad]
 geometry_msgs/Vector3 trim_bias      # steady acceleration bias estimate cancelled, world frame (zero when off) [m/s^2]
 float64 predicted_yaw_rad            # heading the command was rotated into the body frame with [rad]
@@ -52,5 +53,5 @@ float64 ident_delay_s                # its best command latency [s]
 float64 ident_confidence             # 0..1 (1 - relative std dev / 20 %); used from identify_min_confidence (0.5)
 float64 ident_excitation             # smallest eigenvalue of its windowed information [-]
 uint32 ident_updates                 # windows it has learnt from
-bool identifying                     # HOVER: the identification flight after takeoff is under way (parameter identify_after_takeoff)
+bool identifying                     # HOVER: the identification flight after takeoff is under way (parameter identify_after_takeoff), or the tilt-limit change it asked for (auto_tilt_limit)
 bool identification_done             # this flight's identification flight ended with a confident estimate

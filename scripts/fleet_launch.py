@@ -16,9 +16,10 @@ Fleet YAML (top-level keys; the same file configures the simulated world, see do
         target: person          # mocap body this drone tracks
         mapping: model          # paper | model
         controller: {...}       # optional ControllerNodelet parameters (gains, geofence, ...)
-        euler_angle_max: 0.30   # optional: this drone's tilt limit [rad] (0, 0.52], driver and
-                                # controller (default 0.21); raise it on a weak airframe to the
-                                # controller's recommended_euler_angle_max (doc/readme/sweep.md)
+        euler_angle_max: 0.30   # optional: this drone's tilt limit at connect [rad] (0, 0.52], driver
+                                # and controller (default 0.21). On a weak airframe the controller
+                                # raises it itself after the identification flight (controller:
+                                # {auto_tilt_limit: false} keeps it; doc/readme/sweep.md)
         own_manager: true       # optional: driver and controller in a nodelet manager of their own
                                 # (/<name>/manager, respawned) instead of the shared one: a crash of
                                 # this drone's nodelets takes down nothing else (doc/readme/faults.md)

@@ -40,7 +40,9 @@ Checks (asserted when ~test is true; each only if present):
   max_ident_error (the controller's identified c1 and c2, last reported in TRACK, are in use and within
   this fraction of ~plant_truth), ident_rejected (bool: the identifier learnt but its estimate is not
   valid and not in use: out of its bounds), recommended_euler_angle_max_rad ([lo, hi]: the tilt limit the
-  controller last recommended in TRACK, ControllerState.recommended_euler_angle_max, lies in it).
+  controller last recommended in TRACK, ControllerState.recommended_euler_angle_max, lies in it),
+  euler_angle_max_rad ([lo, hi]: the tilt limit the mapping flew with in TRACK,
+  ControllerState.euler_angle_max, e.g. raised by auto_tilt_limit after the identification flight).
 
 Metrics (horizontal distances from truth; d = drone centre to target centre):
   settling_time_s     time after TRACK from which |d - r_s| stays inside the band (-1: never)
@@ -156,7 +158,8 @@ class DroneRecorder:
                               "updates": msg.ident_updates, "used_drag_per_s": msg.model_drag_per_s,
                               "used_thrust_speed_mps": msg.model_thrust_speed_mps, "used_latency_s": msg.model_latency_s,
                               "trim_bias": [msg.trim_bias.x, msg.trim_bias.y],
-                              "recommended_euler_angle_max_rad": msg.recommended_euler_angle_max}
+                              "recommended_euler_angle_max_rad": msg.recommended_euler_angle_max,
+                              "euler_angle_max_rad": msg.euler_angle_max}
                 if msg.model_identified and self.ident_from_s is None and self.t0 is not None:
                     self.ident_from_s = msg.header.stamp.to_sec() - self.t0
 
@@ -573,6 +576,13 @@ def failures(m, checks):
         elif not lo <= ident["recommended_euler_angle_max_rad"] <= hi:
             out.append("recommended euler_angle_max %.3f rad outside [%.3f, %.3f]" % (
                 ident["recommended_euler_angle_max_rad"], lo, hi))
+    if "euler_angle_max_rad" in checks:  # the limit the mapping flew with (auto_tilt_limit may raise it)
+        lo, hi = checks["euler_angle_max_rad"]
+        if ident is None:
+            out.append("no identification reported in TRACK")
+        elif not lo <= ident.get("euler_angle_max_rad", float("nan")) <= hi:
+            out.append("tilt limit in TRACK %.3f rad outside [%.3f, %.3f]" % (
+                ident.get("euler_angle_max_rad", float("nan")), lo, hi))
     return out
 
 
@@ -589,7 +599,7 @@ def flight_duration_s(start_s, end_s, now_s):
 KNOWN_CHECKS = {"min_target_distance_m", "min_obstacle_distance_m", "reached", "geofence", "max_settling_time_s",
                 "max_overshoot_m", "max_tracking_rms_m", "max_yaw_rms_deg", "max_estimate_position_rms_m",
                 "max_estimate_velocity_rms_mps", "min_target_path_m", "max_target_path_m", "max_ident_error",
-                "ident_rejected", "recommended_euler_angle_max_rad"}
+                "ident_rejected", "recommended_euler_angle_max_rad", "euler_angle_max_rad"}
 
 
 def check_result(tc, result, specs):

@@ -40,13 +40,14 @@ GRID = {
 }
 PARAMS = list(GRID)
 JITTER_FRACTION = 0.25  # uniform +-25 % of the latency
-# model = identification + trim estimate + ring restoring + latency-aware heading (the defaults, the heading one turned on);
+# model = identification flight + identification + trim estimate + ring restoring + latency-aware heading + the
+# tilt limit raised from the identified model after the flight (auto_tilt_limit; the defaults, the heading one turned on);
 # model_fixed = today's fixed constants without any of it; paper = the paper's law; paper_trim = the
 # paper's law with the trim estimate and the ring term (issue 12).
 MAPPINGS = ["model", "model_fixed", "paper", "paper_trim"]
-# model_tilt = `model` on an airframe whose tilt limit is raised to tiltLimitForNominalAuthority of its
-# c1 c2 (what the controller recommends, set per drone in the fleet file): the goal domain only.
-TILT_VARIANT = "model_tilt"
+# model_fixed_tilt = `model` with auto_tilt_limit off: the tilt limit stays 0.21 rad whatever the airframe
+# (the goal domain only, the same seeds as `model`).
+TILT_VARIANT = "model_fixed_tilt"
 EXPERIMENTS = [1, 2, 3, 4]
 # Experiment 5: experiment 1's scene for 36 s, the drift along the standoff ring over the last 30 s,
 # on a smaller grid (no gusts, tilt lag <= 0.2 s).
@@ -154,7 +155,7 @@ def exp1_bound_table(lines, core):
         rs = [r for r in core if r["mapping"] == mapping and r["experiment"] == 1 and not r["matched"] and in_goal_domain(r)]
         if not rs:
             continue
-        # (model_tilt: on its raised tilt limit)
+        # (each run on the tilt limit it ended with: `model` may have raised it)
         b = {r["id"]: exp1_min_settle_s(r["drag_scale"], r["gain_scale"], r["tilt_lag_s"], 0.75 * r["latency_s"],
                                         r.get("euler_angle_max_rad") or EULER_ANGLE_MAX_RAD) for r in rs}
         cannot = [r for r in rs if b[r["id"]] > bound]
@@ -375,29 +376,32 @@ def authority(r):
 
 
 def tilt_table(lines, core):
-    """The goal domain by airframe authority (c1 c2 over the nominal), `model` at the 0.21 rad tilt limit
-    against `model_tilt` at the raised one: where the misses are, and whether the tilt limit is why."""
+    """The goal domain by airframe authority (c1 c2 over the nominal): `model_fixed_tilt` at the 0.21 rad
+    tilt limit against `model`, which raises it after the identification flight (auto_tilt_limit)."""
     rs = [r for r in core if r["mapping"] in ("model", TILT_VARIANT) and not r["matched"] and in_goal_domain(r)]
     if not any(r["mapping"] == TILT_VARIANT for r in rs):
         return
     classes = sorted({round(authority(r), 2) for r in rs})
-    lines += ["## A weak airframe: the tilt limit raised (`model` vs `model_tilt`, core, goal domain)", "",
-              "Authority = c1 c2 over the nominal airframe's (drag scale x gain scale). `model_tilt` flies the same",
-              "runs (same seeds) with the firmware's tilt limit raised to tiltLimitForNominalAuthority (asin(sin(0.21) /",
-              "authority), the controller's `recommended_euler_angle_max`), so full tilt accelerates like the nominal",
-              "airframe at 0.21 rad. Walking speed and acceleration of the person (exp3): up to 1 m/s and 1 m/s^2.", "",
-              "| authority | tilt limit [rad] | full-tilt accel. at 0.21 rad [m/s^2] | " +
-              " | ".join("exp%d model / model_tilt" % e for e in ALL_EXPS) + " |",
+    lines += ["## A weak airframe: the tilt limit raised in flight (`model_fixed_tilt` vs `model`, core, goal domain)", "",
+              "Authority = c1 c2 over the nominal airframe's (drag scale x gain scale). `model` raises the firmware's",
+              "tilt limit after the identification flight to tiltLimitForNominalAuthority of the identified model",
+              "(asin(sin(0.21) / authority), when more than 0.015 rad above 0.21), so full tilt accelerates like the",
+              "nominal airframe at 0.21 rad; `model_fixed_tilt` flies the same runs (same seeds) at 0.21 rad. Walking",
+              "speed and acceleration of the person (exp3): up to 1 m/s and 1 m/s^2.", "",
+              "| authority | tilt limit flown by `model` [rad, min-max] | full-tilt accel. at 0.21 rad [m/s^2] | " +
+              " | ".join("exp%d at 0.21 / raised" % e for e in ALL_EXPS) + " |",
               "|---|---|---|" + "---|" * len(ALL_EXPS)]
     for a in classes:
         cells = []
         for e in ALL_EXPS:
+            f = [r for r in rs if r["mapping"] == TILT_VARIANT and r["experiment"] == e and round(authority(r), 2) == a]
             m = [r for r in rs if r["mapping"] == "model" and r["experiment"] == e and round(authority(r), 2) == a]
-            t = [r for r in rs if r["mapping"] == TILT_VARIANT and r["experiment"] == e and round(authority(r), 2) == a]
-            cells.append("%d / %d of %d" % (sum(map(meets, m)), sum(map(meets, t)), len(m)))
-        limit = next((r.get("euler_angle_max_rad") for r in rs if r["mapping"] == TILT_VARIANT and round(authority(r), 2) == a), None)
+            cells.append("%d / %d of %d" % (sum(map(meets, f)), sum(map(meets, m)), len(m)))
+        limits = [r.get("euler_angle_max_rad") for r in rs if r["mapping"] == "model" and round(authority(r), 2) == a
+                  and r.get("euler_angle_max_rad") is not None]
+        span = "%.3f-%.3f" % (min(limits), max(limits)) if limits else "-"
         accel = a * NOMINAL_DRAG_PER_S * NOMINAL_THRUST_SPEED_MPS * math.sin(EULER_ANGLE_MAX_RAD)
-        lines.append("| %.2f | %s | %.2f | %s |" % (a, fmt(limit, "%.3f"), accel, " | ".join(cells)))
+        lines.append("| %.2f | %s | %.2f | %s |" % (a, span, accel, " | ".join(cells)))
     lines.append("")
 
 
@@ -457,7 +461,8 @@ def markdown(records):
              "restoring + latency-aware heading (the defaults); `model_fixed` = the fixed constants without any of it;",
              "both with the field acting on the predicted state and the approach scaled by the authority in use",
              "(1 for the fixed constants); `paper`; `paper_trim` = the paper's law + trim estimate + ring term;",
-             "`model_tilt` (goal domain only) = `model` with the airframe's tilt limit raised to the recommended one.", "",
+             "`model` also raises the tilt limit after the identification flight on a weak airframe (auto_tilt_limit);",
+             "`model_fixed_tilt` (goal domain only) = `model` with that off (the tilt limit stays 0.21 rad).", "",
              "## With and without identification (core, one parameter at a time, the others nominal)", "",
              "| mismatch | exp1 model | exp1 model_fixed | exp3 model | exp3 model_fixed | ring drift model | ring drift model_fixed | ring drift paper_trim | ring drift paper |",
              "|---|---|---|---|---|---|---|---|---|"]

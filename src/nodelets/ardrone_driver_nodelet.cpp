@@ -151,6 +151,14 @@ void ArdroneDriverNodelet::onInit() {
     NODELET_WARN("reset: toggling emergency");
     link_->reset();
   });
+  // The firmware tilt limit in flight: asked by the controller after its identification flight,
+  // published (latched) once the drone's dump shows it.
+  tilt_pub_ = nh.advertise<std_msgs::Float64>("ardrone/tilt_limit", 1, /*latch=*/true);
+  tilt_request_sub_ = nh.subscribe<std_msgs::Float64>("ardrone/set_tilt_limit", 1, [this](const std_msgs::Float64::ConstPtr& m) {
+    std::string error;
+    if (link_->requestTiltLimit(m->data, &error)) NODELET_INFO("tilt limit %.3f rad requested", m->data);
+    else NODELET_ERROR("tilt limit request rejected: %s", error.c_str());
+  });
   flattrim_srv_ = nh.advertiseService("ardrone/flattrim", &ArdroneDriverNodelet::onFlatTrim, this);
   led_srv_ = nh.advertiseService("ardrone/setledanimation", &ArdroneDriverNodelet::onLed, this);
   anim_srv_ = nh.advertiseService("ardrone/setflightanimation", &ArdroneDriverNodelet::onFlightAnim, this);
@@ -192,6 +200,16 @@ void ArdroneDriverNodelet::onNavdata(const ardrone::Navdata& n, const ardrone::A
 }
 
 void ArdroneDriverNodelet::onLoop(const ros::TimerEvent&) {
+  {
+    const ardrone::LinkStats st = link_->stats();
+    if (st.config_verified && st.euler_angle_max_rad > 0.0 && st.euler_angle_max_rad != published_tilt_rad_) {
+      std_msgs::Float64 m;
+      m.data = st.euler_angle_max_rad;
+      tilt_pub_.publish(m);
+      published_tilt_rad_ = st.euler_angle_max_rad;
+      NODELET_INFO("firmware tilt limit %.3f rad (read back)", m.data);
+    }
+  }
   if (!realtime_navdata_) {
     ardrone::Navdata n;
     ardrone::AutonomyNavdata a;

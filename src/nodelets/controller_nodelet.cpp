@@ -19,6 +19,7 @@
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <std_msgs/Empty.h>
+#include <std_msgs/Float64.h>
 #include <tf2/utils.h>
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
 
@@ -68,6 +69,11 @@ class ControllerNodelet : public nodelet::Nodelet {
     navdata_sub_ = nh.subscribe("ardrone/navdata_extra", 5, &ControllerNodelet::onNavdata, this, hints);
     // ardrone/navdata: the optical-flow velocity, against which the mocap own state is cross-checked.
     velocity_sub_ = nh.subscribe("ardrone/navdata", 5, &ControllerNodelet::onNavdataVelocity, this, hints);
+    // The firmware tilt limit (ControllerConfig::auto_tilt_limit): asked of the driver, used once read back.
+    tilt_request_pub_ = nh.advertise<std_msgs::Float64>("ardrone/set_tilt_limit", 1);
+    tilt_sub_ = nh.subscribe<std_msgs::Float64>("ardrone/tilt_limit", 1, [this](const std_msgs::Float64::ConstPtr& m) {
+      core_->tiltLimitConfirmed(m->data);
+    });
     mode_srv_ = pnh.advertiseService("set_mode", &ControllerNodelet::onSetMode, this);
     check_srv_ = pnh.advertiseService("check_mode", &ControllerNodelet::onCheckMode, this);
 
@@ -212,6 +218,13 @@ class ControllerNodelet : public nodelet::Nodelet {
                    s.transition.reason.c_str());
     }
     act(s.transition.action);
+    if (std::isfinite(s.tilt_limit_request_rad)) {
+      NODELET_INFO("%s: identified airframe wants the firmware tilt limit %.3f rad (now %.3f): asking the driver, "
+                   "holding meanwhile", drone_.c_str(), s.tilt_limit_request_rad, s.tilt_limit_rad);
+      std_msgs::Float64 m;
+      m.data = s.tilt_limit_request_rad;
+      tilt_request_pub_.publish(m);
+    }
     if (s.computed || !s.hold_reason.empty()) {
       boost::shared_ptr<geometry_msgs::Twist> cmd(new geometry_msgs::Twist);
       cmd->linear.x = s.mapping.command.linear_x;
@@ -296,6 +309,7 @@ class ControllerNodelet : public nodelet::Nodelet {
       // authority of the model in use, 1 until identified).
       const double authority = s.computed ? model.drag_per_s * model.thrust_speed_mps / (mc.drag_per_s * mc.thrust_speed_mps) : 1.0;
       m->recommended_euler_angle_max = tiltLimitForNominalAuthority(DroneLimits().euler_angle_max_rad, authority);
+      m->euler_angle_max = s.tilt_limit_rad;
       m->trim_bias.x = model.bias_mps2_W.x();
       m->trim_bias.y = model.bias_mps2_W.y();
       m->predicted_yaw_rad = model.predicted_yaw_rad;
@@ -323,8 +337,8 @@ class ControllerNodelet : public nodelet::Nodelet {
   std::unique_ptr<dynamic_reconfigure::Server<ControllerGainsConfig>> reconfigure_;
   std::vector<ObstacleSample> obstacles_;
   std::string drone_, world_frame_, last_hold_cause_, last_degraded_cause_;
-  ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_, state_pub_;
-  ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_, velocity_sub_, slot_sub_;
+  ros::Publisher cmd_pub_, takeoff_pub_, land_pub_, reset_pub_, state_pub_, tilt_request_pub_;
+  ros::Subscriber own_sub_, target_sub_, obstacles_sub_, navdata_sub_, velocity_sub_, slot_sub_, tilt_sub_;
   ros::ServiceServer mode_srv_, check_srv_;
   ros::Timer watchdog_;
   ros::Time last_step_, last_state_;

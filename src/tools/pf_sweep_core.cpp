@@ -7,12 +7,11 @@
 //   exp 1..4 (config/scenarios/exp<exp>_*.yaml, the model copy of the scene: drone drone_m),
 //   exp 5 = the ring-drift run: experiment 1's scene for 36 s, drift measured over the last 30 s,
 //   mapping model|model_fixed|paper|paper_trim: model = identification flight before TRACK,
-//   identification, trim estimate, ring restoring and latency-aware heading on (the defaults);
+//   identification, trim estimate, ring restoring, latency-aware heading and the tilt limit raised
+//   from the identified model after the flight (auto_tilt_limit) on (the defaults);
 //   model_fixed = the fixed constants, none of those (the same field and position prediction);
 //   paper = the paper's law as before; paper_trim = the paper's law plus trim estimate and ring term;
-//   model_tilt = model on an airframe whose tilt limit (control:euler_angle_max, plant and mapping)
-//   is raised to tiltLimitForNominalAuthority of its true c1 c2, as an operator sets it in the fleet
-//   file from the controller's recommended_euler_angle_max.
+//   model_fixed_tilt = model with auto_tilt_limit off: the tilt limit stays 0.21 rad.
 //   drag_scale / gain_scale multiply the identified drag (0.58 /s) and thrust
 //   gain (17.8 m/s), tilt_s the roll/pitch lag, latency_s + uniform jitter +-jitter_s the command
 //   latency, trim_deg the flat-trim bias on roll and pitch, gust_mps2 the wind gust std dev.
@@ -35,13 +34,13 @@ const std::map<int, std::string> kScenario = {
     {5, "exp1_static.yaml"}};
 
 bool knownMapping(const std::string& m) {
-  return m == "paper" || m == "model" || m == "model_fixed" || m == "paper_trim" || m == "model_tilt";
+  return m == "paper" || m == "model" || m == "model_fixed" || m == "paper_trim" || m == "model_fixed_tilt";
 }
 
 // The variant on top of the scenario's defaults (identification etc. on for `model`).
 void applyVariant(const std::string& variant, ClosedLoopConfig* c) {
   MappingConfig& m = c->mapping;
-  if (variant == "model" || variant == "model_tilt") {
+  if (variant == "model" || variant == "model_fixed_tilt") {
     m.heading_prediction = true;  // the default; kept explicit: model_fixed turns it off
     return;
   }
@@ -97,7 +96,9 @@ int main(int argc, char** argv) {
       // controller flies its identification manoeuvre (identify_after_takeoff), then 1 s in HOVER, the
       // mapping running, before TRACK; every metric counts from TRACK. The core loop has a fixed
       // hover: the manoeuvre's longest duration plus that second (a drone done early holds longer).
-      c.identification_maneuver = mapping == "model" || mapping == "model_tilt";
+      c.identification_maneuver = mapping == "model" || mapping == "model_fixed_tilt";
+      // ... and raises the firmware tilt limit when the identified airframe is weak (auto_tilt_limit).
+      c.auto_tilt_limit = mapping == "model";
       // The controller sees what the full stack's does: the mocap filter's estimate of 120 Hz poses
       // with 1 mm noise, 5 ms old (mocap_sim's defaults), not the true state.
       c.mocap_filter = true;
@@ -112,9 +113,6 @@ int main(int argc, char** argv) {
       c.dynamics.thrust_speed_mps = identified.thrust_speed_mps * gain;
       c.dynamics.tilt_time_constant_s = tilt;
       c.dynamics.trim_roll_rad = c.dynamics.trim_pitch_rad = trim_deg * M_PI / 180.0;
-      if (mapping == "model_tilt") {
-        c.mapping.limits.euler_angle_max_rad = tiltLimitForNominalAuthority(c.mapping.limits.euler_angle_max_rad, drag * gain);
-      }
       c.command_latency_s = latency;
       c.link.latency_jitter_s = jitter;
       c.link.seed = seed;
@@ -125,7 +123,7 @@ int main(int argc, char** argv) {
       std::cout << "{\"id\": " << id << ", \"layer\": \"core\", \"experiment\": " << exp << ", \"mapping\": \"" << mapping
                 << "\", \"drag_scale\": " << num(drag) << ", \"gain_scale\": " << num(gain) << ", \"tilt_lag_s\": "
                 << num(tilt) << ", \"latency_s\": " << num(latency) << ", \"jitter_s\": " << num(jitter)
-                << ", \"trim_deg\": " << num(trim_deg) << ", \"euler_angle_max_rad\": " << num(c.mapping.limits.euler_angle_max_rad) << ", \"gust_mps2\": " << num(gust) << ", \"seed\": " << seed
+                << ", \"trim_deg\": " << num(trim_deg) << ", \"euler_angle_max_rad\": " << num(r.tilt_limit_rad) << ", \"gust_mps2\": " << num(gust) << ", \"seed\": " << seed
                 << ", \"settling_time_s\": " << num(r.settling_time_s) << ", \"overshoot_m\": " << num(r.overshoot_m)
                 << ", \"closest_approach_m\": " << num(r.closest_approach_m)
                 << ", \"min_obstacle_distance_m\": " << (obstacle ? num(r.min_center_distance_m) : "null")

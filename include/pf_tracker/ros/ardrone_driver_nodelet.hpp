@@ -19,6 +19,7 @@
 #include <nodelet/nodelet.h>
 #include <ros/ros.h>
 #include <std_msgs/Empty.h>
+#include <std_msgs/Float64.h>
 #include <std_srvs/Empty.h>
 #include <tf2_ros/transform_broadcaster.h>
 
@@ -53,8 +54,10 @@ class ArdroneDriverNodelet : public nodelet::Nodelet {
   std::unique_ptr<ardrone::ArdroneLink> link_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_;
-  ros::Subscriber cmd_vel_sub_, takeoff_sub_, land_sub_, reset_sub_;
+  ros::Subscriber cmd_vel_sub_, takeoff_sub_, land_sub_, reset_sub_, tilt_request_sub_;
   ros::Publisher navdata_pub_, extra_pub_, imu_pub_, mag_pub_, odom_pub_;
+  ros::Publisher tilt_pub_;         // ardrone/tilt_limit (latched): the limit read back from the drone
+  double published_tilt_rad_ = 0.0;  // the last value on it (0: none yet)
   ros::ServiceServer flattrim_srv_, led_srv_, anim_srv_;
   ros::Timer diag_timer_, loop_timer_;
   std::string base_frame_, front_frame_, bottom_frame_, odom_frame_;

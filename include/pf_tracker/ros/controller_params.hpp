@@ -188,6 +188,9 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "require_obstacles", c.require_obstacles);
   // The identification flight after takeoff (issue 12, doc/readme/ident.md).
   get(pnh, "identify_after_takeoff", c.identify_after_takeoff);
+  get(pnh, "auto_tilt_limit", c.auto_tilt_limit);
+  get(pnh, "tilt_limit_step_rad", c.tilt_limit_step_rad);
+  get(pnh, "tilt_limit_timeout_s", c.tilt_limit_timeout_s);
   get(pnh, "maneuver/amplitude_m", c.maneuver.amplitude_m);
   get(pnh, "maneuver/period_s", c.maneuver.period_s);
   get(pnh, "maneuver/periods_per_axis", c.maneuver.periods_per_axis);

@@ -229,6 +229,16 @@ void ArdroneLink::queueRemainingConfiguration() {
   phase_ = ConfigPhase::kPush;
 }
 
+bool ArdroneLink::requestTiltLimit(double euler_angle_max_rad, std::string* error) {
+  if (!(euler_angle_max_rad >= 1e-3 && euler_angle_max_rad <= 0.52)) {
+    if (error) *error = "euler_angle_max must be in [0.001, 0.52] rad, got " + numberText(euler_angle_max_rad);
+    return false;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  tilt_request_rad_ = euler_angle_max_rad;
+  return true;
+}
+
 void ArdroneLink::restartConfiguration() {
   queueConfiguration();
   std::lock_guard<std::mutex> lock(mutex_);
@@ -320,6 +330,14 @@ void ArdroneLink::finishDumpRead(bool ok, Clock::time_point) {
   configured_once_ = true;
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.config_verified = ok;
+  const auto tilt = dump.find("control:euler_angle_max");
+  if (ok && tilt != dump.end()) {
+    try {
+      stats_.euler_angle_max_rad = std::stod(tilt->second);
+    } catch (const std::exception&) {
+      mismatches.push_back("control:euler_angle_max: unreadable value '" + tilt->second + "' in the dump");
+    }
+  }
   stats_.config_mismatches = mismatches;
   if (ok) stats_.config_dump_error.clear();
 }
@@ -432,6 +450,20 @@ void ArdroneLink::handlePacket(const Navdata& n, Clock::time_point now) {
     ++stats_.drone_reboots;
   } else if (phase_ == ConfigPhase::kDemo && configs_.empty() && ack_phase_ == AckPhase::kIdle) {
     queueConfiguration();
+  } else if (phase_ == ConfigPhase::kDone) {
+    double tilt = 0.0;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      std::swap(tilt, tilt_request_rad_);
+      if (tilt > 0.0) stats_.config_verified = false;
+    }
+    if (tilt > 0.0) {
+      // One key, pushed like the rest (CONFIG_IDS first in a multiconfig session), then read back.
+      config_.euler_angle_max_rad = tilt;  // a reboot's full configuration keeps it too
+      configs_.push_back({"control:euler_angle_max", numberText(tilt)});
+      pushed_.assign(1, configs_.back());
+      phase_ = ConfigPhase::kPush;
+    }
   }
   switch (ack_phase_) {
     case AckPhase::kIdle:

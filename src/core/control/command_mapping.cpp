@@ -117,6 +117,14 @@ void CommandMapper::reset() {
 
 void CommandMapper::resetDisturbance() { bias_B_.setZero(); }
 
+void CommandMapper::setTiltLimit(double euler_angle_max_rad) {
+  DroneLimits limits = config_.limits;
+  limits.euler_angle_max_rad = euler_angle_max_rad;
+  limits.validate();
+  config_.limits = limits;
+  reset();
+}
+
 PlantEstimate CommandMapper::estimate() const { return identifier_ ? identifier_->estimate() : PlantEstimate(); }
 
 double CommandMapper::authorityRatio() const {

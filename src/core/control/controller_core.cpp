@@ -19,6 +19,8 @@ void ControllerConfig::validate() const {
   mission.validate();
   odometry_crosscheck.validate();
   maneuver.validate();
+  requireNonNegative("tilt_limit_step_rad", tilt_limit_step_rad);
+  requirePositive("tilt_limit_timeout_s", tilt_limit_timeout_s);
   requirePositive("own_stale_after_s", own_stale_after_s);
   requirePositive("target_stale_after_s", target_stale_after_s);
   requirePositive("navdata_stale_after_s", navdata_stale_after_s);
@@ -298,6 +300,7 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   if (out.transition.changed && out.transition.from == MissionMode::TakingOff && out.mode == MissionMode::Hover &&
       identifyAfterTakeoff()) {
     maneuver_.start(now_s);
+    tilt_checked_ = false;
   }
   if (out.mode != MissionMode::Hover && maneuver_.running()) maneuver_.abort();
   if (out.mode != last_mode_) {
@@ -308,6 +311,10 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     if (out.mode == MissionMode::TakingOff || out.mode == MissionMode::Landed) mapper_->resetDisturbance();
     ring_anchor_.reset();
     last_mode_ = out.mode;
+  }
+  out.tilt_limit_rad = mapper_->config().limits.euler_angle_max_rad;
+  if (tilt_change_ == TiltChange::Pending && now_s - tilt_requested_s_ > config_.tilt_limit_timeout_s) {
+    tilt_change_ = TiltChange::Failed;
   }
   out.own_state_ok = in.own.ok;
   out.target_ok = in.target.ok;
@@ -320,6 +327,14 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
   const double obstacle_age_s = now_s - obstacles_stamp_s_;
   if (!flying_mode) {
     out.hold_reason = machine_.holdReason(in);
+  } else if (tilt_change_ != TiltChange::None) {
+    std::ostringstream msg;
+    msg << std::fixed << std::setprecision(3);
+    if (tilt_change_ == TiltChange::Pending) msg << "changing the firmware tilt limit to " << tilt_wanted_rad_ << " rad";
+    else msg << "the driver did not confirm the firmware tilt limit " << tilt_wanted_rad_ << " rad within "
+             << config_.tilt_limit_timeout_s << " s: holding in the firmware hover, land";
+    out.hold_reason = msg.str();
+    out.identifying = tilt_change_ == TiltChange::Pending;  // the flight is not over until the limit is in use
   } else if (!in.own.ok) {
     out.hold_reason = in.own.reason;
   } else if (config_.require_obstacles && !have_obstacles_) {
@@ -409,7 +424,8 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     field_->setAuthority(mapper_->authorityRatio());
     if (maneuver_.running()) maneuver_.update(now_s, mapper_->estimate());
     out.identifying = maneuver_.running();
-    out.identification_done = maneuver_.identified();
+    maybeRequestTiltLimit(now_s, &out);
+    out.identification_done = maneuver_.identified() && tilt_change_ == TiltChange::None;
     FieldOutput f;
     if (tracking && out.degraded_reason.empty()) {
       if (have_slot_) {
@@ -501,6 +517,33 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     was_holding_ = true;
   }
   return out;
+}
+
+void ControllerCore::maybeRequestTiltLimit(double now_s, ControlStep* out) {
+  if (!config_.auto_tilt_limit || tilt_checked_ || tilt_change_ != TiltChange::None) return;
+  if (machine_.mode() != MissionMode::Hover || maneuver_.running() || !maneuver_.identified()) return;
+  tilt_checked_ = true;  // once per identification flight
+  if (!mapper_->modelInUse().identified) return;
+  const double current = mapper_->config().limits.euler_angle_max_rad;
+  const double wanted = tiltLimitForNominalAuthority(DroneLimits().euler_angle_max_rad, mapper_->authorityRatio());
+  if (wanted <= current + config_.tilt_limit_step_rad) return;
+  tilt_change_ = TiltChange::Pending;
+  tilt_wanted_rad_ = wanted;
+  tilt_requested_s_ = now_s;
+  out->tilt_limit_request_rad = wanted;
+}
+
+void ControllerCore::tiltLimitConfirmed(double euler_angle_max_rad) {
+  if (tilt_change_ == TiltChange::None || !std::isfinite(euler_angle_max_rad)) return;
+  if (std::abs(euler_angle_max_rad - tilt_wanted_rad_) < 1e-3) {
+    mapper_->setTiltLimit(tilt_wanted_rad_);  // keeps the identified model
+    config_.mapping.limits.euler_angle_max_rad = tilt_wanted_rad_;
+    tilt_change_ = TiltChange::None;
+    was_holding_ = true;
+  } else if (tilt_change_ == TiltChange::Failed &&
+             std::abs(euler_angle_max_rad - mapper_->config().limits.euler_angle_max_rad) < 1e-3) {
+    tilt_change_ = TiltChange::None;  // the drone kept the old limit: the scale is known again
+  }
 }
 
 void ControllerCore::reconfigure(const FieldConfig& field, const MappingConfig& mapping) {

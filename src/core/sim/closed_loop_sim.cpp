@@ -40,6 +40,8 @@ void ClosedLoopConfig::validate() const {
   requireInRange("ClosedLoopConfig.command_latency_s", command_latency_s, 0.0, 1.0);
   requireInRange("ClosedLoopConfig.measurement_latency_s", measurement_latency_s, 0.0, 1.0);
   requirePositive("ClosedLoopConfig.control_rate_hz", control_rate_hz);
+  requireNonNegative("ClosedLoopConfig.tilt_limit_step_rad", tilt_limit_step_rad);
+  requireNonNegative("ClosedLoopConfig.tilt_limit_switch_s", tilt_limit_switch_s);
   requirePositive("ClosedLoopConfig.physics_dt_s", physics_dt_s);
   requireInRange("ClosedLoopConfig.physics_dt_s", physics_dt_s, 0.0, 0.01);
   requirePositive("ClosedLoopConfig.duration_s", duration_s);
@@ -70,7 +72,9 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   MappingConfig mapping = config.mapping;
   if (!config.mocap_filter) mapping.identifier.velocity_filter_jerk_psd = 0.0;
   CommandMapper mapper(mapping);
-  DroneDynamics drone(config.dynamics, config.mapping.limits);
+  DroneLimits limits = config.mapping.limits;
+  DroneDynamics drone(config.dynamics, limits);
+  double commands_resume_s = -std::numeric_limits<double>::infinity();  // auto_tilt_limit's firmware hover
   drone.reset(config.initial);
   drone.setHover();
 
@@ -224,6 +228,19 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       if (maneuver.running() && maneuver.update(t, mapper.estimate())) {
         result.maneuver_done_s = t;
         result.maneuver_identified = maneuver.identified();
+        const double wanted = tiltLimitForNominalAuthority(DroneLimits().euler_angle_max_rad, mapper.authorityRatio());
+        if (config.auto_tilt_limit && maneuver.identified() && mapper.modelInUse().identified &&
+            wanted > limits.euler_angle_max_rad + config.tilt_limit_step_rad) {
+          // As the full stack: firmware hover, the new limit on the drone, then on the mapping.
+          limits.euler_angle_max_rad = wanted;
+          const DynamicsState now = drone.state();
+          drone = DroneDynamics(config.dynamics, limits);
+          drone.reset(now);
+          drone.setHover();
+          in_flight.clear();
+          mapper.setTiltLimit(wanted);
+          commands_resume_s = t + config.tilt_limit_switch_s;
+        }
       }
       DroneState predicted = measured;
       predicted.position_W += ahead.displacement_W;
@@ -251,7 +268,9 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       last_within = within;
       result.final_estimate = mapped.estimate;
       result.final_model = mapped.model;
-      if (!link.dropAt()) {
+      if (t < commands_resume_s) {
+        // the firmware hovers while the tilt limit changes: nothing is sent
+      } else if (!link.dropAt()) {
         last_apply_s = std::max(last_apply_s, t + link.commandDelay(config.command_latency_s));
         in_flight.push_back({last_apply_s, mapped.command});
       }
@@ -281,6 +300,7 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
     if (k < steps) drone.step(config.physics_dt_s);
   }
 
+  result.tilt_limit_rad = limits.euler_angle_max_rad;
   result.final_error_m = final_band_error;
   result.ring_drift_m = have_bearing_start ? r_s * std::abs(wrapAngle(bearing_now - bearing_start)) : 0.0;
   result.tracking_rms_m = tracking_count > 0 ? std::sqrt(tracking_sq_sum / tracking_count) : 0.0;

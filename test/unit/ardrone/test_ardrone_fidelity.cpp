@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <functional>
 #include <future>
@@ -419,6 +420,36 @@ TEST(ArdroneLinkReboot, TakeoffIsNotLatchedAcrossADroneReboot) {
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
   EXPECT_EQ(drone->snapshot().control_state, ControlState::kLanded) << "the rebooted drone took off by itself";
   EXPECT_EQ(drone->snapshot().last_ref & kRefTakeoffBit, 0u);
+}
+
+TEST(ArdroneLinkTiltLimit, ChangedInFlightWithTheSessionIdsAndReadBackFromTheDrone) {
+  // The controller's auto_tilt_limit: control:euler_angle_max pushed in flight (a CAT_USER key: the
+  // session's CONFIG_IDS must precede it, or the firmware ignores it) and read back from the dump.
+  const std::string ip = "127.0.0.27";
+  EmulatedDroneConfig ec = emulatorAt(ip);
+  ec.existing_session = freeFlightSession();
+  EmulatedDrone drone(ec);
+  drone.start();
+  ArdroneLinkConfig lc = linkTo(ip);
+  lc.navdata_demo = true;
+  ArdroneLink link(lc, nullptr);
+  std::string error;
+  EXPECT_FALSE(link.requestTiltLimit(0.6, &error));
+  EXPECT_NE(error.find("euler_angle_max must be in"), std::string::npos) << error;
+  EXPECT_FALSE(link.requestTiltLimit(std::nan("")));
+  link.start();
+  ASSERT_TRUE(waitFor([&] { return link.stats().state == LinkState::kConnected && link.stats().config_verified; }, 8.0));
+  EXPECT_NEAR(link.stats().euler_angle_max_rad, 0.21, 1e-6);  // read back at connect
+  link.takeoff();
+  ASSERT_TRUE(waitFor([&] { return drone.snapshot().control_state == ControlState::kHovering; }, 8.0));
+  ASSERT_TRUE(link.requestTiltLimit(0.44, &error)) << error;
+  ASSERT_TRUE(waitFor([&] { return link.stats().config_verified && std::abs(link.stats().euler_angle_max_rad - 0.44) < 1e-6; }, 6.0))
+      << "read back " << link.stats().euler_angle_max_rad << ", " << link.stats().config_dump_error;
+  EXPECT_TRUE(link.stats().config_mismatches.empty()) << joined(link.stats().config_mismatches);
+  EXPECT_NEAR(drone.snapshot().limits.euler_angle_max_rad, 0.44, 1e-6);  // the drone flies with it
+  EXPECT_EQ(drone.snapshot().configs_ignored, 0u);
+  EXPECT_EQ(drone.snapshot().control_state, ControlState::kHovering);  // still flying
+  link.land();
 }
 
 TEST(ArdroneEmulatorVideo, PortServesPaveFramedH264AndFtpAnswersOnTheAltPort) {

@@ -102,6 +102,21 @@ class MetricsChecks(unittest.TestCase):
         self.assertEqual(len(f), 1, f)
         self.assertIn("recommended euler_angle_max 0.440 rad outside", f[0])
 
+    def test_the_tilt_limit_flown_in_track_is_checked_against_its_range(self):
+        rec = FakeRecorder(*tracking_run())
+        rec.ident_from_s = 0.5
+        rec.ident = {"valid": True, "in_use": True, "updates": 20, "drag_per_s": 0.41, "thrust_speed_mps": 12.5,
+                     "confidence": 0.8, "recommended_euler_angle_max_rad": 0.44, "euler_angle_max_rad": 0.21}
+        with mock.patch.object(mn.rospy, "get_param", return_value={}):
+            m = mn.compute_metrics(rec, CFG)
+        f = mn.failures(m, {"euler_angle_max_rad": [0.41, 0.48]})
+        self.assertEqual(len(f), 1, f)
+        self.assertIn("tilt limit in TRACK 0.210 rad outside", f[0])
+        rec.ident["euler_angle_max_rad"] = 0.44
+        with mock.patch.object(mn.rospy, "get_param", return_value={}):
+            m = mn.compute_metrics(rec, CFG)
+        self.assertEqual(mn.failures(m, {"euler_angle_max_rad": [0.41, 0.48]}), [])
+
     def test_identification_flight_duration_comes_from_the_controller_states(self):
         self.assertEqual(mn.flight_duration_s(None, None, 10.0), 0.0, "never flew")
         self.assertAlmostEqual(mn.flight_duration_s(2.0, 7.6, 10.0), 5.6)

@@ -101,6 +101,8 @@ struct LinkStats {
   bool config_verified = false;          ///< the dump was read back after the push
   std::vector<std::string> config_mismatches;  ///< "key: asked X, drone has Y"
   std::uint64_t drone_reboots = 0;       ///< bootstrap seen again after configuration
+  /// control:euler_angle_max as last read back from the drone's dump after a push (0: not yet) [rad].
+  double euler_angle_max_rad = 0.0;
   /// Navdata datagrams from another address or port than the drone's 5554: ignored, counted.
   std::uint64_t navdata_foreign = 0;
   std::string last_foreign_source;       ///< "ip:port" of the last one
@@ -145,6 +147,11 @@ class ArdroneLink {
   /// Also drops START so that leaving emergency does not take off again.
   void reset();
   void flatTrim();
+  /// Change control:euler_angle_max in flight (the controller asks after an identification flight):
+  /// pushed with the ACK handshake once the running configuration is done, then read back from the
+  /// drone's dump (LinkStats::euler_angle_max_rad). Returns false with the reason for a value outside
+  /// (0, 0.52] rad; a later request replaces one not yet sent.
+  bool requestTiltLimit(double euler_angle_max_rad, std::string* error = nullptr);
   /// Throws std::invalid_argument for an id/frequency/duration out of range.
   void ledAnimation(int animation, float freq_hz, int duration_s);
   /// Flight animation 0..19 via CONFIG control:flight_anim; duration 0 = the SDK default.
@@ -206,6 +213,7 @@ class ArdroneLink {
   Clock::time_point ack_deadline_{};
   bool send_config_now_ = false, send_ack_now_ = false, ack_wanted_ = false;
   bool configured_once_ = false;
+  double tilt_request_rad_ = 0.0;  // requestTiltLimit's value not yet queued (0: none); under mutex_
   bool reset_active_ = false, reset_start_emergency_ = false;
   // START-bit watch (a second client): since when the drone's START bit disagrees with takeoff_.
   Clock::time_point start_mismatch_since_{};

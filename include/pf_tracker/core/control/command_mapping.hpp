@@ -217,6 +217,10 @@ class CommandMapper {
   MappingPrediction predict(const MappingInput& input) const;
   /// The command stream was interrupted: forget the commands sent (the estimates stay).
   void reset();
+  /// The firmware's tilt limit changed (control:euler_angle_max, confirmed by the drone): fractions
+  /// scale to it from now on; the identified model and the trim estimate stay. Throws
+  /// std::invalid_argument (DroneLimits::validate) and then changes nothing.
+  void setTiltLimit(double euler_angle_max_rad);
   /// Mode change: also forget the bias estimate (it restarts from zero).
   void resetDisturbance();
   const MappingConfig& config() const { return config_; }

@@ -90,6 +90,17 @@ struct ControllerConfig {
   /// TRACK or LAND request ends it (TRACK is not refused: it then starts on the constants known so far).
   bool identify_after_takeoff = true;
   IdentificationManeuverConfig maneuver;
+  /// When the identification flight ends confident on an airframe too weak for the nominal full-tilt
+  /// acceleration, ask the driver for the firmware tilt limit that restores it
+  /// (tiltLimitForNominalAuthority of the identified model; at most 0.52 rad) if it is more than
+  /// tilt_limit_step_rad above the current one (issue 12: experiment 3 then met its goal in 216 of
+  /// 216 goal-domain runs, against 196). Meanwhile the drone holds in the firmware's own hover: no
+  /// tilt is commanded while the fraction's scale is in doubt. The new limit is used from the moment
+  /// the driver confirms it (tiltLimitConfirmed, read back from the drone); without a confirmation
+  /// within tilt_limit_timeout_s the drone keeps holding, and says so ("land").
+  bool auto_tilt_limit = true;
+  double tilt_limit_step_rad = 0.015;  // authority below ~0.93 asks; identified products are within 4 % (0.008)
+  double tilt_limit_timeout_s = 5.0;
   /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
   /// `geofence`, `field.speed_limit_mps` and `mapping.limits` (effectiveSafetyConfig()).
   SafetyConfig safety;
@@ -129,10 +140,14 @@ struct ControlStep {
   Eigen::Vector3d v_desired_W = Eigen::Vector3d::Zero();  ///< field + keep-out (+ geofence), before the filter
   SafetyDecision safety;            ///< the filter's decision (status, worst row); v_safe_W is flown
   MappingOutput mapping;            ///< the command (all zero when hold_reason is set)
-  bool identifying = false;         ///< HOVER: the identification manoeuvre is being flown
+  /// HOVER: the identification manoeuvre is being flown, or the tilt-limit change it asked for is pending
+  bool identifying = false;
   /// The manoeuvre of this flight ended with a confident estimate (false: not flown, under way,
   /// interrupted, or it gave up at maneuver.max_duration_s).
   bool identification_done = false;
+  /// A firmware tilt limit to ask the driver for, in this step only (NaN: none; auto_tilt_limit) [rad].
+  double tilt_limit_request_rad = std::numeric_limits<double>::quiet_NaN();
+  double tilt_limit_rad = 0.0;  ///< the tilt limit the mapping uses now [rad]
   double battery_percent = -1.0;
 };
 
@@ -189,6 +204,10 @@ class ControllerCore {
   /// Replaces gains and mapping at run time (dynamic_reconfigure). Throws std::invalid_argument
   /// naming the bad field and keeps the old configuration when the new one is invalid.
   void reconfigure(const FieldConfig& field, const MappingConfig& mapping);
+  /// The driver read this firmware tilt limit back from the drone [rad]. When it is the one requested
+  /// (ControlStep::tilt_limit_request_rad, within 1e-3 rad), the mapping uses it from now on (the
+  /// identified model is kept) and the hold ends. Any other value changes nothing.
+  void tiltLimitConfirmed(double euler_angle_max_rad);
 
   MissionMode mode() const { return machine_.mode(); }
   /// The failsafe in force after step s, for the fleet to see (ControllerState.failsafe, /fleet/state):
@@ -202,7 +221,10 @@ class ControllerCore {
   bool holdPoint(Eigen::Vector3d* point_W, double* yaw_rad) const;
 
  private:
+  enum class TiltChange { None, Pending, Failed };
   MissionInputs inputs(double now_s) const;
+  /// Starts a tilt-limit change after a confident identification flight when it is wanted.
+  void maybeRequestTiltLimit(double now_s, ControlStep* out);
   bool identifyAfterTakeoff() const;
   void captureHoldPoint(const MissionInputs& in);
   /// The one safety arbiter: every constraint on the final command, in this order:
@@ -216,6 +238,9 @@ class ControllerCore {
                             const std::vector<ObstacleSample>& obstacles, ControlStep* out);
 
   ControllerConfig config_;
+  TiltChange tilt_change_ = TiltChange::None;
+  double tilt_wanted_rad_ = 0.0, tilt_requested_s_ = 0.0;
+  bool tilt_checked_ = true;  // this flight's identification has been looked at (false from takeoff)
   MissionMachine machine_;
   std::unique_ptr<PotentialField> field_;
   std::unique_ptr<CommandMapper> mapper_;

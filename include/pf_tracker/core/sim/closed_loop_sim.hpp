@@ -70,6 +70,13 @@ struct ClosedLoopConfig {
   /// of hover_before_track_s the drone holds the start again.
   bool identification_maneuver = false;
   IdentificationManeuverConfig maneuver;
+  /// When the manoeuvre ends confident, raise the tilt limit (plant and mapping) as ControllerCore's
+  /// auto_tilt_limit does: tiltLimitForNominalAuthority of the identified model, when more than
+  /// tilt_limit_step_rad above the current one. The drone holds the firmware hover for
+  /// tilt_limit_switch_s meanwhile (the driver's push and read-back on the full stack).
+  bool auto_tilt_limit = false;
+  double tilt_limit_step_rad = 0.015;
+  double tilt_limit_switch_s = 0.5;
   /// The controller sees the mocap filter's estimate (BodyFilter on noisy positions sampled at
   /// mocap_rate_hz), as in the full stack, instead of the true state (both after
   /// measurement_latency_s): the velocity is then the filter's, with its noise and lag.
@@ -129,6 +136,7 @@ struct ClosedLoopResult {
   /// flown or had not ended by TRACK [s].
   double maneuver_done_s = 1.0;
   bool maneuver_identified = false;  ///< the manoeuvre ended with a confident estimate
+  double tilt_limit_rad = 0.0;       ///< the tilt limit at the end (auto_tilt_limit may have raised it) [rad]
   /// The model the mapping used at the end.
   MappingModel final_model;
 };
