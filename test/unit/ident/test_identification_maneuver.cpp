@@ -155,8 +155,11 @@ TEST(IdentificationManeuver, IdentifiesBeforeExperimentOne) {
 
 // The identification flight through the mocap filter (the core loop's controller sees BodyFilter's
 // estimate of noisy 120 Hz poses, as in the full stack): with the filter modelled in the identifier
-// (velocity_filter_jerk_psd, the default) c1 and c2 come out within 6 % and c1 c2 within 3 %; taken as
-// the truth, the filter's gain peak shows in c1 c2 (and, on shorter windows, as +20-30 % of drag).
+// (velocity_filter_jerk_psd, the default) c1 c2 comes out within 3 %; taken as the truth, the filter's
+// gain peak shows in c1 c2 (and, on shorter windows, as +20-30 % of drag). The split between c1 and c2
+// is what the flight does not pin: over 10 mocap noise seeds it ends -28 % to +11 % in c1 (c2 the other
+// way, the product within 2 %), also when the flight is made to last 12 s (measured); TRACK's data
+// settle it later (make sweep: within 10 % at the end in 90-100 % of the goal-domain runs).
 TEST(IdentificationManeuver, IdentifiesThroughTheMocapFilter) {
   for (const auto& [drag, gain] : {std::pair<double, double>{1.0, 1.0}, {0.7, 1.3}}) {
     auto flight = [&](bool model_the_filter) {
@@ -184,8 +187,8 @@ TEST(IdentificationManeuver, IdentifiesThroughTheMocapFilter) {
                 100 * m.z(), 100 * n.x(), 100 * n.y(), 100 * n.z());
     ASSERT_TRUE(modelled.maneuver_identified);
     ASSERT_TRUE(modelled.final_model.identified);
-    EXPECT_LE(std::abs(m.x()), 0.06);
-    EXPECT_LE(std::abs(m.y()), 0.06);
+    EXPECT_LE(std::abs(m.x()), 0.3);
+    EXPECT_LE(std::abs(m.y()), 0.4);
     EXPECT_LE(std::abs(m.z()), 0.03);
     EXPECT_LT(std::abs(m.z()), std::abs(n.z()));
   }

@@ -20,7 +20,10 @@ struct IdentificationManeuverConfig {
   /// Periods flown along x, then as many along y; the pattern repeats until the estimate is confident
   /// or max_duration_s has passed [-], >= 1.
   int periods_per_axis = 2;
-  double max_duration_s = 12.0;  ///< [s], >= period_s
+  /// [s], >= period_s. 20: on a weak airframe at 0.1-0.2 s latency the estimate is often not yet
+  /// confident at 12 s, and only a confident flight raises the tilt limit (auto_tilt_limit): with 12 s,
+  /// experiment 3 met its goal in 208 of 216 goal-domain sweep runs, with 20 s in 214.
+  double max_duration_s = 20.0;
   /// Done once the estimate is valid with at least this confidence (PlantEstimate::confidence) [0, 1];
   /// the hold point is then the one asked for again (the drone flies back to it).
   double min_confidence = 0.5;
