@@ -52,7 +52,9 @@ class Scenario:
         self.truth = {n: [] for n in [d["name"] for d in self.drones] + self.people + [d["target"] for d in self.drones]}
         self.modes = {d["name"]: None for d in self.drones}
         self.identifying = {d["name"]: False for d in self.drones}
-        self.identification_s = 0.0
+        self.identification_s = 0.0  # how long this node waited for the flights
+        # each drone's identification flight from its own states: the first with `identifying`, the first after it without
+        self.flight = {d["name"]: [None, None] for d in self.drones}
         self.safety = {d["name"]: {} for d in self.drones}
         self.recording = False
         self.subs = []
@@ -73,6 +75,11 @@ class Scenario:
     def on_state(self, msg, name):
         self.modes[name] = msg.mode
         self.identifying[name] = msg.identifying
+        flight = self.flight[name]
+        if msg.identifying and flight[0] is None:
+            flight[0] = msg.header.stamp.to_sec()
+        elif not msg.identifying and flight[0] is not None and flight[1] is None:
+            flight[1] = msg.header.stamp.to_sec()
         if self.recording and msg.mode == TRACK:
             with self.lock:
                 self.state_log[name].append((rospy.get_time(), msg.header.stamp.to_sec()))
@@ -150,7 +157,9 @@ class Scenario:
         res = {"name": c["name"], "layer": "full stack", "samples": {n: len(v) for n, v in truth.items()},
                "safety_status_counts": self.safety, "drones": len(names),
                "feasible": c.get("feasible", True), "expect_reached": c.get("expect_reached", True),
-               "duration_s": c["duration_s"], "identification_flight_s": round(self.identification_s, 2)}
+               "duration_s": c["duration_s"], "identification_wait_s": round(self.identification_s, 2),
+               "identification_flight_s": round(max([f[1] - f[0] for f in self.flight.values()
+                                                     if f[0] is not None and f[1] is not None] or [0.0]), 2)}
         res["infeasible_steps"] = sum(v.get("infeasible", 0) for v in self.safety.values())
         res["controller"] = self.controller_timing(states)
         def pairs(sa, sb):
