@@ -132,6 +132,10 @@ void SafetyAirframe::validate() const {
 
 double SafetyFilter::horizontalDecel(const SafetyAirframe& airframe, double approach_mps) const {
   if (config_.horizontal_decel_fraction <= 0.0) return config_.horizontal_decel_mps2;
+  // Faster than the drone can flee: beyond the guarantee. The configured braking keeps the row
+  // feasible far away, so the dodge can take the drone off the hazard's path (planned with what full
+  // tilt has left, the 3 m/s bodies came to 0.29-0.47 m of the hull instead of 0.68-0.75 m).
+  if (approach_mps >= std::min(config_.speed_limit_mps, airframe.full_tilt_speed_mps)) return config_.horizontal_decel_mps2;
   // Escaping ends at the hazard's speed along the normal; drag takes the most there.
   const double speed_left = airframe.full_tilt_speed_mps - std::max(0.0, approach_mps);
   const double available = config_.horizontal_decel_fraction * airframe.drag_per_s * speed_left;

@@ -340,7 +340,12 @@ TEST(SafetyFilter, TheBrakingFollowsTheAirframeAndTheSpeedTheEscapeEndsAt) {
   // Fleeing a body at 2 m/s ends at 2 m/s, where drag takes most of full tilt.
   EXPECT_NEAR(f.horizontalDecel(nominal, 2.0), 0.7 * 0.58 * (3.71 - 2.0), 3e-3);
   EXPECT_DOUBLE_EQ(f.horizontalDecel(nominal, -1.0), 1.5);  // moving away: as the map
-  EXPECT_DOUBLE_EQ(f.horizontalDecel(weak, 3.0), 0.05);     // faster than the drone: the floor
+  EXPECT_DOUBLE_EQ(f.horizontalDecel(weak, 2.45), 0.05);    // nearly as fast as the drone: the floor
+  // Faster than the drone can flee (its 2.6 m/s full tilt, the nominal one's 2.5 m/s speed limit):
+  // beyond the guarantee, the configured braking (the row stays feasible far away, the dodge acts).
+  EXPECT_DOUBLE_EQ(f.horizontalDecel(weak, 3.0), 1.5);
+  EXPECT_DOUBLE_EQ(f.horizontalDecel(nominal, 2.5), 1.5);
+  EXPECT_LT(f.horizontalDecel(nominal, 2.49), 0.7 * 0.58 * 1.3);
   // The rows use it: a wall, and a person walking at the drone.
   SafetyHazard body = wall("person", 1.2, Eigen::Vector3d::UnitY());
   body.kind = SafetyHazard::Kind::Body;

@@ -59,7 +59,8 @@ struct SafetyConfig {
   /// s = how fast the hazard comes at the drone (0 for the map). 1.5 m/s^2 is 0.70 of the nominal
   /// airframe's 2.15 at 0.21 rad and more than full tilt gives on a weak one (1.05 m/s^2 at drag and
   /// gain -30 %: issue 12); and fleeing a person at 2 m/s the nominal airframe has only 0.99 m/s^2
-  /// left. 0: always horizontal_decel_mps2.
+  /// left. A hazard faster than the drone can flee keeps horizontal_decel_mps2 (horizontalDecel).
+  /// 0: always horizontal_decel_mps2.
   double horizontal_decel_fraction = 0.7;
   double vertical_decel_mps2 = 0.7;  ///< [m/s^2]
   /// Speed polygon: |v_horizontal| <= speed_limit_mps (a regular polygon circumscribing that circle,
@@ -197,8 +198,9 @@ class SafetyFilter {
                         const SafetyAirframe& airframe) const;
   /// The horizontal deceleration a row plans with on that airframe against a hazard coming at the
   /// drone at approach_mps (<= 0: not coming; the map) [m/s^2]: min(horizontal_decel_mps2,
-  /// horizontal_decel_fraction c1 (c2 sin(tilt max) - approach)), at least 0.05 m/s^2 (a body faster
-  /// than the drone: the row then asks for nearly its speed, and is infeasible when it cannot be had).
+  /// horizontal_decel_fraction c1 (c2 sin(tilt max) - approach)), at least 0.05 m/s^2; a hazard coming
+  /// at least as fast as the drone can flee (min(speed_limit_mps, c2 sin(tilt max))) is beyond the
+  /// guarantee and keeps horizontal_decel_mps2 (the row stays feasible far away and the dodge acts).
   double horizontalDecel(const SafetyAirframe& airframe, double approach_mps) const;
 
  private:
