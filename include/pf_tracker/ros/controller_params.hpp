@@ -66,6 +66,9 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   c.field = recommendedFieldConfig(c.mapping.kind);
   FieldConfig& f = c.field;
   get(pnh, "lambda1_per_s", f.lambda1_per_s);
+  get(pnh, "lambda1_lagged_per_s", f.lambda1_lagged_per_s);
+  get(pnh, "lambda1_full_until_s", f.lambda1_full_until_s);
+  get(pnh, "lambda1_lagged_from_s", f.lambda1_lagged_from_s);
   get(pnh, "lambda2", f.lambda2);
   get(pnh, "approach_accel_mps2", f.approach_accel_mps2);
   get(pnh, "approach_scales_with_authority", f.approach_scales_with_authority);
@@ -97,6 +100,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "paper_climb_per_mps", m.paper_climb_per_mps);
   get(pnh, "velocity_loop_gain_per_s", m.velocity_loop_gain_per_s);
   get(pnh, "velocity_loop_lag_product", m.velocity_loop_lag_product);
+  get(pnh, "approach_tilt_credit", m.approach_tilt_credit);
   get(pnh, "velocity_loop_gain_min_per_s", m.velocity_loop_gain_min_per_s);
   get(pnh, "prediction_horizon_s", m.prediction_horizon_s);
   get(pnh, "drag_per_s", m.drag_per_s);

@@ -83,6 +83,7 @@ void MappingConfig::validate() const {
   requirePositive("MappingConfig.vertical_rate_per_s", vertical_rate_per_s);
   requirePositive("MappingConfig.velocity_loop_gain_per_s", velocity_loop_gain_per_s);
   requireNonNegative("MappingConfig.velocity_loop_lag_product", velocity_loop_lag_product);
+  requireInRange("MappingConfig.approach_tilt_credit", approach_tilt_credit, 0.0, 1.0);
   requirePositive("MappingConfig.velocity_loop_gain_min_per_s", velocity_loop_gain_min_per_s);
   requireInRange("MappingConfig.prediction_horizon_s", prediction_horizon_s, 0.0, 1.0);
   requireInRange("MappingConfig.identify_min_confidence", identify_min_confidence, 0.0, 1.0);
@@ -130,6 +131,11 @@ PlantEstimate CommandMapper::estimate() const { return identifier_ ? identifier_
 double CommandMapper::authorityRatio() const {
   const MappingModel m = activeModel();
   return m.drag_per_s * m.thrust_speed_mps / (config_.drag_per_s * config_.thrust_speed_mps);
+}
+
+double CommandMapper::approachAuthorityRatio() const {
+  const double tilt_gain = std::sin(config_.limits.euler_angle_max_rad) / std::sin(DroneLimits().euler_angle_max_rad);
+  return authorityRatio() * std::pow(tilt_gain, config_.approach_tilt_credit);
 }
 
 bool identifiedModelInUse(bool was_in_use, const PlantEstimate& e, double min_confidence, double release_confidence) {

@@ -421,7 +421,9 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     DroneState own_ahead = own_;
     own_ahead.position_W += ahead.displacement_W;
     own_ahead.velocity_W = ahead.velocity_W;
-    field_->setAuthority(mapper_->authorityRatio());
+    field_->setAuthority(mapper_->approachAuthorityRatio());
+    const MappingModel flown = mapper_->modelInUse();
+    field_->setLoopDelay(flown.latency_s + flown.tilt_time_constant_s);
     if (maneuver_.running()) maneuver_.update(now_s, mapper_->estimate());
     out.identifying = maneuver_.running();
     maybeRequestTiltLimit(now_s, &out);

@@ -9,6 +9,14 @@ namespace pf_tracker {
 
 void FieldConfig::validate() const {
   requirePositive("FieldConfig.lambda1_per_s", lambda1_per_s);
+  requirePositive("FieldConfig.lambda1_lagged_per_s", lambda1_lagged_per_s);
+  requireNonNegative("FieldConfig.lambda1_full_until_s", lambda1_full_until_s);
+  if (!(lambda1_lagged_from_s > lambda1_full_until_s)) {
+    std::ostringstream msg;
+    msg << "FieldConfig.lambda1_lagged_from_s must be > lambda1_full_until_s (" << lambda1_full_until_s << "), got "
+        << lambda1_lagged_from_s;
+    throw std::invalid_argument(msg.str());
+  }
   requireNonNegative("FieldConfig.lambda2", lambda2);
   requireNonNegative("FieldConfig.approach_accel_mps2", approach_accel_mps2);
   requireNonNegative("FieldConfig.eta1_m4ps", eta1_m4ps);
@@ -41,6 +49,7 @@ FieldConfig recommendedFieldConfig(MappingKind mapping) {
     // Tilt proportional to the field velocity has no velocity loop: the lambda2 (relative velocity)
     // term is the damping, as in the paper.
     field.lambda1_per_s = 2.0;
+    field.lambda1_lagged_per_s = 2.0;  // no prediction to lose: the paper's gain at any delay
     field.lambda2 = 2.0;
     field.approach_accel_mps2 = 0.0;
   }

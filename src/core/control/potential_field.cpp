@@ -92,6 +92,20 @@ void PotentialField::setAuthority(double ratio) {
   authority_ = ratio;
 }
 
+void PotentialField::setLoopDelay(double delay_s) {
+  requireNonNegative("loop delay", delay_s);
+  loop_delay_s_ = delay_s;
+}
+
+double PotentialField::lambda1() const {
+  const double full = config_.lambda1_per_s;
+  const double lagged = std::min(full, config_.lambda1_lagged_per_s);
+  const double w = std::clamp((loop_delay_s_ - config_.lambda1_full_until_s) /
+                                  (config_.lambda1_lagged_from_s - config_.lambda1_full_until_s),
+                              0.0, 1.0);
+  return full + (lagged - full) * w;
+}
+
 double PotentialField::approachAccel() const {
   const double a = config_.approach_accel_mps2;
   return config_.approach_scales_with_authority ? a * std::min(1.0, authority_) : a;
@@ -100,7 +114,7 @@ double PotentialField::approachAccel() const {
 double PotentialField::attractivePotential(double goal_distance_m) const {
   requireNonNegative("goal_distance_m", goal_distance_m);
   const double s = goal_distance_m;
-  const double l1 = config_.lambda1_per_s;
+  const double l1 = lambda1();
   const double vmax = config_.speed_limit_mps;
   const double a = approachAccel();
   // Break points of phi(s) = min(l1 s, sqrt(2 a s), vmax).
@@ -124,7 +138,7 @@ double PotentialField::attractivePotential(double goal_distance_m) const {
 Eigen::Vector3d PotentialField::attractivePositionVelocity(const Eigen::Vector3d& error_W) const {
   const double s = error_W.norm();
   if (s < kTinyDistance_m) return Eigen::Vector3d::Zero();
-  double speed = std::min(config_.lambda1_per_s * s, config_.speed_limit_mps);
+  double speed = std::min(lambda1() * s, config_.speed_limit_mps);
   const double a = approachAccel();
   if (a > 0.0) speed = std::min(speed, std::sqrt(2.0 * a * s));
   return speed / s * error_W;

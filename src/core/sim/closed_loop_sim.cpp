@@ -223,7 +223,8 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       in.measurement_age_s = config.measurement_latency_s;
       // The field acts on the state the command will meet (MappingConfig::predict_position).
       const MappingPrediction ahead = mapper.predict(in);
-      field.setAuthority(mapper.authorityRatio());
+      field.setAuthority(mapper.approachAuthorityRatio());
+      field.setLoopDelay(mapper.modelInUse().latency_s + mapper.modelInUse().tilt_time_constant_s);
       if (!hovering) maneuver.abort();  // TRACK ends it, as ControllerCore does
       if (maneuver.running() && maneuver.update(t, mapper.estimate())) {
         result.maneuver_done_s = t;

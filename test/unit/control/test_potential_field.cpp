@@ -540,3 +540,30 @@ TEST(PotentialFieldApproach, ProfileScalesWithTheIdentifiedAuthority) {
   fixed.setAuthority(0.5);
   EXPECT_DOUBLE_EQ(fixed.approachAccel(), 1.4);
 }
+
+// lambda1 falls from lambda1_per_s to lambda1_lagged_per_s as the loop's delay (latency + tilt lag of
+// the model flown) goes from lambda1_full_until_s to lambda1_lagged_from_s, never rises with it, and
+// the attraction and its potential follow it; a bad delay or range is named and changes nothing.
+TEST(PotentialFieldApproach, Lambda1FallsOnASlowLoop) {
+  FieldConfig c;  // 3.0, 2.5 from 0.25 to 0.4 s
+  PotentialField field(c);
+  EXPECT_DOUBLE_EQ(field.lambda1(), 3.0);
+  field.setLoopDelay(0.2);  // the nominal model: 0.1 s latency + 0.1 s lag
+  EXPECT_DOUBLE_EQ(field.lambda1(), 3.0);
+  field.setLoopDelay(0.325);
+  EXPECT_NEAR(field.lambda1(), 2.75, 1e-12);
+  field.setLoopDelay(0.6);
+  EXPECT_DOUBLE_EQ(field.lambda1(), 2.5);
+  const Eigen::Vector3d e(0.1, 0.0, 0.0);  // inside the lambda1 zone
+  EXPECT_NEAR(field.attractivePositionVelocity(e).x(), 0.25, 1e-12);
+  EXPECT_NEAR(field.attractivePotential(0.1), 0.5 * 2.5 * 0.01, 1e-12);
+  EXPECT_THROW(field.setLoopDelay(-0.1), std::invalid_argument);
+  EXPECT_THROW(field.setLoopDelay(kNaN), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(field.lambda1(), 2.5);
+  c.lambda1_per_s = 1.5;  // a gain below the lagged one is not raised by a long delay
+  PotentialField gentle(c);
+  gentle.setLoopDelay(0.6);
+  EXPECT_DOUBLE_EQ(gentle.lambda1(), 1.5);
+  c.lambda1_lagged_from_s = 0.2;
+  EXPECT_NE(thrownMessage([&] { PotentialField bad(c); }).find("FieldConfig.lambda1_lagged_from_s"), std::string::npos);
+}

@@ -77,6 +77,12 @@ struct MappingConfig {
   /// it (tau 0.3 s, K 5.3: experiment 1 overshot 0.28-0.30 m against 0.12-0.14 m with K 10, 0.15-0.19 m
   /// with K 8).
   double velocity_loop_gain_min_per_s = 8.0;
+  /// How much of a raised tilt limit's extra authority the approach profile counts: the exponent of
+  /// sin(limit) / sin(0.21 rad) in approachAuthorityRatio() [0, 1]. A weak airframe at a raised limit
+  /// has its nominal full-tilt acceleration back, but less drag to brake with and, at 0.2 s tilt lag,
+  /// overshoots a profile planned on all of it. `make sweep` (experiment 1, goal domain, 216 runs,
+  /// lambda1 2.5): 0 -> 197 met, 0.25 -> 209, 0.5 -> 209, 1 -> 193 (overshoot 0.05-0.15 m at drag -30 %).
+  double approach_tilt_credit = 0.25;
   /// Horizon the model predicts the drone's velocity over before closing the loop, to cover the
   /// command latency (100 ms default of the emulator; set it to the real link's latency) [s]. 0: off.
   double prediction_horizon_s = 0.1;
@@ -224,11 +230,13 @@ class CommandMapper {
   /// Mode change: also forget the bias estimate (it restarts from zero).
   void resetDisturbance();
   const MappingConfig& config() const { return config_; }
-  /// The horizontal authority of the model in use relative to the configured one: c1 c2 / (drag_per_s
-  /// thrust_speed_mps), 1 until identified (PotentialField::setAuthority). The tilt limit does not
-  /// count: a weak airframe flown at a raised limit (tiltLimitForNominalAuthority) keeps its gentler
-  /// approach (with it counted, experiment 1 met its goal in 188 instead of 197 of 216 sweep runs).
+  /// The horizontal gain of the model in use relative to the configured one: c1 c2 / (drag_per_s
+  /// thrust_speed_mps), 1 until identified. The tilt limit does not count: this is what
+  /// tiltLimitForNominalAuthority raises the limit for.
   double authorityRatio() const;
+  /// The authority the approach profile plans with (PotentialField::setAuthority): authorityRatio()
+  /// times (sin(tilt limit) / sin(the nominal 0.21 rad))^approach_tilt_credit.
+  double approachAuthorityRatio() const;
   /// The model the mapping flies now: the identified one once confident (identified = true), else
   /// the configured constants (the safety filter plans its braking with it).
   MappingModel modelInUse() const { return activeModel(); }

@@ -15,8 +15,18 @@ namespace pf_tracker {
 struct FieldConfig {
   /// lambda1: attractive position gain [1/s]. v_att,pos = lambda1 * e near the goal. 3 with the
   /// `model` mapping's position prediction (MappingConfig::predict_position), which takes the command
-  /// latency out of this loop; 2 was the limit without it.
+  /// latency out of this loop; 2 was the limit without it. Lowered on a slow loop, see below.
   double lambda1_per_s = 3.0;
+  /// On a loop with a long delay (the latency plus the tilt lag of the model the mapping flies,
+  /// PotentialField::setLoopDelay) lambda1 falls linearly from lambda1_per_s at
+  /// lambda1_full_until_s to lambda1_lagged_per_s at lambda1_lagged_from_s and beyond; it is never
+  /// raised by it. At 0.2 s lag with 0.2 s latency, lambda1 3 limit-cycles around the goal (+-5 cm at
+  /// full tilt, 1 Hz) where 2.5 settles; a constant 2.5 costs the nominal plant 0.1-0.35 s of
+  /// experiment 1. `make sweep`'s goal domain (216 runs each; constant 3 / constant 2.5 / this):
+  /// experiment 1 met in 206 / 209 / 210, experiment 3 in 214 / 216 / 215 (measured in session 8).
+  double lambda1_lagged_per_s = 2.5;
+  double lambda1_full_until_s = 0.25;   ///< [s]
+  double lambda1_lagged_from_s = 0.4;   ///< [s]
   /// lambda2: relative-velocity gain [-]. v_att,vel = lambda2 * (p_t - p_d) (paper eq. 6-7, sign fixed).
   double lambda2 = 0.0;
   /// Deceleration the approach profile plans with [m/s^2]: far from the goal the attractive position

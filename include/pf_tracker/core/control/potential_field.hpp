@@ -106,6 +106,12 @@ class PotentialField {
   /// std::invalid_argument (and keeps the last one) when not finite and positive.
   void setAuthority(double ratio);
   double authority() const { return authority_; }
+  /// The loop's delay: the latency plus the tilt lag of the model the mapping flies [s] (0 until set;
+  /// FieldConfig::lambda1_lagged_per_s). Throws std::invalid_argument (and keeps the last one) when
+  /// not finite and >= 0.
+  void setLoopDelay(double delay_s);
+  /// The position gain in use now [1/s]: lambda1_per_s, lowered on a slow loop (FieldConfig).
+  double lambda1() const;
   /// The deceleration the approach profile plans with now [m/s^2] (0: no profile).
   double approachAccel() const;
 
@@ -183,6 +189,7 @@ class PotentialField {
 
   FieldConfig config_;
   double authority_ = 1.0;
+  double loop_delay_s_ = 0.0;
 };
 
 }  // namespace pf_tracker
