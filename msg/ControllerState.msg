@@ -35,6 +35,8 @@ float64 safety_worst_distance_m      # that row's barrier value: clearance - mar
 float64 safety_min_distance_m        # smallest barrier value over all hazards (negative: inside a margin) [m]
 float64 safety_relaxation_mps        # infeasible: the largest violation left of a body/drone row [m/s]
 float64 safety_horizontal_decel_mps2  # horizontal braking the barriers plan with: min(safety/horizontal_decel_mps2, safety/horizontal_decel_fraction x full-tilt acceleration of the model in use) [m/s^2]
+float64 field_lambda1_per_s          # the field's position gain in this step: lambda1_per_s, lowered to lambda1_lagged_per_s on a slow loop (latency + tilt lag of the model in use) [1/s]
+float64 field_approach_accel_mps2    # the deceleration the approach profile plans with: approach_accel_mps2 x min(1, approach authority) [m/s^2]
 bool safety_measured_violation       # the measured velocity already closes faster than any command can recover
 # Adaptation (issue 12): the horizontal model the mapping used in this step, and the identifier.
 bool model_identified                # the identified c1, c2, latency are in use (else the fixed constants)

@@ -295,6 +295,8 @@ class ControllerNodelet : public nodelet::Nodelet {
       m->safety_relaxation_mps = s.safety.relaxation_mps;
       m->safety_measured_violation = s.safety.measured_violation;
       m->safety_horizontal_decel_mps2 = s.safety.horizontal_decel_mps2;
+      m->field_lambda1_per_s = s.field_lambda1_per_s;
+      m->field_approach_accel_mps2 = s.field_approach_accel_mps2;
     }
     {
       const MappingConfig& mc = core_->config().mapping;

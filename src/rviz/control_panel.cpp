@@ -274,7 +274,8 @@ void ControlPanel::updateRow(const std::string& /*name*/, Row& row) {
       QString("identifier %1: c1 %2 /s, c2 %3 m/s, latency %4 s, confidence %5, excitation %6, %7 windows\n"
               "trim bias %8 %9 m/s^2 (world), heading used %10 deg\n"
               "tilt limit: %12 rad flown, %11 rad for the nominal full-tilt acceleration\n"
-              "safety braking planned: %13 m/s^2")
+              "safety braking planned: %13 m/s^2\n"
+              "field: lambda1 %14 /s, approach braking %15 m/s^2")
           .arg(!s.ident_enabled ? "off" : s.ident_valid ? "valid" : "no estimate yet")
           .arg(s.ident_drag_per_s, 0, 'f', 3)
           .arg(s.ident_thrust_speed_mps, 0, 'f', 2)
@@ -287,7 +288,9 @@ void ControlPanel::updateRow(const std::string& /*name*/, Row& row) {
           .arg(s.predicted_yaw_rad * 180.0 / M_PI, 0, 'f', 1)
           .arg(s.recommended_euler_angle_max, 0, 'f', 2)
           .arg(s.euler_angle_max, 0, 'f', 2)
-          .arg(s.safety_horizontal_decel_mps2, 0, 'f', 2));
+          .arg(s.safety_horizontal_decel_mps2, 0, 'f', 2)
+          .arg(s.field_lambda1_per_s, 0, 'f', 2)
+          .arg(s.field_approach_accel_mps2, 0, 'f', 2));
   std::string tip = s.hold_reason.empty() ? "" : "own hover: " + s.hold_reason;
   if (!s.last_refusal.empty()) {
     tip += (tip.empty() ? "" : "\n") + std::string("last refusal: ") + s.last_refusal;

@@ -424,6 +424,8 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     field_->setAuthority(mapper_->approachAuthorityRatio());
     const MappingModel flown = mapper_->modelInUse();
     field_->setLoopDelay(flown.latency_s + flown.tilt_time_constant_s);
+    out.field_lambda1_per_s = field_->lambda1();
+    out.field_approach_accel_mps2 = field_->approachAccel();
     if (maneuver_.running()) maneuver_.update(now_s, mapper_->estimate());
     out.identifying = maneuver_.running();
     maybeRequestTiltLimit(now_s, &out);

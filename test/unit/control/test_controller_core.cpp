@@ -134,6 +134,26 @@ TEST(ControllerCore, TracksStaticTargetToStandoffForBothMappings) {
   }
 }
 
+// The step reports the field's gains in use: lambda1 3 and the approach 1.4 m/s^2 on the nominal
+// model (0.1 s latency + 0.1 s lag), lambda1 2.5 when the model in use says the loop is slow (0.3 s
+// latency + 0.1 s lag = 0.4 s); 0 before anything is computed.
+TEST(ControllerCore, StepReportsTheFieldGainsOfTheModelInUse) {
+  for (double horizon_s : {0.1, 0.3}) {
+    ControllerConfig c = baseConfig();
+    c.mapping.identify = false;
+    c.identify_after_takeoff = false;
+    c.mapping.prediction_horizon_s = horizon_s;
+    Loop l(c, Eigen::Vector3d(-4.2, 0.0, 1.0));
+    EXPECT_EQ(l.tick().field_lambda1_per_s, 0.0);  // landed: not computed
+    l.takeoffToHover();
+    ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+    const ControlStep s = l.tick();
+    ASSERT_TRUE(s.computed) << s.hold_reason;
+    EXPECT_NEAR(s.field_lambda1_per_s, horizon_s < 0.2 ? 3.0 : 2.5, 1e-9) << horizon_s;
+    EXPECT_NEAR(s.field_approach_accel_mps2, 1.4, 1e-9) << horizon_s;
+  }
+}
+
 // "Always facing the target" (the paper's experiment 3), judged on the true heading of the emulated
 // dynamics, from starts that do not face it: turned away, and sideways on either side.
 TEST(ControllerCore, TurnsToFaceTheTargetFromAStartThatDoesNotFaceIt) {

@@ -148,6 +148,10 @@ struct ControlStep {
   /// A firmware tilt limit to ask the driver for, in this step only (NaN: none; auto_tilt_limit) [rad].
   double tilt_limit_request_rad = std::numeric_limits<double>::quiet_NaN();
   double tilt_limit_rad = 0.0;  ///< the tilt limit the mapping uses now [rad]
+  /// The field's position gain and approach deceleration in this step (PotentialField::lambda1,
+  /// approachAccel: lowered on a slow loop, scaled by the authority) [1/s], [m/s^2]; 0 when not computed.
+  double field_lambda1_per_s = 0.0;
+  double field_approach_accel_mps2 = 0.0;
   double battery_percent = -1.0;
 };
 
