@@ -226,6 +226,28 @@ TEST(PlantIdentifier, BadInputAndConfigurationAreNamed) {
 // goes through the same filter and the constants come out within 5 %. (Open loop the naive estimate is
 // close too, printed; the closed loop of the identification flight is where it was biased:
 // test_identification_maneuver.)
+// Turning while the commands go through the mocap filter's replica: a command acts a latency after it
+// was sent, with the heading the drone has then. Turned with the heading at the velocity sample that
+// integrates it, a drone turning at 0.9 rad/s (half its yaw-rate limit) with 0.2 s latency had its thrust misdirected by 10 deg.
+TEST(PlantIdentifier, ATurningDronesCommandsActWithTheHeadingAtTheirLatency) {
+  Flight f;
+  f.mocap_filter = true;
+  f.latency_s = 0.2;
+  f.yaw_fraction = 0.5;
+  PlantIdentifierConfig cfg;
+  cfg.window_s = 0.4;
+  cfg.velocity_filter_jerk_psd = BodyFilterConfig().jerk_psd;
+  cfg.delays_s = {0.1, 0.15, 0.2, 0.25, 0.3};
+  const PlantEstimate e = fly(f, 40.0, cfg).estimate();
+  std::printf("turning at 0.5 of the yaw rate limit, 0.2 s latency, through the mocap filter: c1 %+.1f %%, c2 %+.1f %%, "
+              "delay %.3f s\n", 100 * (e.drag_per_s / 0.58 - 1), 100 * (e.thrust_speed_mps / 17.8 - 1), e.delay_s);
+  ASSERT_TRUE(e.valid);
+  // Measured +0.1 % / +0.3 %; with the heading at integration -4.1 % / +2.0 %.
+  EXPECT_NEAR(e.drag_per_s / 0.58, 1.0, 0.02);
+  EXPECT_NEAR(e.thrust_speed_mps / 17.8, 1.0, 0.02);
+  EXPECT_NEAR(e.delay_s, 0.2, 0.026);
+}
+
 TEST(PlantIdentifier, TheMocapFiltersVelocityIsMatchedByFilteringTheCommands) {
   for (const auto& [drag, gain] : {std::pair<double, double>{1.0, 1.0}, {0.7, 1.3}}) {
     Flight f;

@@ -158,6 +158,10 @@ class PlantIdentifier {
   Eigen::Vector2d last_sample_v_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d last_sample_heading_ = Eigen::Vector2d(1.0, 0.0);
   std::vector<std::pair<double, double>> window_yaw_;  // the open window's (stamp, unwrapped yaw)
+  // The heading rate between the last two velocity samples, for filterCommands [rad/s].
+  double filter_yaw_rate_radps_ = 0.0;
+  double filter_last_yaw_s_ = 0.0, filter_last_yaw_rad_ = 0.0;
+  bool filter_has_yaw_ = false;
   double last_command_s_ = -1e300, last_velocity_s_ = -1e300;
   bool excited_once_ = false;
   PlantEstimate estimate_;
