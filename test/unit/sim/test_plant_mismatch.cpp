@@ -291,6 +291,36 @@ TEST(SweepCorners, LatencyWithJitterModelMapping) {
   EXPECT_LE(e4.tracking_rms_m, 0.08);
 }
 
+// Session 8: at 0.2 s tilt lag with 0.2 s latency (jittered) lambda1 3 limit-cycled around the goal
+// (+-5 cm at full tilt, ~1 Hz); with lambda1 lowered on a slow loop (FieldConfig::lambda1_lagged_per_s)
+// the same run settles. As make sweep flies it: the identification flight through the mocap filter,
+// the tilt limit raised after it, the sweep's seed for this grid point.
+TEST(SweepCorners, TheLargestLagAndLatencySettleWithTheSlowLoopGain) {
+  auto fly = [](bool slow_loop_gain) {
+    ClosedLoopConfig c = experimentFromScenario(kScenarios + "exp1_static.yaml", "drone_m", MappingKind::Model);
+    if (!slow_loop_gain) c.field.lambda1_lagged_per_s = c.field.lambda1_per_s;
+    c.identification_maneuver = true;
+    c.auto_tilt_limit = true;
+    c.mocap_filter = true;
+    c.measurement_latency_s = 0.005;
+    c.mocap_seed = c.link.seed = c.wind_seed = 145;
+    c.hover_before_track_s = 1.0 + c.maneuver.max_duration_s;
+    const DynamicsParams identified;
+    c.dynamics.drag_per_s = identified.drag_per_s * 0.7;
+    c.dynamics.tilt_time_constant_s = 0.2;
+    c.command_latency_s = 0.2;
+    c.link.latency_jitter_s = 0.05;
+    return runClosedLoop(c);
+  };
+  const ClosedLoopResult scheduled = fly(true), fixed = fly(false);
+  std::printf("drag -30 %%, tilt lag 0.2 s, latency 0.2 s: %.2f s / %.3f m with lambda1 lowered, %.2f s / %.3f m at 3\n",
+              scheduled.settling_time_s, scheduled.overshoot_m, fixed.settling_time_s, fixed.overshoot_m);
+  ASSERT_TRUE(scheduled.reached);
+  EXPECT_LE(scheduled.settling_time_s, 3.2);  // the issue's goal
+  EXPECT_LE(scheduled.overshoot_m, 0.05);
+  EXPECT_GT(fixed.settling_time_s, 5.0);  // the limit cycle this guards against
+}
+
 // Issue 12: the trim estimate and the ring term hold the drone at its bearing (the ring is a curve of
 // equilibria: without them a 2 deg trim walks it 2.3 m around the person in 30 s).
 TEST(SweepCorners, TwoDegreeTrimRingDrift) {

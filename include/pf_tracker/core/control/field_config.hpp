@@ -23,7 +23,7 @@ struct FieldConfig {
   /// raised by it. At 0.2 s lag with 0.2 s latency, lambda1 3 limit-cycles around the goal (+-5 cm at
   /// full tilt, 1 Hz) where 2.5 settles; a constant 2.5 costs the nominal plant 0.1-0.35 s of
   /// experiment 1. `make sweep`'s goal domain (216 runs each; constant 3 / constant 2.5 / this):
-  /// experiment 1 met in 206 / 209 / 210, experiment 3 in 214 / 216 / 215 (measured in session 8).
+  /// experiment 1 met in 206 / 209 / 209, experiment 3 in 214 / 216 / 215 (measured in session 8).
   double lambda1_lagged_per_s = 2.5;
   double lambda1_full_until_s = 0.25;   ///< [s]
   double lambda1_lagged_from_s = 0.4;   ///< [s]
