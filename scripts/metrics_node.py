@@ -38,7 +38,8 @@ Checks (asserted when ~test is true; each only if present):
   min_target_path_m (the target's truth moved at least this far while recording: a target that never
   started fails; required for kind tracking), max_target_path_m (a generous upper bound),
   max_ident_error (the controller's identified c1 and c2, last reported in TRACK, are in use and within
-  this fraction of ~plant_truth), ident_rejected (bool: the identifier learnt but its estimate is not
+  this fraction of ~plant_truth), max_ident_product_error (their product c1 c2 within this fraction of
+  the plant's), ident_rejected (bool: the identifier learnt but its estimate is not
   valid and not in use: out of its bounds), recommended_euler_angle_max_rad ([lo, hi]: the tilt limit the
   controller last recommended in TRACK, ControllerState.recommended_euler_angle_max, lies in it),
   euler_angle_max_rad ([lo, hi]: the tilt limit the mapping flew with in TRACK,
@@ -272,6 +273,8 @@ def compute_metrics(rec, cfg):
             m["ident"]["true_thrust_speed_mps"] = float(truth["thrust_speed_mps"])
             m["ident"]["drag_error"] = abs(rec.ident["drag_per_s"] / float(truth["drag_per_s"]) - 1.0)
             m["ident"]["thrust_error"] = abs(rec.ident["thrust_speed_mps"] / float(truth["thrust_speed_mps"]) - 1.0)
+            m["ident"]["product_error"] = abs(rec.ident["drag_per_s"] * rec.ident["thrust_speed_mps"] /
+                                              (float(truth["drag_per_s"]) * float(truth["thrust_speed_mps"])) - 1.0)
     m["checks"] = spec.get("checks", {})
     return m
 
@@ -563,6 +566,13 @@ def failures(m, checks):
             out.append("identified c1 %.3f (true %.3f), c2 %.2f (true %.2f): error > %.0f %%" % (
                 ident["drag_per_s"], ident["true_drag_per_s"], ident["thrust_speed_mps"], ident["true_thrust_speed_mps"],
                 100 * checks["max_ident_error"]))
+    if "max_ident_product_error" in checks:  # c1 c2 (the acceleration per unit tilt), within this fraction
+        if ident is None or "product_error" not in ident:
+            out.append("no identification reported in TRACK (or ~plant_truth missing)")
+        elif ident["product_error"] > checks["max_ident_product_error"]:
+            out.append("identified c1 c2 %.2f (true %.2f): error > %.1f %%" % (
+                ident["drag_per_s"] * ident["thrust_speed_mps"], ident["true_drag_per_s"] * ident["true_thrust_speed_mps"],
+                100 * checks["max_ident_product_error"]))
     if checks.get("ident_rejected"):  # an estimate outside the bounds never reaches the mapping
         if ident is None:
             out.append("no identification reported in TRACK")
@@ -599,7 +609,7 @@ def flight_duration_s(start_s, end_s, now_s):
 KNOWN_CHECKS = {"min_target_distance_m", "min_obstacle_distance_m", "reached", "geofence", "max_settling_time_s",
                 "max_overshoot_m", "max_tracking_rms_m", "max_yaw_rms_deg", "max_estimate_position_rms_m",
                 "max_estimate_velocity_rms_mps", "min_target_path_m", "max_target_path_m", "max_ident_error",
-                "ident_rejected", "recommended_euler_angle_max_rad", "euler_angle_max_rad"}
+                "max_ident_product_error", "ident_rejected", "recommended_euler_angle_max_rad", "euler_angle_max_rad"}
 
 
 def check_result(tc, result, specs):

@@ -117,6 +117,25 @@ class MetricsChecks(unittest.TestCase):
             m = mn.compute_metrics(rec, CFG)
         self.assertEqual(mn.failures(m, {"euler_angle_max_rad": [0.41, 0.48]}), [])
 
+    def test_the_identified_constants_and_their_product_are_checked_against_the_plant(self):
+        rec = FakeRecorder(*tracking_run())
+        rec.ident_from_s = 0.5
+        # c1 -8.6 %, c2 +10.5 %, product +0.9 % (a CI run of the identification rostest, session 8)
+        rec.ident = {"valid": True, "in_use": True, "updates": 60, "drag_per_s": 0.3708, "thrust_speed_mps": 25.57,
+                     "confidence": 0.77}
+        truth = {"drag_per_s": 0.406, "thrust_speed_mps": 23.14}
+        with mock.patch.object(mn.rospy, "get_param", return_value=truth):
+            m = mn.compute_metrics(rec, CFG)
+        self.assertAlmostEqual(m["ident"]["product_error"], 0.0093, places=3)
+        self.assertEqual(mn.failures(m, {"max_ident_error": 0.15, "max_ident_product_error": 0.05}), [])
+        f = mn.failures(m, {"max_ident_error": 0.1, "max_ident_product_error": 0.005})
+        self.assertEqual(len(f), 2, f)
+        self.assertIn("c2 25.57 (true 23.14): error > 10 %", f[0])
+        self.assertIn("c1 c2 9.48 (true 9.39): error > 0.5 %", f[1])
+        with mock.patch.object(mn.rospy, "get_param", return_value={}):  # no ~plant_truth: named
+            m = mn.compute_metrics(rec, CFG)
+        self.assertIn("plant_truth missing", mn.failures(m, {"max_ident_product_error": 0.05})[0])
+
     def test_identification_flight_duration_comes_from_the_controller_states(self):
         self.assertEqual(mn.flight_duration_s(None, None, 10.0), 0.0, "never flew")
         self.assertAlmostEqual(mn.flight_duration_s(2.0, 7.6, 10.0), 5.6)
