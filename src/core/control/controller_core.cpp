@@ -57,7 +57,7 @@ void ControllerConfig::validate() const {
 Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, const Eigen::Vector3d& velocity_W,
                                     const Eigen::Vector3d& target_position_W,
                                     const Eigen::Vector3d& target_velocity_W, double keepout_m, double gain_per_s,
-                                    bool* limited) {
+                                    bool* limited, double reaction_time_s, double decel_mps2) {
   Eigen::Vector3d away = drone_position_W - target_position_W;
   away.z() = 0.0;
   const double distance = away.norm();
@@ -66,7 +66,10 @@ Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, con
   away /= distance;
   // closing speed of the pair along the line (positive = getting closer)
   const double closing = -(velocity_W - target_velocity_W).dot(away);
-  const double allowed = gain_per_s * (distance - keepout_m);  // negative inside: must open the gap
+  double allowed = gain_per_s * (distance - keepout_m);  // negative inside: must open the gap
+  if (reaction_time_s > 0.0 && decel_mps2 > 0.0) {
+    allowed = std::min(allowed, maxClosingSpeed(distance - keepout_m, reaction_time_s, decel_mps2));
+  }
   if (closing <= allowed) return velocity_W;
   if (limited) *limited = true;
   return velocity_W + (closing - allowed) * away;
@@ -247,16 +250,33 @@ Eigen::Vector3d ControllerCore::arbitrate(const FieldOutput& f, bool tracking, d
                                           const std::vector<ObstacleSample>& obstacles, ControlStep* out) {
   // 1. the field's command (goal already inside the fence)
   Eigen::Vector3d v = f.v_command_W;
+  // Braking planned on the airframe the mapping flies (identified once confident): a weak one cannot
+  // brake at the configured 1.5 m/s^2 (issue 12: 2 of 19 scenarios lost the people margin).
+  const MappingModel model = mapper_->modelInUse();
+  SafetyAirframe airframe;
+  airframe.drag_per_s = model.drag_per_s;
+  airframe.full_tilt_speed_mps = model.thrust_speed_mps * std::sin(config_.mapping.limits.euler_angle_max_rad);
   // 2. the target keep-out
   if (tracking) {
+    // In HOVER (and the identification flight) it also plans the braking: the field does not steer
+    // around the target there. TRACK keeps the linear limit: the field holds the standoff itself.
+    double reaction_s = 0.0, decel = 0.0;
+    if (out->mode == MissionMode::Hover) {
+      Eigen::Vector3d toward = own_.position_W - target_.position_W;
+      toward.z() = 0.0;
+      const double approach = toward.norm() > 1e-6 ? target_.velocity_W.dot(toward.normalized()) : 0.0;
+      reaction_s = config_.safety.reaction_time_s;
+      decel = safety_->horizontalDecel(airframe, approach);
+    }
     v = limitTargetApproach(own_.position_W, v, target_.position_W, target_.velocity_W, config_.target_keepout_m,
-                            config_.target_keepout_gain_per_s, &out->keepout_limited);
+                            config_.target_keepout_gain_per_s, &out->keepout_limited, reaction_s, decel);
     // The drone follows its command with a lag (slowly with the `paper` mapping): when it is
     // actually closing faster than the barrier allows, command the excess away from the target too.
     bool measured_limited = false;
     const Eigen::Vector3d v_measured = limitTargetApproach(own_.position_W, own_.velocity_W, target_.position_W,
                                                            target_.velocity_W, config_.target_keepout_m,
-                                                           config_.target_keepout_gain_per_s, &measured_limited);
+                                                           config_.target_keepout_gain_per_s, &measured_limited,
+                                                           reaction_s, decel);
     if (measured_limited) {
       v += v_measured - own_.velocity_W;
       out->keepout_limited = true;
@@ -270,12 +290,6 @@ Eigen::Vector3d ControllerCore::arbitrate(const FieldOutput& f, bool tracking, d
   }
   out->v_desired_W = v;
   // 4. the safety filter: the last word
-  // Braking planned on the airframe the mapping flies (identified once confident): a weak one cannot
-  // brake at the configured 1.5 m/s^2 (issue 12: 2 of 19 scenarios lost the people margin).
-  const MappingModel model = mapper_->modelInUse();
-  SafetyAirframe airframe;
-  airframe.drag_per_s = model.drag_per_s;
-  airframe.full_tilt_speed_mps = model.thrust_speed_mps * std::sin(config_.mapping.limits.euler_angle_max_rad);
   out->safety = safety_->filter(own_.position_W, own_.velocity_W, v,
                                 hazardsFrom(obstacles, obstacle_age_s, config_.name, config_.safety.peer_priority_bias),
                                 airframe);

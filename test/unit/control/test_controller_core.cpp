@@ -512,19 +512,30 @@ TEST(ControllerCore, KeepOutBarrierIsNeverEntered) {
 
 TEST(ControllerCore, HoveringDroneKeepsItsOwnTargetOut) {
   // A hovering drone's own target (a person) walks straight at it: the map leaves the target out of
-  // this drone's obstacles (it is the one tracking it), so the keep-out must hold in HOVER too.
-  Loop l(baseConfig(), Eigen::Vector3d(0.0, 0.0, 1.0));
-  l.target.position_W = Eigen::Vector3d(3.0, 0.0, 1.0);
-  l.target.velocity_W = Eigen::Vector3d(-1.0, 0.0, 0.0);
-  l.takeoffToHover();
-  double closest = 1e9;
-  for (int k = 0; k < 250; ++k) {
-    l.tick();
-    if (l.target.position_W.x() < -3.0) l.target.velocity_W.setZero();
-    closest = std::min(closest, horizontalDistance(l.dyn.state().position_W, l.target.position_W));
+  // this drone's obstacles (it is the one tracking it), so the keep-out must hold in HOVER too, also
+  // while the drone flies its identification manoeuvre (first along +x, toward the person: closing at
+  // 2 m/s) and when the person walks faster than the linear limit alone could brake for.
+  for (bool flight : {true, false}) {
+    for (double walk : {1.0, 1.5}) {
+      ControllerConfig c = baseConfig();
+      c.identify_after_takeoff = flight;
+      Loop l(c, Eigen::Vector3d(0.0, 0.0, 1.0));
+      l.target.position_W = Eigen::Vector3d(3.5, 0.0, 1.0);
+      l.target.velocity_W = Eigen::Vector3d(-walk, 0.0, 0.0);
+      l.takeoffToHover();
+      double closest = 1e9;
+      for (int k = 0; k < 300; ++k) {
+        l.tick();
+        if (l.target.position_W.x() < -3.0) l.target.velocity_W.setZero();
+        closest = std::min(closest, horizontalDistance(l.dyn.state().position_W, l.target.position_W));
+      }
+      std::printf("flight %d, person at %.1f m/s: closest %.2f m (keep-out %.2f m)\n", flight, walk, closest,
+                  l.core.config().target_keepout_m);
+      EXPECT_EQ(l.core.mode(), MissionMode::Hover);
+      EXPECT_GT(closest, l.core.config().target_keepout_m - 0.1)
+          << "the person walked into the hovering drone: flight " << flight << ", " << walk << " m/s";
+    }
   }
-  EXPECT_EQ(l.core.mode(), MissionMode::Hover);
-  EXPECT_GT(closest, l.core.config().target_keepout_m - 0.1) << "the person walked into the hovering drone";
 }
 
 // The fleet's two-phase mode change asks check() first: it answers exactly what request() would, and
@@ -550,7 +561,11 @@ TEST(ControllerCore, CheckAnswersLikeRequestWithoutChangingTheMode) {
 // then in use. An operator's HOVER ends it where the drone is; `paper` and identify_after_takeoff off
 // never fly it.
 TEST(ControllerCore, IdentificationFlightAfterTakeoff) {
-  Loop l(baseConfig(), Eigen::Vector3d(-2.0, 0.0, 1.0));
+  // The loop feeds the true velocity, not the mocap filter's: the identifier is told so (with the
+  // filter's replica on the commands, the unfiltered truth read as c1 -12 % after the flight).
+  ControllerConfig truth_fed = baseConfig();
+  truth_fed.mapping.identifier.velocity_filter_jerk_psd = 0.0;
+  Loop l(truth_fed, Eigen::Vector3d(-2.0, 0.0, 1.0));
   l.takeoffToHover();
   Eigen::Vector3d hover_W;
   ASSERT_TRUE(l.core.holdPoint(&hover_W, nullptr));
@@ -570,7 +585,8 @@ TEST(ControllerCore, IdentificationFlightAfterTakeoff) {
   EXPECT_GT(flown_s, 2.0);
   EXPECT_LE(flown_s, l.core.config().maneuver.max_duration_s);
   EXPECT_GT(farthest, 0.2);  // it did fly
-  EXPECT_LT(farthest, l.core.config().maneuver.amplitude_m + 0.3);
+  // The reference's reversals at 1 m/s carry the drone ~0.3 m past the amplitude (1.29 m at 1 m).
+  EXPECT_LT(farthest, l.core.config().maneuver.amplitude_m + 0.35);
   // The flight ends confident, and the identified model stays in use from there on (the confidence
   // may dip below identify_min_confidence in the hover: identify_release_confidence keeps it).
   int nominal_steps = 0;

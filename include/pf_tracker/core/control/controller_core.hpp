@@ -158,10 +158,14 @@ struct ControlStep {
 /// The target keep-out barrier: velocity_W with its horizontal closing speed toward the target (relative
 /// to the target's velocity) limited to gain * (distance - keepout). Inside the keep-out the limit is
 /// negative, i.e. the drone must move away. `limited` (optional) is set when it acted.
+/// With reaction_time_s and decel_mps2 both > 0 the limit is also at most the closing speed the drone
+/// can still brake from before the keep-out (maxClosingSpeed, the safety filter's barrier): in HOVER
+/// nothing else plans around the drone's own target, and a person walking at it at 1 m/s while it flew
+/// its identification manoeuvre toward them came to 0.21 m with the linear limit alone.
 Eigen::Vector3d limitTargetApproach(const Eigen::Vector3d& drone_position_W, const Eigen::Vector3d& velocity_W,
                                     const Eigen::Vector3d& target_position_W,
                                     const Eigen::Vector3d& target_velocity_W, double keepout_m, double gain_per_s,
-                                    bool* limited = nullptr);
+                                    bool* limited = nullptr, double reaction_time_s = 0.0, double decel_mps2 = 0.0);
 
 /// The safety config the controller runs: config.safety with the geofence box and stop margin,
 /// the field's speed limit and the drone's vertical speed limit filled in.

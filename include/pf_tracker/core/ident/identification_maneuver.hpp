@@ -12,11 +12,17 @@ namespace pf_tracker {
 
 struct IdentificationManeuverConfig {
   /// Largest distance of the reference from the hold point [m], (0, 2]: a triangle wave of this
-  /// amplitude, so the drone stays inside a square of twice it around the hold point.
-  double amplitude_m = 0.5;
+  /// amplitude, so the drone stays inside a square of twice it around the hold point (2 m x 2 m by
+  /// default; a smaller room sets 0.5 m with a 2 s period, at the cost below).
+  double amplitude_m = 1.0;
   /// Period of the triangle wave [s], > 0. Speed 4 amplitude / period (1 m/s by default: the drag is
   /// seen well above the mocap velocity noise); the reversals are where tilt and velocity decorrelate.
-  double period_s = 2.0;
+  /// 4 s rather than 2 s: the drag (c1 ~0.6 /s) shows in the legs flown at constant speed, which a
+  /// 2 s period hardly has once latency and tilt lag are taken off; at 2 s the split between c1 and
+  /// c2 followed the delay estimate. make sweep's goal-domain runs, 3 seed sets of 216 (session 9):
+  /// experiment 1 met 209 / 211 / 211 -> 215 / 213 / 212, c1 and c2 within 10 % 204 / 209 / 202 ->
+  /// 214 / 214 / 215, flights confident 215 / 216 -> 216 / 216, mean flight 5.7 -> 4.5 s (max 19 -> 7.8 s).
+  double period_s = 4.0;
   /// Periods flown along x, then as many along y; the pattern repeats until the estimate is confident
   /// or max_duration_s has passed [-], >= 1.
   int periods_per_axis = 2;
