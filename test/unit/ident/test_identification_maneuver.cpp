@@ -156,10 +156,7 @@ TEST(IdentificationManeuver, IdentifiesBeforeExperimentOne) {
 // The identification flight through the mocap filter (the core loop's controller sees BodyFilter's
 // estimate of noisy 120 Hz poses, as in the full stack): with the filter modelled in the identifier
 // (velocity_filter_jerk_psd, the default) c1 c2 comes out within 3 %; taken as the truth, the filter's
-// gain peak shows in c1 c2 (and, on shorter windows, as +20-30 % of drag). The split between c1 and c2
-// is what the flight does not pin: over 10 mocap noise seeds it ends -28 % to +11 % in c1 (c2 the other
-// way, the product within 2 %), also when the flight is made to last 12 s (measured); TRACK's data
-// settle it later (make sweep: within 10 % at the end in 90-100 % of the goal-domain runs).
+// gain peak shows in c1 c2 (and, on shorter windows, as +20-30 % of drag).
 TEST(IdentificationManeuver, IdentifiesThroughTheMocapFilter) {
   for (const auto& [drag, gain] : {std::pair<double, double>{1.0, 1.0}, {0.7, 1.3}}) {
     auto flight = [&](bool model_the_filter) {
@@ -187,9 +184,44 @@ TEST(IdentificationManeuver, IdentifiesThroughTheMocapFilter) {
                 100 * m.z(), 100 * n.x(), 100 * n.y(), 100 * n.z());
     ASSERT_TRUE(modelled.maneuver_identified);
     ASSERT_TRUE(modelled.final_model.identified);
-    EXPECT_LE(std::abs(m.x()), 0.3);
-    EXPECT_LE(std::abs(m.y()), 0.4);
+    EXPECT_LE(std::abs(m.x()), 0.1);
+    EXPECT_LE(std::abs(m.y()), 0.1);
     EXPECT_LE(std::abs(m.z()), 0.03);
     EXPECT_LT(std::abs(m.z()), std::abs(n.z()));
   }
+}
+
+// The flight pins c1 and c2 separately, not only their product. The drag shows in the legs flown at
+// constant speed; with the 2 s period of sessions 5-8 (0.5 m at 1 m/s) latency and tilt lag left
+// hardly any, and over 10 mocap noise seeds c1 ended between -27 % and +11 % (c2 the other way, the
+// product within 2 %), following the delay estimate. With 4 s (1 m at 1 m/s), measured over the
+// same seeds on two airframes: c1 -9.4 .. +5.4 %, c2 -5.3 .. +9.9 %, c1 c2 within 1 %.
+TEST(IdentificationManeuver, TheFlightPinsDragAndThrustGainSeparately) {
+  double worst_c1 = 0.0, worst_c2 = 0.0, worst_product = 0.0;
+  for (const auto& [drag, gain] : {std::pair<double, double>{1.0, 1.0}, {0.7, 1.3}}) {
+    for (unsigned seed = 1; seed <= 10; ++seed) {
+      ClosedLoopConfig c = experiment1(MappingKind::Model);
+      c.dynamics.drag_per_s *= drag;
+      c.dynamics.thrust_speed_mps *= gain;
+      c.mocap_filter = true;
+      c.measurement_latency_s = 0.005;
+      c.mocap_seed = seed;
+      c.identification_maneuver = true;
+      c.hover_before_track_s = c.maneuver.max_duration_s + 1.0;
+      c.duration_s = 0.5;  // the estimate the flight leaves for TRACK
+      const ClosedLoopResult r = runClosedLoop(c);
+      ASSERT_TRUE(r.maneuver_identified) << "seed " << seed;
+      const DynamicsParams nominal;
+      const double e1 = r.final_model.drag_per_s / (nominal.drag_per_s * drag) - 1.0;
+      const double e2 = r.final_model.thrust_speed_mps / (nominal.thrust_speed_mps * gain) - 1.0;
+      worst_c1 = std::max(worst_c1, std::abs(e1));
+      worst_c2 = std::max(worst_c2, std::abs(e2));
+      worst_product = std::max(worst_product, std::abs((1.0 + e1) * (1.0 + e2) - 1.0));
+    }
+  }
+  std::printf("identification flight, 2 airframes x 10 mocap seeds: worst c1 %.1f %%, c2 %.1f %%, c1 c2 %.1f %%\n",
+              100 * worst_c1, 100 * worst_c2, 100 * worst_product);
+  EXPECT_LE(worst_c1, 0.12);
+  EXPECT_LE(worst_c2, 0.12);
+  EXPECT_LE(worst_product, 0.02);
 }
