@@ -113,7 +113,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "trim_compensation", m.trim_compensation);
   get(pnh, "paper_trim", m.paper_trim);
   get(pnh, "trim_time_constant_s", m.trim_time_constant_s);
-  get(pnh, "trim_max_mps2", m.trim_max_mps2);
+  get(pnh, "trim_max_rad", m.trim_max_rad);
   get(pnh, "heading_prediction", m.heading_prediction);
   get(pnh, "predict_position", m.predict_position);
   get(pnh, "identifier/bound_low", m.identifier.bound_low);

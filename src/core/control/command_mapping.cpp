@@ -90,7 +90,7 @@ void MappingConfig::validate() const {
   requireInRange("MappingConfig.identify_release_confidence", identify_release_confidence, 0.0,
                  identify_min_confidence);
   requireInRange("MappingConfig.trim_time_constant_s", trim_time_constant_s, 0.05, 100.0);
-  requireInRange("MappingConfig.trim_max_mps2", trim_max_mps2, 0.0, 5.0);
+  requireInRange("MappingConfig.trim_max_rad", trim_max_rad, 0.0, 0.2);
   if (identify) identifierConfigFor(*this).validate();
 }
 
@@ -307,7 +307,8 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
     if (gap > 0.0 && gap <= 20.0 * tau && use_bias && !last_clamped_ && gap < 0.5) {
       bias_B_ += rotate2(v_meas - v_predicted, -in.yaw_rad) / config_.trim_time_constant_s;
       const double n = bias_B_.norm();
-      if (n > config_.trim_max_mps2) bias_B_ *= config_.trim_max_mps2 / n;
+      const double bound = c1 * c2 * std::sin(config_.trim_max_rad);
+      if (n > bound) bias_B_ *= bound / n;
     }
   }
   const Eigen::Vector2d bias_W = use_bias ? rotate2(bias_B_, in.yaw_rad) : Eigen::Vector2d::Zero();
@@ -351,18 +352,32 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
                        std::max(config_.velocity_loop_gain_min_per_s, config_.velocity_loop_lag_product / tau))
             : config_.velocity_loop_gain_per_s;
     out.model.velocity_loop_gain_per_s = gain;
-    const Eigen::Vector2d f_W = (c1 * v + gain * (v_des - v) - bias_W) / (c1 * c2);
-    Eigen::Vector3d f_B = worldToBody(Eigen::Vector3d(f_W.x(), f_W.y(), 0.0), yaw_cmd);
+    // The trim acts in the body frame, with the heading the drone has when it flies this command: its
+    // cancellation turns with yaw_cmd, as the command does (with the present heading, a drone turning
+    // at 0.9 rad/s past experiment 2's obstacle cancelled a 2 deg trim ~15 deg off).
+    // In the body frame the trim's cancellation is a constant offset (bias_B_ / c1 c2).
+    const Eigen::Vector2d flight_W = (c1 * v + gain * (v_des - v)) / (c1 * c2);
+    const Eigen::Vector2d flight_B = rotate2(flight_W, -yaw_cmd);
+    const Eigen::Vector2d trim_B = use_bias ? Eigen::Vector2d(-bias_B_ / (c1 * c2)) : Eigen::Vector2d::Zero();
 
     // 4. Invert f_B = (cos(roll) sin(pitch), -sin(roll)) and divide by e_max. A request beyond the tilt
     // limit is first scaled down as a vector (so the direction of flight is kept), then the fractions
-    // are clamped together (the cos(roll) factor can push pitch a hair past the limit).
+    // are clamped together (the cos(roll) factor can push pitch a hair past the limit). Only the
+    // flight part is scaled, the trim's cancellation is kept whole: scaled with it, the trim bent
+    // the path at full tilt (a 2 deg roll trim drifted experiment 2's drone 0.14 m/s toward the
+    // side away from its chosen pass while it accelerated at full pitch).
     const double f_limit = std::sin(e_max);
-    const double f_peak = std::max(std::abs(f_B.x()), std::abs(f_B.y()));
-    if (f_peak > f_limit) {
-      f_B *= f_limit / f_peak;
-      out.clamped = true;
+    double scale = 1.0;
+    for (int axis = 0; axis < 2; ++axis) {
+      const double want = trim_B[axis] + flight_B[axis];
+      if (std::abs(want) <= f_limit) continue;
+      // |trim + s flight| <= limit on this axis; the trim alone is far inside it (trim_max_rad).
+      const double room = (want > 0.0 ? f_limit - trim_B[axis] : f_limit + trim_B[axis]);
+      scale = std::min(scale, std::max(0.0, room / std::abs(flight_B[axis])));
     }
+    if (scale < 1.0) out.clamped = true;
+    const Eigen::Vector2d f_B2 = trim_B + scale * flight_B;
+    Eigen::Vector3d f_B(f_B2.x(), f_B2.y(), 0.0);
     const double roll = -std::asin(std::max(-1.0, std::min(1.0, f_B.y())));
     const double pitch = std::asin(std::max(-1.0, std::min(1.0, f_B.x() / std::cos(roll))));
     const Fractions2 frac = clampKeepingDirection(pitch / e_max, -roll / e_max);

@@ -22,6 +22,7 @@ struct Flight {
   Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();
   MappingOutput last;
   double lateral_rms_mps = 0.0;  // RMS of world-y velocity over the second half
+  double lateral_max_mps = 0.0;  // its largest deviation there
 };
 
 // Mapping -> latency -> plant at 40 Hz; v_des(t) and yaw-rate request given.
@@ -57,6 +58,7 @@ Flight fly(const MappingConfig& mc, const DynamicsParams& plant, double seconds,
     drone.step(0.005);
     if (t > seconds / 2) {
       sq += std::pow(drone.state().velocity_W.y() - v_des(t).y(), 2);
+      f.lateral_max_mps = std::max(f.lateral_max_mps, std::abs(drone.state().velocity_W.y() - v_des(t).y()));
       ++n;
     }
   }
@@ -110,7 +112,7 @@ TEST(Adaptation, TrimIsEstimatedAndCancelled) {
 
 TEST(Adaptation, TrimEstimateIsBoundedAndResetOnRequest) {
   MappingConfig c = model();
-  c.trim_max_mps2 = 0.3;
+  c.trim_max_rad = std::asin(0.3 / (c.drag_per_s * c.thrust_speed_mps));  // 0.3 m/s^2 here
   CommandMapper mapper(c);
   const Flight f = fly(c, trimmed(4.0), 15.0, kHold, 0.0, 0.1, &mapper);  // needs ~0.7 m/s^2 per axis
   EXPECT_LE(f.last.model.bias_mps2_W.norm(), 0.3 + 1e-9);
@@ -119,6 +121,37 @@ TEST(Adaptation, TrimEstimateIsBoundedAndResetOnRequest) {
   MappingInput in;
   in.stamp_s = 100.0;
   EXPECT_EQ(mapper.map(in).model.bias_mps2_W.norm(), 0.0);
+}
+
+// A trim is an angle: on an airframe with drag and gain +30 % the same 2 deg on both axes is 0.86 m/s^2,
+// beyond the old bound of 0.6 m/s^2 (which held the estimate to 70 % of it). The bound is now
+// c1 c2 sin(trim_max_rad) of the model in use.
+TEST(Adaptation, TheTrimBoundIsAnAngleOnEveryAirframe) {
+  DynamicsParams strong = trimmed(2.0);
+  strong.drag_per_s *= 1.3;
+  strong.thrust_speed_mps *= 1.3;
+  MappingConfig c = model();
+  c.drag_per_s = strong.drag_per_s;
+  c.thrust_speed_mps = strong.thrust_speed_mps;
+  const Flight f = fly(c, strong, 20.0, kHold);
+  const double expected = strong.drag_per_s * strong.thrust_speed_mps * std::sin(2.0 * M_PI / 180.0) * std::sqrt(2.0);
+  std::printf("strong airframe, 2 deg trim: |b| %.3f of %.3f m/s^2, |v| %.4f m/s\n", f.last.model.bias_mps2_W.norm(),
+              expected, f.velocity_W.head<2>().norm());
+  EXPECT_NEAR(f.last.model.bias_mps2_W.norm(), expected, 0.05 * expected);
+  EXPECT_LT(f.velocity_W.head<2>().norm(), 0.01);
+}
+
+// At full tilt only the flight part of the request is scaled down; the trim's cancellation stays whole.
+// Scaled with it, a 2 deg roll trim pushed a drone accelerating at full pitch sideways (experiment 2's
+// obstacle pass at 0.2 s latency: 0.14 m/s toward the side away from its pass).
+TEST(Adaptation, AtFullTiltTheTrimIsStillCancelled) {
+  const MappingConfig c = model();
+  auto v_des = [](double t) { return t < 15.0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(4.0, 0.0, 0.0); };
+  const Flight f = fly(c, trimmed(2.0), 17.0, v_des, 0.0, 0.2);
+  std::printf("full pitch under a 2 deg trim: sideways drift at most %.3f m/s, forward %.2f m/s\n", f.lateral_max_mps,
+              f.velocity_W.x());
+  EXPECT_GT(f.velocity_W.x(), 1.5);  // it did accelerate at full tilt
+  EXPECT_LT(f.lateral_max_mps, 0.03);
 }
 
 TEST(Adaptation, PaperVariantKeepsTheLawAndGainsTheTrimEstimate) {

@@ -127,8 +127,11 @@ struct MappingConfig {
   bool paper_trim = false;
   /// Time constant of the bias estimate (disturbance observer on the one-step velocity prediction) [s].
   double trim_time_constant_s = 1.5;
-  /// Anti-windup: |bias| is kept at or below this [m/s^2] (0.6 ~ 3.4 deg of trim at c1 c2 = 10.3).
-  double trim_max_mps2 = 0.6;
+  /// Anti-windup: |bias| is kept at or below c1 c2 sin(trim_max_rad) of the model in use [rad], in
+  /// [0, 0.2] (0.06: 3.4 deg, 0.62 m/s^2 on the nominal airframe). A trim is an angle, and its
+  /// acceleration grows with c1 c2: the bound fixed at 0.6 m/s^2 (`trim_max_mps2` until session 9) held
+  /// a 2 deg trim on both axes to 70 % of itself on a drag and gain +30 % airframe (measured).
+  double trim_max_rad = 0.06;
   /// `model`: rotate the world command into the body frame with the heading predicted for the moment
   /// the drone applies it (measurement age + latency ahead, from the yaw rates sent, plus the tilt lag
   /// under the yaw rate sent now), not the measured one. (It was off by default while it cost 3 mm of
