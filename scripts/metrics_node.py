@@ -438,29 +438,24 @@ class Experiment:
             r.identification_flight = {"duration_s": flight_duration_s(r.flight_start_s, r.flight_end_s, rospy.get_time()),
                                        "identified": done[r.name]}
 
-    def wait_settled(self, speed_mps=0.05, hold_s=1.0, timeout_s=8.0):
-        """After the identification flight the drone flies back to its hover point (up to ~1.3 m away
-        with the 1 m manoeuvre): TRACK waits until every drone's true horizontal speed has stayed
-        below speed_mps for hold_s (at most timeout_s), so an experiment starts from rest, as an
-        operator would start it. Without it experiment 1 at drag -30 % started while the drone was still
-        coming back and settled in 3.2 s instead of ~2.8 s (the core loop hovers 21 s first)."""
-        start = rospy.get_time()
-        still_since = None
-        while not rospy.is_shutdown() and rospy.get_time() - start < timeout_s:
-            speeds = []
+    def wait_settled(self):
+        """TRACK waits until every drone's true horizontal speed has stayed below 0.1 m/s for 1 s (at
+        most 8 s; scripts/rest_wait.py), so an experiment starts from rest, as an operator would start
+        it. Without it experiment 1 at drag -30 % started while the drone was still flying back from
+        its 1 m identification flight and settled in 3.2 s instead of ~2.8 s (the core loop hovers 21 s)."""
+        import rest_wait  # scripts/
+
+        def speeds():
+            out = []
             for r in self.recorders:
                 with r.lock:
-                    speeds.append(math.hypot(r.truth_hist[-1][2][0], r.truth_hist[-1][2][1]) if r.truth_hist
-                                  else float("inf"))
-            now = rospy.get_time()
-            if max(speeds) < speed_mps:
-                still_since = now if still_since is None else still_since
-                if now - still_since >= hold_s:
-                    break
-            else:
-                still_since = None
-            rospy.sleep(0.05)
-        self.events.append({"t": rospy.get_time(), "request": "at rest in hover after %.1f s" % (rospy.get_time() - start)})
+                    out.append(math.hypot(r.truth_hist[-1][2][0], r.truth_hist[-1][2][1]) if r.truth_hist
+                               else float("inf"))
+            return out
+
+        waited, last = rest_wait.wait_until_at_rest(speeds)
+        self.events.append({"t": rospy.get_time(), "request": "at rest in hover after %.1f s" % waited,
+                            "speeds_mps": [round(v, 3) for v in last]})
 
     def start_targets(self):
         """Simulation: targets start (from the beginning of their trajectories) when tracking starts,

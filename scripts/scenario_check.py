@@ -54,6 +54,8 @@ class Scenario:
         self.identifying = {d["name"]: False for d in self.drones}
         self.identification_s = 0.0  # how long this node waited for the flights
         self.settle_s = 0.0           # and then for every drone to come to rest
+        self.truth_speed = {}         # latest true horizontal speed per body [m/s]
+        self.settle_speeds = []       # the drones' speeds when that wait ended [m/s]
         # each drone's identification flight from its own states: the first with `identifying`, the first after it without
         self.flight = {d["name"]: [None, None] for d in self.drones}
         self.safety = {d["name"]: {} for d in self.drones}
@@ -67,6 +69,8 @@ class Scenario:
                                               queue_size=50))
 
     def on_truth(self, msg, name):
+        v = msg.twist.twist.linear
+        self.truth_speed[name] = math.hypot(v.x, v.y)  # horizontal: the same in any yawed frame
         if not self.recording:
             return
         p = msg.pose.pose.position
@@ -119,23 +123,15 @@ class Scenario:
             rospy.sleep(0.1)
         self.identification_s = rospy.get_time() - start
 
-    def wait_settled(self, speed_mps=0.05, hold_s=1.0, timeout_s=8.0):
-        """Until every drone is back at rest after its identification flight (true horizontal speed below
-        speed_mps for hold_s, at most timeout_s): TRACK starts from rest, as an operator would start it."""
-        start = rospy.get_time()
-        still_since = None
-        while not rospy.is_shutdown() and rospy.get_time() - start < timeout_s:
-            with self.lock:
-                speeds = [speed_of(self.truth[d["name"]]) for d in self.drones]
-            now = rospy.get_time()
-            if max(speeds) < speed_mps:
-                still_since = now if still_since is None else still_since
-                if now - still_since >= hold_s:
-                    break
-            else:
-                still_since = None
-            rospy.sleep(0.05)
-        self.settle_s = rospy.get_time() - start
+    def wait_settled(self):
+        """Until every drone is back at rest after its identification flight (scripts/rest_wait.py):
+        TRACK starts from rest, as an operator would start it."""
+        import rest_wait  # scripts/
+
+        def speeds():
+            return [self.truth_speed.get(d["name"], float("inf")) for d in self.drones]
+
+        self.settle_s, self.settle_speeds = rest_wait.wait_until_at_rest(speeds)
 
     def start_targets(self):
         """The people start walking (from the beginning of their trajectories) once every drone tracks."""
@@ -178,6 +174,7 @@ class Scenario:
                "feasible": c.get("feasible", True), "expect_reached": c.get("expect_reached", True),
                "duration_s": c["duration_s"], "identification_wait_s": round(self.identification_s, 2),
                "settle_wait_s": round(self.settle_s, 2),
+               "settle_speeds_mps": [round(v, 3) for v in self.settle_speeds],
                "identification_flight_s": round(max([f[1] - f[0] for f in self.flight.values()
                                                      if f[0] is not None and f[1] is not None] or [0.0]), 2)}
         res["infeasible_steps"] = sum(v.get("infeasible", 0) for v in self.safety.values())
@@ -316,14 +313,6 @@ class SafetyScenarioTest(unittest.TestCase):
                 self.assertTrue(ok, "%s did not arrive: %s" % (n, res))
         else:
             self.assertFalse(res["all_reached"], "arrived though it is not expected to: %s" % res)
-
-
-def speed_of(samples):
-    """Horizontal speed from the last two truth samples (t, x, y, z) [m/s]; inf with fewer."""
-    if len(samples) < 2 or samples[-1][0] <= samples[-2][0]:
-        return float("inf")
-    (t0, x0, y0, _), (t1, x1, y1, _) = samples[-2], samples[-1]
-    return math.hypot(x1 - x0, y1 - y0) / (t1 - t0)
 
 
 def main():
