@@ -63,6 +63,7 @@ class FormationTest(unittest.TestCase):
         rospy.init_node("formation_check")
         cls.lock = threading.Lock()
         cls.truth, cls.slots, cls.modes = {}, {}, {}
+        cls.identifying, cls.speed = {}, {}
         cls.window, cls.members = None, list(DRONES)
         cls.min_separation, cls.min_target_distance = float("inf"), float("inf")
         cls.separation_samples, cls.person_path, cls.last_person = 0, 0.0, None
@@ -90,6 +91,7 @@ class FormationTest(unittest.TestCase):
     def on_state(cls, msg, name):
         with cls.lock:
             cls.modes[name] = msg.mode_name
+            cls.identifying[name] = msg.identifying
 
     @classmethod
     def on_slot(cls, msg, name):
@@ -100,8 +102,10 @@ class FormationTest(unittest.TestCase):
     @classmethod
     def on_truth(cls, msg, name):
         p = msg.pose.pose.position
+        v = msg.twist.twist.linear
         with cls.lock:
             cls.truth[name] = (p.x, p.y, p.z)
+            cls.speed[name] = math.hypot(v.x, v.y)
             if name == TARGET:
                 if cls.last_person is not None and cls.judging_safety:
                     cls.person_path += math.hypot(p.x - cls.last_person[0], p.y - cls.last_person[1])
@@ -162,6 +166,15 @@ class FormationTest(unittest.TestCase):
         r = self.set_mode("TAKEOFF")
         self.assertTrue(r.success, r.message)
         self.assertTrue(self.wait(lambda: all(self.modes.get(d) == "HOVER" for d in DRONES), 25.0), str(self.modes))
+        # As an operator starts it (and the experiments do, scripts/metrics_node.py): after every drone's
+        # identification flight, with the drones back at rest. TRACK straight after HOVER cut the flights
+        # short, the identified constants then took over mid-formation, and a CI run's slot error peaked
+        # at 0.62 m (0.6 asked).
+        time.sleep(0.5)
+        self.assertTrue(self.wait(lambda: not any(self.identifying.get(d, True) for d in DRONES), 25.0),
+                        "identification flights: %s" % self.identifying)
+        self.wait(lambda: all(self.speed.get(d, 1.0) < 0.1 for d in DRONES), 8.0)
+        time.sleep(1.0)
         r = self.set_mode("TRACK")
         self.assertTrue(r.success, r.message)
         with self.lock:
