@@ -297,7 +297,7 @@ TEST(CommandMapping, AuthorityRatioIsOneOnTheConfiguredConstants) {
   EXPECT_DOUBLE_EQ(CommandMapper(mc).authorityRatio(), 1.0);
 }
 
-// The approach counts approach_tilt_credit of a raised limit's gain: (sin 0.44 / sin 0.21)^0.25 = 1.196
+// The approach counts approach_tilt_credit of a raised limit's gain: (sin 0.44 / sin 0.21)^0.5 = 1.429
 // on the nominal constants; none at the nominal limit or with the credit 0; a credit outside [0, 1]
 // is named.
 TEST(CommandMapping, ApproachAuthorityCountsPartOfARaisedTiltLimit) {
@@ -306,11 +306,11 @@ TEST(CommandMapping, ApproachAuthorityCountsPartOfARaisedTiltLimit) {
   EXPECT_DOUBLE_EQ(CommandMapper(mc).approachAuthorityRatio(), 1.0);
   mc.limits.euler_angle_max_rad = 0.44;
   const double tilt_gain = std::sin(0.44) / std::sin(0.21);
-  EXPECT_NEAR(CommandMapper(mc).approachAuthorityRatio(), std::pow(tilt_gain, 0.25), 1e-12);
-  EXPECT_NEAR(CommandMapper(mc).approachAuthorityRatio(), 1.196, 1e-3);
+  EXPECT_NEAR(CommandMapper(mc).approachAuthorityRatio(), std::pow(tilt_gain, 0.5), 1e-12);
+  EXPECT_NEAR(CommandMapper(mc).approachAuthorityRatio(), 1.429, 1e-3);
   CommandMapper raised_later(config(MappingKind::Model));
   raised_later.setTiltLimit(0.44);  // the limit confirmed in flight counts the same way
-  EXPECT_NEAR(raised_later.approachAuthorityRatio(), std::pow(tilt_gain, 0.25), 1e-12);
+  EXPECT_NEAR(raised_later.approachAuthorityRatio(), std::pow(tilt_gain, 0.5), 1e-12);
   mc.approach_tilt_credit = 0.0;
   EXPECT_DOUBLE_EQ(CommandMapper(mc).approachAuthorityRatio(), 1.0);
   mc.approach_tilt_credit = 1.5;

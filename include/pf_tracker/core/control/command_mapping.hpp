@@ -81,8 +81,12 @@ struct MappingConfig {
   /// sin(limit) / sin(0.21 rad) in approachAuthorityRatio() [0, 1]. A weak airframe at a raised limit
   /// has its nominal full-tilt acceleration back, but less drag to brake with and, at 0.2 s tilt lag,
   /// overshoots a profile planned on all of it. `make sweep` (experiment 1, goal domain, 216 runs,
-  /// lambda1 2.5): 0 -> 197 met, 0.25 -> 209, 0.5 -> 209, 1 -> 193 (overshoot 0.05-0.15 m at drag -30 %).
-  double approach_tilt_credit = 0.25;
+  /// lambda1 2.5, session 8): 0 -> 197 met, 0.25 -> 209, 0.5 -> 209, 1 -> 193 (overshoot 0.05-0.15 m
+  /// at drag -30 %). With the 4 s identification flight and the trim fixes (session 10, three seed
+  /// sets of 216): 0.15 -> 213 on the sweep's seeds, 0.25 -> 215 / 213 / 212, 0.5 -> 216 / 214 / 213,
+  /// 0.65 -> 215 / 212 / 213 (overshoots at drag -30 %, gain +30 %); the misses at 0.25 were drag and
+  /// gain -30 % settling in 3.21-3.30 s, braking on less than the raised limit gives.
+  double approach_tilt_credit = 0.5;
   /// Horizon the model predicts the drone's velocity over before closing the loop, to cover the
   /// command latency (100 ms default of the emulator; set it to the real link's latency) [s]. 0: off.
   double prediction_horizon_s = 0.1;
