@@ -425,4 +425,17 @@ MappingOutput CommandMapper::map(const MappingInput& in) {
   return out;
 }
 
+double CommandMapper::approachAuthorityRatio(const Eigen::Vector2d& toward_W, double yaw_rad) const {
+  const double ratio = approachAuthorityRatio();
+  const bool estimating = config_.kind == MappingKind::Model ? config_.trim_compensation : config_.paper_trim;
+  const double way = toward_W.norm();
+  if (!config_.approach_counts_trim || !estimating || !(way > 1e-9) || !std::isfinite(yaw_rad)) return ratio;
+  // Braking toward -way, the thrust must also cancel the bias: its share along the way is what the
+  // trim pushing toward the goal takes from the full-tilt deceleration.
+  const MappingModel m = activeModel();
+  const double full_tilt_mps2 = m.drag_per_s * m.thrust_speed_mps * std::sin(config_.limits.euler_angle_max_rad);
+  const double pushing = std::max(0.0, rotate2(bias_B_, yaw_rad).dot(toward_W / way));
+  return ratio * std::clamp(1.0 - pushing / full_tilt_mps2, 0.5, 1.0);
+}
+
 }  // namespace pf_tracker

@@ -435,7 +435,10 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     DroneState own_ahead = own_;
     own_ahead.position_W += ahead.displacement_W;
     own_ahead.velocity_W = ahead.velocity_W;
-    field_->setAuthority(mapper_->approachAuthorityRatio());
+    // The way to the goal the approach brakes on: last step's goal (this step's comes out of the field).
+    const Eigen::Vector2d toward_W =
+        have_field_goal_ ? Eigen::Vector2d((last_field_goal_W_ - own_.position_W).head<2>()) : Eigen::Vector2d::Zero();
+    field_->setAuthority(mapper_->approachAuthorityRatio(toward_W, own_.yaw_rad));
     const MappingModel flown = mapper_->modelInUse();
     field_->setLoopDelay(flown.latency_s + flown.tilt_time_constant_s);
     out.field_lambda1_per_s = field_->lambda1();
@@ -527,11 +530,14 @@ ControlStep ControllerCore::step(double now_s, bool compute) {
     out.mapping = mapper_->map(mi);
     out.field = f;
     out.computed = true;
+    last_field_goal_W_ = f.goal_W;
+    have_field_goal_ = true;
     was_holding_ = false;
   } catch (const std::invalid_argument& e) {
     out.hold_reason = std::string("rejected input: ") + e.what();
     out.mapping = MappingOutput();
     out.computed = false;
+    have_field_goal_ = false;
     was_holding_ = true;
   }
   return out;

@@ -111,6 +111,8 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
   if (config.identification_maneuver && hover_steps > 0) maneuver.start(-hover_steps * config.physics_dt_s);
   const double hold_yaw_rad = config.initial.yaw_rad;
   double next_control_s = -hover_steps * config.physics_dt_s;
+  Eigen::Vector3d last_field_goal_W = Eigen::Vector3d::Zero();  // the field's goal of the last step
+  bool have_field_goal = false;
   double next_mocap_s = next_control_s;
   double last_outside_band_s = 0.0;
   bool ever_outside = false;
@@ -223,7 +225,10 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
       in.measurement_age_s = config.measurement_latency_s;
       // The field acts on the state the command will meet (MappingConfig::predict_position).
       const MappingPrediction ahead = mapper.predict(in);
-      field.setAuthority(mapper.approachAuthorityRatio());
+      // As ControllerCore: the approach brakes on the way to last step's goal (the trim's share of it).
+      field.setAuthority(mapper.approachAuthorityRatio(
+          have_field_goal ? Eigen::Vector2d((last_field_goal_W - measured.position_W).head<2>()) : Eigen::Vector2d::Zero(),
+          measured.yaw_rad));
       field.setLoopDelay(mapper.modelInUse().latency_s + mapper.modelInUse().tilt_time_constant_s);
       if (!hovering) maneuver.abort();  // TRACK ends it, as ControllerCore does
       if (maneuver.running() && maneuver.update(t, mapper.estimate())) {
@@ -258,6 +263,8 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
         out = hovering ? field.hold(predicted, hold_point_W, hold_yaw_rad, seen_obstacles)
                        : field.track(predicted, target, seen_obstacles);
       }
+      last_field_goal_W = out.goal_W;
+      have_field_goal = true;
       in.velocity_command_W = out.v_command_W;
       in.yaw_rate_command_radps = out.yaw_rate_command_radps;
       const MappingOutput mapped = mapper.map(in);

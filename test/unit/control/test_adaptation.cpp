@@ -154,6 +154,37 @@ TEST(Adaptation, AtFullTiltTheTrimIsStillCancelled) {
   EXPECT_LT(f.lateral_max_mps, 0.03);
 }
 
+// The approach profile brakes on what the trim's cancellation leaves: with the 2 deg trim estimated, a
+// way toward the goal along the trim's push keeps 1 - |b| / (c1 c2 sin(limit)) of the authority, a way
+// against it all of it (the trim then helps the braking), and so do no way, no estimate or the option off.
+TEST(Adaptation, TheApproachLeavesOutTheTrimsShareOfTheBraking) {
+  const MappingConfig on = model();
+  MappingConfig off = model();
+  off.approach_counts_trim = false;
+  CommandMapper with(on), without(off);
+  const Flight f = fly(on, trimmed(2.0), 20.0, kHold, 0.0, 0.1, &with);
+  fly(off, trimmed(2.0), 20.0, kHold, 0.0, 0.1, &without);
+  const Eigen::Vector2d b = f.last.model.bias_mps2_W.head<2>();
+  const double full_tilt = on.drag_per_s * on.thrust_speed_mps * std::sin(on.limits.euler_angle_max_rad);
+  const double base = with.approachAuthorityRatio();
+  const double yaw = 0.0;  // fly() holds heading 0
+  std::printf("2 deg trim: |b| %.3f m/s^2 of %.3f at full tilt; toward it %.3f, against it %.3f of %.3f\n", b.norm(),
+              full_tilt, with.approachAuthorityRatio(b, yaw), with.approachAuthorityRatio(-b, yaw), base);
+  ASSERT_GT(b.norm(), 0.3);  // the trim was estimated (0.36 m/s^2 per axis)
+  EXPECT_NEAR(with.approachAuthorityRatio(3.0 * b, yaw), base * (1.0 - b.norm() / full_tilt), 1e-9);
+  EXPECT_LT(with.approachAuthorityRatio(b, yaw), 0.8 * base);  // 2 deg on both axes: ~24 % of the braking
+  EXPECT_DOUBLE_EQ(with.approachAuthorityRatio(-b, yaw), base);
+  const Eigen::Vector2d along_x(1.0, 0.0);  // only the push along the way counts
+  EXPECT_NEAR(with.approachAuthorityRatio(along_x, yaw), base * (1.0 - std::max(0.0, b.x()) / full_tilt), 1e-9);
+  EXPECT_DOUBLE_EQ(with.approachAuthorityRatio(Eigen::Vector2d::Zero(), yaw), base);
+  EXPECT_DOUBLE_EQ(without.approachAuthorityRatio(b, yaw), without.approachAuthorityRatio());
+  MappingConfig no_trim = model();
+  no_trim.trim_compensation = false;
+  CommandMapper not_estimated(no_trim);
+  fly(no_trim, trimmed(2.0), 5.0, kHold, 0.0, 0.1, &not_estimated);
+  EXPECT_DOUBLE_EQ(not_estimated.approachAuthorityRatio(b, yaw), not_estimated.approachAuthorityRatio());
+}
+
 TEST(Adaptation, PaperVariantKeepsTheLawAndGainsTheTrimEstimate) {
   MappingConfig paper;
   paper.kind = MappingKind::Paper;

@@ -154,6 +154,38 @@ TEST(ControllerCore, StepReportsTheFieldGainsOfTheModelInUse) {
   }
 }
 
+// The approach brakes on what the trim leaves (MappingConfig::approach_counts_trim): after a hover
+// under 2 deg of trim on roll and pitch, TRACK toward a target along the trim's push plans with
+// 1.4 x (1 - |b| / full-tilt deceleration) m/s^2, toward one against it with the whole 1.4 m/s^2.
+TEST(ControllerCore, TheApproachBrakesOnWhatTheTrimLeaves) {
+  for (double side : {1.0, -1.0}) {
+    ControllerConfig c = baseConfig();
+    c.mapping.identify = false;
+    c.identify_after_takeoff = false;
+    Loop l(c, Eigen::Vector3d(0.0, 0.0, 1.0));
+    DynamicsParams trimmed;
+    trimmed.trim_roll_rad = trimmed.trim_pitch_rad = 2.0 * M_PI / 180.0;
+    l.dyn = DroneDynamics(trimmed, c.mapping.limits);
+    l.target.position_W = Eigen::Vector3d(0.0, 0.0, 1.0);  // (not tracked yet)
+    l.takeoffToHover();
+    ControlStep s;
+    for (int k = 0; k < 15.0 / kDt; ++k) s = l.tick();
+    const Eigen::Vector2d b = s.mapping.model.bias_mps2_W.head<2>();
+    ASSERT_GT(b.norm(), 0.4) << "the trim was not estimated in the hover";
+    const Eigen::Vector2d way = side * b.normalized();
+    l.target.position_W = l.dyn.state().position_W + Eigen::Vector3d(4.2 * way.x(), 4.2 * way.y(), 0.0);
+    ASSERT_TRUE(l.core.request(ModeRequest::Track, l.t).accepted);
+    l.tick();
+    s = l.tick();  // the way to the goal of the first TRACK step
+    ASSERT_TRUE(s.computed) << s.hold_reason;
+    const double full_tilt = c.mapping.drag_per_s * c.mapping.thrust_speed_mps * std::sin(c.mapping.limits.euler_angle_max_rad);
+    const double expected = side > 0.0 ? 1.4 * (1.0 - s.mapping.model.bias_mps2_W.norm() / full_tilt) : 1.4;
+    std::printf("trim |b| %.3f m/s^2, way %s it: approach %.3f m/s^2 (expected %.3f)\n", b.norm(),
+                side > 0.0 ? "along" : "against", s.field_approach_accel_mps2, expected);
+    EXPECT_NEAR(s.field_approach_accel_mps2, expected, 0.02) << side;
+  }
+}
+
 // "Always facing the target" (the paper's experiment 3), judged on the true heading of the emulated
 // dynamics, from starts that do not face it: turned away, and sideways on either side.
 TEST(ControllerCore, TurnsToFaceTheTargetFromAStartThatDoesNotFaceIt) {

@@ -87,6 +87,13 @@ struct MappingConfig {
   /// 0.65 -> 215 / 212 / 213 (overshoots at drag -30 %, gain +30 %); the misses at 0.25 were drag and
   /// gain -30 % settling in 3.21-3.30 s, braking on less than the raised limit gives.
   double approach_tilt_credit = 0.5;
+  /// The approach profile also leaves out the share of the braking tilt that the trim's cancellation
+  /// takes (approachAuthorityRatio(toward_W, yaw)): a trim estimate b pushing toward the goal leaves
+  /// c1 c2 sin(limit) - b.toward of the full-tilt deceleration (a 2 deg trim on the pitch axis takes
+  /// 17 % of it at 0.21 rad). `make sweep`, experiment 1's goal-domain runs, three seed sets of 216
+  /// (session 10): off 216 / 214 / 213, on 216 / 216 / 214; the misses it removes were at 2 deg trim,
+  /// overshooting by up to 0.10 m with the braking saturated for ~1 s.
+  bool approach_counts_trim = true;
   /// Horizon the model predicts the drone's velocity over before closing the loop, to cover the
   /// command latency (100 ms default of the emulator; set it to the real link's latency) [s]. 0: off.
   double prediction_horizon_s = 0.1;
@@ -244,6 +251,10 @@ class CommandMapper {
   /// The authority the approach profile plans with (PotentialField::setAuthority): authorityRatio()
   /// times (sin(tilt limit) / sin(the nominal 0.21 rad))^approach_tilt_credit.
   double approachAuthorityRatio() const;
+  /// The same times (1 - the share of the full-tilt deceleration the trim estimate takes) when the
+  /// drone brakes on its way toward_W (world frame; any length, zero: no way known) at heading
+  /// yaw_rad, clamped to [0.5, 1] (approach_counts_trim; 1 while the trim is not estimated).
+  double approachAuthorityRatio(const Eigen::Vector2d& toward_W, double yaw_rad) const;
   /// The model the mapping flies now: the identified one once confident (identified = true), else
   /// the configured constants (the safety filter plans its braking with it).
   MappingModel modelInUse() const { return activeModel(); }

@@ -290,6 +290,9 @@ class ControllerCore {
   Eigen::Vector3d hold_point_W_ = Eigen::Vector3d::Zero();
   double hold_yaw_rad_ = 0.0;
   bool was_holding_ = true;  // the mapper's memory is reset when a computed stream (re)starts
+  // The field's goal of the last computed step: the way the approach profile brakes on (trim share).
+  Eigen::Vector3d last_field_goal_W_ = Eigen::Vector3d::Zero();
+  bool have_field_goal_ = false;
   MissionMode last_mode_ = MissionMode::Landed;  // a change resets the mapper's bias estimate
   RingAnchor ring_anchor_;  // the preferred bearing on the standoff ring in TRACK
   IdentificationManeuver maneuver_;  // the identification flight after takeoff
