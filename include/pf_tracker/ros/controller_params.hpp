@@ -101,6 +101,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   get(pnh, "velocity_loop_gain_per_s", m.velocity_loop_gain_per_s);
   get(pnh, "velocity_loop_lag_product", m.velocity_loop_lag_product);
   get(pnh, "approach_tilt_credit", m.approach_tilt_credit);
+  get(pnh, "approach_counts_trim", m.approach_counts_trim);
   get(pnh, "velocity_loop_gain_min_per_s", m.velocity_loop_gain_min_per_s);
   get(pnh, "prediction_horizon_s", m.prediction_horizon_s);
   get(pnh, "drag_per_s", m.drag_per_s);
