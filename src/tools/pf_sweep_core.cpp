@@ -102,6 +102,10 @@ int main(int argc, char** argv) {
       // The controller sees what the full stack's does: the mocap filter's estimate of 120 Hz poses
       // with 1 mm noise, 5 ms old (mocap_sim's defaults), not the true state.
       c.mocap_filter = true;
+      // ... and steps on each of those frames: the controller nodelet runs on every own-state message,
+      // and the driver sends each new command at once. At 40 Hz (the core loop's default until session
+      // 11) the identified c1 read up to 12 % off in 6 of 1080 goal-domain runs; at 120 Hz none.
+      c.control_rate_hz = c.mocap_rate_hz;
       c.measurement_latency_s = 0.005;
       c.mocap_seed = seed;
       c.hover_before_track_s = 1.0 + (c.identification_maneuver ? c.maneuver.max_duration_s : 0.0);

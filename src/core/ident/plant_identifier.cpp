@@ -185,17 +185,30 @@ void PlantIdentifier::resetData() {
 
 Eigen::Vector2d PlantIdentifier::meanCommand_W(std::size_t lag, double delay_s, const Window& w) const {
   if (filteringCommands()) {
-    // Already in the world frame, at the velocity's sample stamps: the mean of those acting in the window.
-    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-    int n = 0;
-    for (const auto& [t, u] : command_filters_[lag].out) {
-      const double acting_s = t + delay_s;
-      if (acting_s < w.t0 - 1e-9) continue;
-      if (acting_s > w.t1 + 1e-9) break;
-      sum += u;
-      ++n;
+    // Already in the world frame, at the velocity's sample stamps: the mean over [t0 - delay, t1 - delay]
+    // of the samples joined by straight lines, as the velocity's mean is taken. The mean of the samples
+    // falling in the window moved in steps of the sample period as the delay moved (8 ms at 120 Hz,
+    // against the bank's 12.5 ms spacing, while c1 moves ~1 % per ms of delay). make sweep's goal-domain
+    // runs, three seed sets: 3237 -> 3240 of 3240 within 10 % (session 11, measured).
+    const auto& out = command_filters_[lag].out;
+    const double a = w.t0 - delay_s, b = w.t1 - delay_s;
+    if (out.empty() || !(b > a)) return Eigen::Vector2d::Zero();
+    Eigen::Vector2d integral = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i + 1 < out.size(); ++i) {
+      const double s0 = out[i].first, s1 = out[i + 1].first;
+      if (s1 <= a || s1 <= s0) continue;
+      if (s0 >= b) break;
+      const double lo = std::max(a, s0), hi = std::min(b, s1);
+      const auto at = [&](double t) {
+        return Eigen::Vector2d(out[i].second + (out[i + 1].second - out[i].second) * ((t - s0) / (s1 - s0)));
+      };
+      integral += 0.5 * (hi - lo) * (at(lo) + at(hi));
     }
-    return n > 0 ? Eigen::Vector2d(sum / n) : Eigen::Vector2d::Zero();
+    // Before the first or after the last sample the command is held (update() waits for samples that
+    // cover the longest delay, so this is at most a sample period).
+    if (a < out.front().first) integral += (std::min(b, out.front().first) - a) * out.front().second;
+    if (b > out.back().first) integral += (b - std::max(a, out.back().first)) * out.back().second;
+    return integral / (b - a);
   }
   // Mean over the grid samples of the lagged body-frame command in [t0 - delay, t1 - delay], each turned
   // with the heading (linear between the window's samples) at the moment it acts, delay later.

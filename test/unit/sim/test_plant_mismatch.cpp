@@ -294,7 +294,9 @@ TEST(SweepCorners, LatencyWithJitterModelMapping) {
 // Session 8: at 0.2 s tilt lag with 0.2 s latency (jittered) lambda1 3 limit-cycled around the goal
 // (+-5 cm at full tilt, ~1 Hz); with lambda1 lowered on a slow loop (FieldConfig::lambda1_lagged_per_s)
 // the same run settles. As make sweep flies it: the identification flight through the mocap filter,
-// the tilt limit raised after it, the sweep's seed for this grid point.
+// the tilt limit raised after it, the controller on each 120 Hz mocap frame, the sweep's seed for this
+// grid point. Session 11 (the core loop at 120 Hz instead of 40): the drag -30 % corner of session 8
+// settles either way; gain -30 % is the one grid point of experiment 1 that still misses at 3 (4.33 s).
 TEST(SweepCorners, TheLargestLagAndLatencySettleWithTheSlowLoopGain) {
   auto fly = [](bool slow_loop_gain) {
     ClosedLoopConfig c = experimentFromScenario(kScenarios + "exp1_static.yaml", "drone_m", MappingKind::Model);
@@ -302,23 +304,56 @@ TEST(SweepCorners, TheLargestLagAndLatencySettleWithTheSlowLoopGain) {
     c.identification_maneuver = true;
     c.auto_tilt_limit = true;
     c.mocap_filter = true;
+    c.control_rate_hz = c.mocap_rate_hz;  // the controller steps on each mocap frame
     c.measurement_latency_s = 0.005;
-    c.mocap_seed = c.link.seed = c.wind_seed = 145;
+    c.mocap_seed = c.link.seed = c.wind_seed = 325;
     c.hover_before_track_s = 1.0 + c.maneuver.max_duration_s;
     const DynamicsParams identified;
-    c.dynamics.drag_per_s = identified.drag_per_s * 0.7;
+    c.dynamics.thrust_speed_mps = identified.thrust_speed_mps * 0.7;
     c.dynamics.tilt_time_constant_s = 0.2;
     c.command_latency_s = 0.2;
     c.link.latency_jitter_s = 0.05;
     return runClosedLoop(c);
   };
   const ClosedLoopResult scheduled = fly(true), fixed = fly(false);
-  std::printf("drag -30 %%, tilt lag 0.2 s, latency 0.2 s: %.2f s / %.3f m with lambda1 lowered, %.2f s / %.3f m at 3\n",
+  std::printf("gain -30 %%, tilt lag 0.2 s, latency 0.2 s: %.2f s / %.3f m with lambda1 lowered, %.2f s / %.3f m at 3\n",
               scheduled.settling_time_s, scheduled.overshoot_m, fixed.settling_time_s, fixed.overshoot_m);
   ASSERT_TRUE(scheduled.reached);
   EXPECT_LE(scheduled.settling_time_s, 3.2);  // the issue's goal
   EXPECT_LE(scheduled.overshoot_m, 0.05);
-  EXPECT_GT(fixed.settling_time_s, 5.0);  // the limit cycle this guards against
+  EXPECT_GT(fixed.settling_time_s, 4.0);  // the slow settling this guards against (4.33 s measured)
+}
+
+// Session 11: the core loop steps on each 120 Hz mocap frame, as the full stack's controller does (it
+// runs on every own-state message, and the driver sends each new command at once). At the 40 Hz the
+// core loop had before, 6 of make sweep's 1080 goal-domain runs ended with c1 or c2 more than 10 % off;
+// this is the worst of them (experiment 4, drag -30 %, 1 deg trim, 0.15 s latency, its sweep seed).
+TEST(SweepCorners, TheCoreLoopAtTheMocapRateIdentifiesWithinTenPercent) {
+  auto fly = [](double control_rate_hz) {
+    ClosedLoopConfig c = experimentFromScenario(kScenarios + "exp4_rectangle.yaml", "drone_m", MappingKind::Model);
+    c.identification_maneuver = true;
+    c.auto_tilt_limit = true;
+    c.mocap_filter = true;
+    c.control_rate_hz = control_rate_hz;
+    c.measurement_latency_s = 0.005;
+    c.mocap_seed = c.link.seed = c.wind_seed = 111;
+    c.hover_before_track_s = 1.0 + c.maneuver.max_duration_s;
+    const DynamicsParams identified;
+    c.dynamics.drag_per_s = identified.drag_per_s * 0.7;
+    c.dynamics.trim_roll_rad = c.dynamics.trim_pitch_rad = 1.0 * kDeg;
+    c.command_latency_s = 0.15;
+    c.link.latency_jitter_s = 0.25 * 0.15;
+    const ClosedLoopResult r = runClosedLoop(c);
+    return std::make_pair(r.final_model.drag_per_s / c.dynamics.drag_per_s - 1.0,
+                          r.final_model.thrust_speed_mps / c.dynamics.thrust_speed_mps - 1.0);
+  };
+  const auto at_mocap_rate = fly(120.0), at_40_hz = fly(40.0);
+  std::printf("experiment 4, drag -30 %%, 1 deg trim, 0.15 s latency: c1 %+.1f %% c2 %+.1f %% at 120 Hz, "
+              "c1 %+.1f %% c2 %+.1f %% at 40 Hz\n", 100 * at_mocap_rate.first, 100 * at_mocap_rate.second,
+              100 * at_40_hz.first, 100 * at_40_hz.second);
+  EXPECT_LE(std::abs(at_mocap_rate.first), 0.1);
+  EXPECT_LE(std::abs(at_mocap_rate.second), 0.1);
+  EXPECT_GT(std::max(std::abs(at_40_hz.first), std::abs(at_40_hz.second)), 0.1);  // what the 40 Hz loop read
 }
 
 // Issue 12: the trim estimate and the ring term hold the drone at its bearing (the ring is a curve of
