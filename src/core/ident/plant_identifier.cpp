@@ -189,7 +189,7 @@ Eigen::Vector2d PlantIdentifier::meanCommand_W(std::size_t lag, double delay_s, 
     // of the samples joined by straight lines, as the velocity's mean is taken. The mean of the samples
     // falling in the window moved in steps of the sample period as the delay moved (8 ms at 120 Hz,
     // against the bank's 12.5 ms spacing, while c1 moves ~1 % per ms of delay). make sweep's goal-domain
-    // runs, three seed sets: 3237 -> 3240 of 3240 within 10 % (session 11, measured).
+    // runs, three seed sets: 3237 -> 3239 of 3240 within 10 % (session 11, measured).
     const auto& out = command_filters_[lag].out;
     const double a = w.t0 - delay_s, b = w.t1 - delay_s;
     if (out.empty() || !(b > a)) return Eigen::Vector2d::Zero();
