@@ -18,6 +18,8 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPhysicsDt_s = 0.002;
+// The driver's push and read-back of a new firmware tilt limit, as ClosedLoopConfig::tilt_limit_switch_s [s].
+constexpr double kTiltSwitch_s = 0.5;
 constexpr double kPi = 3.14159265358979323846;
 
 /// Signed horizontal distance from p to a box (negative inside), nearest surface point and normal.
@@ -71,7 +73,18 @@ struct Agent {
   std::deque<std::pair<double, DynamicsState>> history;  // true states for the measurement age
   std::deque<std::pair<double, CommandFractions>> in_flight;  // the command latency
   int phase = 0;  // 0 flying; a drone that left its formation: 1 descending (LAND), 2 on the ground
+  // A firmware tilt limit the controller asked for (auto_tilt_limit), as the driver pushes it and
+  // reads it back: in effect on the airframe and confirmed to the controller kTiltSwitch_s later.
+  double tilt_pending_rad = std::numeric_limits<double>::quiet_NaN();
+  double tilt_confirm_s = 0.0;
 };
+
+// The driver takes a tilt-limit request (ControlStep::tilt_limit_request_rad, given once) to the drone.
+void noteTiltRequest(Agent& a, const ControlStep& st, double t) {
+  if (!std::isfinite(st.tilt_limit_request_rad) || std::isfinite(a.tilt_pending_rad)) return;
+  a.tilt_pending_rad = st.tilt_limit_request_rad;
+  a.tilt_confirm_s = t + kTiltSwitch_s;
+}
 
 double goalError(const Scenario& s, const ScenarioDrone& d, const Eigen::Vector3d& p, double t) {
   const Eigen::Vector3d tg = targetAt(d.target, t);
@@ -316,7 +329,7 @@ ScenarioResult runScenario(const Scenario& s) {
               const Transition to = a.core->request(ModeRequest::Takeoff, t);
               if (!to.accepted) throw std::logic_error("join: takeoff refused: " + to.reason);
               a.core->setNavdata(90.0, FlightState::Hovering, t);
-              a.core->step(t);
+              noteTiltRequest(a, a.core->step(t), t);
             }
             forms[f].join(e.drone);
             const Transition tr = a.core->request(ModeRequest::Track, t);
@@ -377,7 +390,7 @@ ScenarioResult runScenario(const Scenario& s) {
         }
         if (!started) {
           if (!a.core->request(ModeRequest::Takeoff, t).accepted) throw std::logic_error("takeoff refused");
-          a.core->step(t);  // navdata says hovering: TAKING_OFF -> HOVER
+          noteTiltRequest(a, a.core->step(t), t);  // navdata says hovering: TAKING_OFF -> HOVER
           if (starts_tracking[i]) {
             const Transition tr = a.core->request(ModeRequest::Track, t);
             if (!tr.accepted) throw std::logic_error("track refused: " + tr.reason);
@@ -386,6 +399,18 @@ ScenarioResult runScenario(const Scenario& s) {
         const auto cpu_start = std::chrono::steady_clock::now();
         const ControlStep st = a.core->step(t);
         res.controller_cpu_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - cpu_start).count();
+        noteTiltRequest(a, st, t);
+        if (std::isfinite(a.tilt_pending_rad) && t >= a.tilt_confirm_s) {
+          DroneLimits limits = s.controller.mapping.limits;
+          limits.euler_angle_max_rad = a.tilt_pending_rad;
+          const DynamicsState now = a.dyn->state();
+          a.dyn = std::make_unique<DroneDynamics>(s.plant, limits);
+          a.dyn->reset(now);
+          a.dyn->setHover();
+          a.in_flight.clear();
+          a.core->tiltLimitConfirmed(a.tilt_pending_rad);
+          a.tilt_pending_rad = std::numeric_limits<double>::quiet_NaN();
+        }
         if (st.computed) ++res.controller_steps;
         if (st.computed && st.mode == MissionMode::Track) {
           a.goal_W = st.navigation_goal_W.head<2>();
