@@ -66,12 +66,17 @@ struct MappingConfig {
   double tilt_time_constant_s = 0.1;     ///< first-order lag of roll/pitch [s]
   double vertical_rate_per_s = 1.4;      ///< dvz/dt = k (u_z vz_max - vz) [1/s]
   /// Bandwidth of the inner horizontal velocity loop: commanded acceleration K (v_des - v_pred) [1/s].
-  double velocity_loop_gain_per_s = 10.0;
+  /// 8 (10 until session 11): on the full stack (120 Hz through the mocap filter, the driver and the
+  /// emulator) a drone hovering in a person's repulsion wobbled at 10 (cmd_vel +-0.2-0.9 of full tilt,
+  /// still at 0.06-0.18 m/s after the rostest's 8 s wait for rest, 2 runs of safety_head_on); at 8 at
+  /// rest in 3.1-3.4 s (0.01-0.05 m/s). make sweep's goal domain at 8: every goal met in every run, as at 10.
+  double velocity_loop_gain_per_s = 8.0;
   /// Cap on that gain from the tilt lag tau of the model in use (identified or configured): the gain
   /// is min(velocity_loop_gain_per_s, velocity_loop_lag_product / tau) [-]. The loop K / (s (tau s + 1))
   /// under the position loop and the link's jitter loses its phase margin as K tau grows: at tau 0.2 s
   /// and K 10 experiment 1 limit-cycled (+-4 cm, full tilt, 1 Hz) in 61 of 648 core runs with 0.05-0.2 s
-  /// latency, 5 with K 8 (1.6 / 0.2 s); at tau 0.1 s the cap (16) does not bite. 0: no cap.
+  /// latency, 5 with K 8 (1.6 / 0.2 s); at tau 0.1 s the cap (16) does not bite. With the default gain
+  /// of 8 it does not bite at all (the floor below is 8): it guards a gain configured above 8. 0: no cap.
   double velocity_loop_lag_product = 1.6;
   /// The cap never takes the gain below this [1/s]: with a slower inner loop the position loop outruns
   /// it (tau 0.3 s, K 5.3: experiment 1 overshot 0.28-0.30 m against 0.12-0.14 m with K 10, 0.15-0.19 m
@@ -183,7 +188,7 @@ struct MappingModel {
   double thrust_speed_mps = 17.8;  ///< c2 used [m/s]
   double latency_s = 0.1;          ///< prediction horizon after the measurement's age [s]
   double tilt_time_constant_s = 0.1;  ///< tilt lag the predictor used [s]
-  double velocity_loop_gain_per_s = 10.0;  ///< inner-loop gain used, after the tilt-lag cap [1/s]
+  double velocity_loop_gain_per_s = 8.0;  ///< inner-loop gain used, after the tilt-lag cap [1/s]
   bool identified = false;         ///< the identifier's estimates are in use (else the fixed constants)
   Eigen::Vector2d bias_mps2_W = Eigen::Vector2d::Zero();  ///< bias estimate cancelled (zero when off) [m/s^2]
   double predicted_yaw_rad = 0.0;  ///< heading the command was rotated with [rad]
