@@ -41,6 +41,18 @@ def suites_of(root):
     return [root] if root.tag == "testsuite" and root.find("testsuite") is None else list(root.iter("testsuite"))
 
 
+def failure_excerpt(element, max_lines=12):
+    """The failure's message and text, indented and cut to its last lines (CI shows only the log's tail,
+    so the summary must say why a case failed, not just which)."""
+    text = "\n".join(t for t in (element.get("message", ""), element.text or "") if t.strip())
+    lines = [l for l in text.splitlines() if l.strip()]
+    if not lines:
+        return ""
+    if len(lines) > max_lines:
+        lines = ["..."] + lines[-max_lines:]
+    return "\n" + "\n".join("    | " + l[:300] for l in lines)
+
+
 def count_file(path):
     """(cases, passed, failed names, skipped names) of one result file."""
     root = ET.parse(path).getroot()
@@ -51,8 +63,9 @@ def count_file(path):
         for case in suite.findall("testcase"):
             cases += 1
             name = "%s: %s.%s" % (base, case.get("classname", "?"), case.get("name", "?"))
-            if case.find("failure") is not None or case.find("error") is not None:
-                failed.append(name)
+            bad = case.find("failure") if case.find("failure") is not None else case.find("error")
+            if bad is not None:
+                failed.append(name + failure_excerpt(bad))
                 bad_here += 1
             elif case.find("skipped") is not None or case.get("result") == "skipped":
                 skipped.append(name)

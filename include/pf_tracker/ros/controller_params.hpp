@@ -194,7 +194,7 @@ inline ControllerConfig load(const ros::NodeHandle& pnh) {
   // The identification flight after takeoff (issue 12, doc/readme/ident.md).
   get(pnh, "identify_after_takeoff", c.identify_after_takeoff);
   get(pnh, "auto_tilt_limit", c.auto_tilt_limit);
-  get(pnh, "tilt_limit_step_rad", c.tilt_limit_step_rad);
+  get(pnh, "tilt_limit_min_gain", c.tilt_limit_min_gain);
   get(pnh, "tilt_limit_timeout_s", c.tilt_limit_timeout_s);
   get(pnh, "maneuver/amplitude_m", c.maneuver.amplitude_m);
   get(pnh, "maneuver/period_s", c.maneuver.period_s);

@@ -154,6 +154,13 @@ double tiltLimitForNominalAuthority(double nominal_limit_rad, double authority_r
   return std::asin(wanted);
 }
 
+bool tiltLimitRaiseWorthwhile(double current_rad, double wanted_rad, double min_gain) {
+  requirePositive("current_rad", current_rad);
+  requirePositive("wanted_rad", wanted_rad);
+  requireNonNegative("min_gain", min_gain);
+  return std::sin(wanted_rad) > (1.0 + min_gain) * std::sin(current_rad);
+}
+
 MappingModel CommandMapper::activeModel() const {
   MappingModel m;
   m.drag_per_s = config_.drag_per_s;

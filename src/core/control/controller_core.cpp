@@ -19,7 +19,7 @@ void ControllerConfig::validate() const {
   mission.validate();
   odometry_crosscheck.validate();
   maneuver.validate();
-  requireNonNegative("tilt_limit_step_rad", tilt_limit_step_rad);
+  requireNonNegative("tilt_limit_min_gain", tilt_limit_min_gain);
   requirePositive("tilt_limit_timeout_s", tilt_limit_timeout_s);
   requirePositive("own_stale_after_s", own_stale_after_s);
   requirePositive("target_stale_after_s", target_stale_after_s);
@@ -550,7 +550,7 @@ void ControllerCore::maybeRequestTiltLimit(double now_s, ControlStep* out) {
   if (!mapper_->modelInUse().identified) return;
   const double current = mapper_->config().limits.euler_angle_max_rad;
   const double wanted = tiltLimitForNominalAuthority(DroneLimits().euler_angle_max_rad, mapper_->authorityRatio());
-  if (wanted <= current + config_.tilt_limit_step_rad) return;
+  if (!tiltLimitRaiseWorthwhile(current, wanted, config_.tilt_limit_min_gain)) return;
   tilt_change_ = TiltChange::Pending;
   tilt_wanted_rad_ = wanted;
   tilt_requested_s_ = now_s;

@@ -40,7 +40,7 @@ void ClosedLoopConfig::validate() const {
   requireInRange("ClosedLoopConfig.command_latency_s", command_latency_s, 0.0, 1.0);
   requireInRange("ClosedLoopConfig.measurement_latency_s", measurement_latency_s, 0.0, 1.0);
   requirePositive("ClosedLoopConfig.control_rate_hz", control_rate_hz);
-  requireNonNegative("ClosedLoopConfig.tilt_limit_step_rad", tilt_limit_step_rad);
+  requireNonNegative("ClosedLoopConfig.tilt_limit_min_gain", tilt_limit_min_gain);
   requireNonNegative("ClosedLoopConfig.tilt_limit_switch_s", tilt_limit_switch_s);
   requirePositive("ClosedLoopConfig.physics_dt_s", physics_dt_s);
   requireInRange("ClosedLoopConfig.physics_dt_s", physics_dt_s, 0.0, 0.01);
@@ -236,7 +236,7 @@ ClosedLoopResult runClosedLoop(const ClosedLoopConfig& config) {
         result.maneuver_identified = maneuver.identified();
         const double wanted = tiltLimitForNominalAuthority(DroneLimits().euler_angle_max_rad, mapper.authorityRatio());
         if (config.auto_tilt_limit && maneuver.identified() && mapper.modelInUse().identified &&
-            wanted > limits.euler_angle_max_rad + config.tilt_limit_step_rad) {
+            tiltLimitRaiseWorthwhile(limits.euler_angle_max_rad, wanted, config.tilt_limit_min_gain)) {
           // As the full stack: firmware hover, the new limit on the drone, then on the mapping.
           limits.euler_angle_max_rad = wanted;
           const DynamicsState now = drone.state();

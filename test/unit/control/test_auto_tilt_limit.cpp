@@ -175,6 +175,32 @@ TEST(AutoTiltLimit, WithoutAConfirmationTheDroneKeepsHoldingAndSaysSo) {
   EXPECT_GT(k.max_speed_after_mps, 0.5);
 }
 
+// An operator's limit close to the one the airframe needs is kept: the recommendation from the
+// estimate at the flight's end is a few % off, and a raise within that is noise (a loaded machine's
+// full stack asked 0.44 -> 0.459 rad with the old absolute 0.015 rad step). Here the airframe needs
+// 0.46 rad (authority 0.47), 4 % more acceleration than 0.44 rad gives: kept. From 0.30 rad: raised.
+TEST(AutoTiltLimit, AnOperatorLimitCloseToTheRecommendationIsKeptALowOneRaised) {
+  HoverLoop h;
+  h.plant.drag_per_s *= 0.7;
+  h.plant.thrust_speed_mps *= 0.671;
+  const double needed = tiltLimitForNominalAuthority(0.21, 0.7 * 0.671);
+  ASSERT_NEAR(needed, 0.46, 0.002);
+  const auto driver = [](double, double requested) { return requested; };
+  h.config.mapping.limits.euler_angle_max_rad = 0.44;
+  const HoverLoop::Result kept = h.fly(16.0, driver);
+  EXPECT_TRUE(kept.identification_done);
+  EXPECT_TRUE(std::isnan(kept.requested_rad)) << "asked " << kept.requested_rad << " rad from 0.44";
+  EXPECT_DOUBLE_EQ(kept.final_limit_rad, 0.44);
+  h.config.mapping.limits.euler_angle_max_rad = 0.30;
+  const HoverLoop::Result raised = h.fly(16.0, driver);
+  ASSERT_TRUE(std::isfinite(raised.requested_rad)) << raised.last_hold_reason;
+  EXPECT_NEAR(raised.requested_rad, needed, 0.03);
+  EXPECT_DOUBLE_EQ(raised.final_limit_rad, raised.requested_rad);
+  ControllerConfig bad;
+  bad.tilt_limit_min_gain = -0.01;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(AutoTiltLimit, TheNominalAirframeAndAutoOffAskForNothing) {
   HoverLoop nominal;
   const HoverLoop::Result n = nominal.fly(16.0, kNoDriver);

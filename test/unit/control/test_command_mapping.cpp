@@ -363,3 +363,21 @@ TEST(CommandMapping, TiltLimitForNominalAuthorityRestoresFullTiltAcceleration) {
   EXPECT_THROW(tiltLimitForNominalAuthority(0.0, 0.5), std::invalid_argument);
   EXPECT_THROW(tiltLimitForNominalAuthority(nominal, -1.0), std::invalid_argument);
 }
+
+// A raise is worth a change in flight only when it adds more than min_gain of full-tilt acceleration:
+// relative, so the same estimate noise does not ask at a high limit what it would not at 0.21 rad.
+TEST(CommandMapping, ATiltLimitRaiseIsWorthwhileOnlyBeyondTheEstimateNoise) {
+  const double gain = 0.07;
+  // from 0.21 rad as the old absolute step (0.015 rad: 7.0 % more): 0.222 rad gives 5.6 %, 0.23 rad 9.4 %
+  EXPECT_FALSE(tiltLimitRaiseWorthwhile(0.21, 0.222, gain));
+  EXPECT_TRUE(tiltLimitRaiseWorthwhile(0.21, 0.23, gain));
+  EXPECT_TRUE(tiltLimitRaiseWorthwhile(0.21, tiltLimitForNominalAuthority(0.21, 0.49), gain));
+  // an operator's 0.44 rad against a loaded machine's estimate of 0.459 rad: 4 % more, noise
+  EXPECT_FALSE(tiltLimitRaiseWorthwhile(0.44, 0.459, gain));
+  EXPECT_TRUE(tiltLimitRaiseWorthwhile(0.44, 0.49, gain));  // 10.5 % more
+  EXPECT_FALSE(tiltLimitRaiseWorthwhile(0.44, 0.30, gain)) << "never lowered";
+  EXPECT_FALSE(tiltLimitRaiseWorthwhile(0.44, 0.44, 0.0));
+  EXPECT_THROW(tiltLimitRaiseWorthwhile(0.44, std::nan(""), gain), std::invalid_argument);
+  EXPECT_THROW(tiltLimitRaiseWorthwhile(0.0, 0.3, gain), std::invalid_argument);
+  EXPECT_THROW(tiltLimitRaiseWorthwhile(0.21, 0.3, -0.1), std::invalid_argument);
+}

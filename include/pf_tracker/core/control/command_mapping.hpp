@@ -218,6 +218,14 @@ bool identifiedModelInUse(bool was_in_use, const PlantEstimate& estimate, double
 /// file (`euler_angle_max`). Throws std::invalid_argument when an input is not finite and positive.
 double tiltLimitForNominalAuthority(double nominal_limit_rad, double authority_ratio, double firmware_max_rad = 0.52);
 
+/// Whether raising the tilt limit from current_rad to wanted_rad is worth a change in flight: when it
+/// gives more than min_gain more full-tilt acceleration (sin(wanted) / sin(current) - 1). The identified
+/// c1 c2 is a few % off at the flight's end, so a raise smaller than that is the estimate's noise: an
+/// absolute step (0.015 rad, 7 % at 0.21 rad) was only 3 % at an operator's 0.44 rad, and a loaded
+/// machine's estimate asked for 0.459 there. Throws std::invalid_argument for a limit not finite and
+/// positive or a negative min_gain.
+bool tiltLimitRaiseWorthwhile(double current_rad, double wanted_rad, double min_gain);
+
 /// Where the `model` predictor expects the drone when a command sent now takes effect.
 struct MappingPrediction {
   Eigen::Vector3d displacement_W = Eigen::Vector3d::Zero();  ///< from the measured position [m]

@@ -93,13 +93,15 @@ struct ControllerConfig {
   /// When the identification flight ends confident on an airframe too weak for the nominal full-tilt
   /// acceleration, ask the driver for the firmware tilt limit that restores it
   /// (tiltLimitForNominalAuthority of the identified model; at most 0.52 rad) if it is more than
-  /// tilt_limit_step_rad above the current one (issue 12: experiment 3 then met its goal in 216 of
+  /// if it gives more than tilt_limit_min_gain more full-tilt acceleration (tiltLimitRaiseWorthwhile; issue 12: experiment 3 then met its goal in 216 of
   /// 216 goal-domain runs, against 196). Meanwhile the drone holds in the firmware's own hover: no
   /// tilt is commanded while the fraction's scale is in doubt. The new limit is used from the moment
   /// the driver confirms it (tiltLimitConfirmed, read back from the drone); without a confirmation
   /// within tilt_limit_timeout_s the drone keeps holding, and says so ("land").
   bool auto_tilt_limit = true;
-  double tilt_limit_step_rad = 0.015;  // authority below ~0.93 asks; identified products are within 4 % (0.008)
+  // 7 %: from 0.21 rad an authority below 0.935 asks (as the 0.015 rad step did); identified products are
+  // within 3 % on the core loop and ~5 % on a loaded machine's full stack
+  double tilt_limit_min_gain = 0.07;
   double tilt_limit_timeout_s = 5.0;
   /// The last-stage filter. Its geofence, speed limit and vertical speed limit are filled from
   /// `geofence`, `field.speed_limit_mps` and `mapping.limits` (effectiveSafetyConfig()).

@@ -71,11 +71,11 @@ struct ClosedLoopConfig {
   bool identification_maneuver = false;
   IdentificationManeuverConfig maneuver;
   /// When the manoeuvre ends confident, raise the tilt limit (plant and mapping) as ControllerCore's
-  /// auto_tilt_limit does: tiltLimitForNominalAuthority of the identified model, when more than
-  /// tilt_limit_step_rad above the current one. The drone holds the firmware hover for
+  /// auto_tilt_limit does: tiltLimitForNominalAuthority of the identified model, when it gives more
+  /// than tilt_limit_min_gain more full-tilt acceleration (tiltLimitRaiseWorthwhile). The drone holds the firmware hover for
   /// tilt_limit_switch_s meanwhile (the driver's push and read-back on the full stack).
   bool auto_tilt_limit = false;
-  double tilt_limit_step_rad = 0.015;
+  double tilt_limit_min_gain = 0.07;
   double tilt_limit_switch_s = 0.5;
   /// The controller sees the mocap filter's estimate (BodyFilter on noisy positions sampled at
   /// mocap_rate_hz), as in the full stack, instead of the true state (both after
