@@ -32,7 +32,8 @@ if [[ -z "$CXX" ]]; then
   exit 2
 fi
 mkdir -p "$WORK/bin" "$WORK/corpus" "$WORK/findings"
-FLAGS=(-std=c++17 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+rm -rf "$WORK/obj"  # objects are shared between harnesses within one run only
+FLAGS=(-std=c++17 -g1 -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
        -Iinclude -Isrc/core/map -I/usr/include/eigen3)
 
 # harness name | sources | libraries | seed files
@@ -49,19 +50,24 @@ PYTHON_HARNESSES=(fleet_yaml)  # test/fuzz/fuzz_<name>.py, atheris from the work
 THIRD_PARTY_PY="${PF_THIRD_PARTY_DIR:-$(pwd)/.ws/third_party}/python"
 
 # Compiles a harness's sources in parallel (one object per source, as many jobs as cores), then links.
+# The flags are the same for every harness, so a source shared by several (validation.cpp, map_config.cpp)
+# is compiled once per run: $WORK/obj is emptied when the script starts.
 build() {
-  local name=$1 bin=$2 objdir="$WORK/obj/$1" jobs
+  local name=$1 bin=$2 objdir="$WORK/obj" jobs
   jobs=$(nproc)
-  rm -rf "$objdir" && mkdir -p "$objdir"
-  local pids=() src
+  mkdir -p "$objdir"
+  local pids=() src objs=() obj
   for src in ${SOURCES[$name]}; do
-    "$CXX" "${FLAGS[@]}" -c "$src" -o "$objdir/$(echo "$src" | tr / _).o" &
+    obj="$objdir/$(echo "$src" | tr / _).o"
+    objs+=("$obj")
+    [[ -f "$obj" ]] && continue
+    "$CXX" "${FLAGS[@]}" -c "$src" -o "$obj" &
     pids+=($!)
     if [[ ${#pids[@]} -ge $jobs ]]; then wait "${pids[0]}"; pids=("${pids[@]:1}"); fi
   done
   for p in "${pids[@]}"; do wait "$p"; done
   # shellcheck disable=SC2086
-  "$CXX" "${FLAGS[@]}" "$objdir"/*.o ${LIBS[$name]} -o "$bin"
+  "$CXX" "${FLAGS[@]}" "${objs[@]}" ${LIBS[$name]} -o "$bin"
 }
 
 seed() {

@@ -17,6 +17,8 @@ rows relaxed, 1 = Firm and Soft rows relaxed, -1 = not relaxed.
 """
 import argparse
 import itertools
+import multiprocessing
+import os
 import sys
 
 import numpy as np
@@ -159,11 +161,13 @@ def main():
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
+    # Drawn in order from one generator (the file depends only on the seed), solved on every core.
+    problems = [random_problem(rng) for _ in range(args.count)]
+    with multiprocessing.Pool(max(1, len(os.sched_getaffinity(0)))) as pool:
+        answers = pool.starmap(solve, problems, chunksize=50)
     counts = {"F": 0, "I": 0, "B": 0}
     with open(args.out, "w") as f:
-        for i in range(args.count):
-            v_des, rows = random_problem(rng)
-            verdict, v, t, relax_tier = solve(v_des, rows)
+        for i, ((v_des, rows), (verdict, v, t, relax_tier)) in enumerate(zip(problems, answers)):
             counts[verdict] += 1
             fields = [str(i), str(len(rows))] + ["%.17g" % x for x in v_des]
             for a, bb, tier in rows:
