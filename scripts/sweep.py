@@ -385,7 +385,7 @@ def tilt_table(lines, core):
     lines += ["## A weak airframe: the tilt limit raised in flight (`model_fixed_tilt` vs `model`, core, goal domain)", "",
               "Authority = c1 c2 over the nominal airframe's (drag scale x gain scale). `model` raises the firmware's",
               "tilt limit after the identification flight to tiltLimitForNominalAuthority of the identified model",
-              "(asin(sin(0.21) / authority), when more than 0.015 rad above 0.21), so full tilt accelerates like the",
+              "(asin(sin(0.21) / authority), when that gives more than 7 % more full-tilt acceleration: from 0.21 rad, 0.015 rad), so full tilt accelerates like the",
               "nominal airframe at 0.21 rad; `model_fixed_tilt` flies the same runs (same seeds) at 0.21 rad. Walking",
               "speed and acceleration of the person (exp3): up to 1 m/s and 1 m/s^2.", "",
               "| authority | tilt limit flown by `model` [rad, min-max] | full-tilt accel. at 0.21 rad [m/s^2] | " +
