@@ -36,9 +36,13 @@ build: deps workspace
 
 # Builds and runs every gtest, Python test and rostest, then counts the result files against the floor
 # in test/expected_tests.txt (a dropped test binary or rostest fails the run).
+# The sanitized fuzz harnesses (~3.5 min of clang on 2 cores) compile at nice 19 meanwhile: the rostests
+# run in real time on about one core, and the fuzz smoke, run last, waits for that build and reuses it
+# (scripts/fuzz.sh --build-only; its log is $(WS)/fuzz_build.log).
 test: build
 	rm -rf $(WS)/build/test_results
 	cd $(WS) && catkin_make $(CATKIN_ARGS) -j$(JOBS) tests
+	nice -n 19 bash scripts/fuzz.sh --build-only --work $(WS)/build/fuzz > $(WS)/fuzz_build.log 2>&1 &
 	cd $(WS) && $(SETUP) && catkin_make $(CATKIN_ARGS) -j1 run_tests > $(WS)/run_tests.log 2>&1 || true
 	@tail -n 40 $(WS)/run_tests.log
 	@/usr/bin/python3 scripts/summarize_tests.py $(WS)/build/test_results --floor test/expected_tests.txt

@@ -4,7 +4,13 @@
 # and an atheris harness (libFuzzer for Python) for the fleet YAML loader; seeded from the repository's
 # own files.
 #
-#   scripts/fuzz.sh [--budget S] [--junit FILE] [--work DIR] [--seed N]
+#   scripts/fuzz.sh [--budget S] [--junit FILE] [--work DIR] [--seed N] [--build-only]
+#
+# --build-only compiles the harnesses and exits: `make test` starts it at the lowest CPU priority
+# (nice 19) while the real-time rostests run, which leave about one core idle, and the smoke run at the
+# end reuses its binaries. Both hold <work>/.build.lock while they build, so the smoke run waits for a
+# build under way; a binary is rebuilt only when a file under include/, src/core/, test/fuzz/ or this
+# script is newer than it.
 #
 # --seed fixes libFuzzer's random seed (make test's smoke uses 1, so a CI run mutates the same way as a
 # local one); test/fuzz/regressions/<harness>/ holds every past finding and is always replayed first.
@@ -17,8 +23,10 @@ BUDGET=60
 JUNIT=""
 WORK=".ws/fuzz"
 SEED_ARGS=()
+BUILD_ONLY=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
+    --build-only) BUILD_ONLY=1; shift ;;
     --budget) BUDGET="$2"; shift 2 ;;
     --junit) JUNIT="$2"; shift 2 ;;
     --work) WORK="$2"; shift 2 ;;
@@ -32,6 +40,8 @@ if [[ -z "$CXX" ]]; then
   exit 2
 fi
 mkdir -p "$WORK/bin" "$WORK/corpus" "$WORK/findings"
+exec 9> "$WORK/.build.lock"
+flock 9  # a build under way (make test's background --build-only) finishes first
 rm -rf "$WORK/obj"  # objects are shared between harnesses within one run only
 FLAGS=(-std=c++17 -g1 -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
        -Iinclude -Isrc/core/map -I/usr/include/eigen3)
@@ -70,6 +80,24 @@ build() {
   "$CXX" "${FLAGS[@]}" "${objs[@]}" ${LIBS[$name]} -o "$bin"
 }
 
+# A harness binary is current when no source it may be built from, nor this script (its flags), is newer.
+up_to_date() {
+  local bin=$1
+  [[ -x "$bin" ]] && [[ -z "$(find include src/core test/fuzz scripts/fuzz.sh -newer "$bin" -print -quit)" ]]
+}
+
+build_if_needed() {
+  local name=$1 bin="$WORK/bin/fuzz_$1"
+  if up_to_date "$bin"; then echo "fuzz $name: $bin is up to date"; return; fi
+  build "$name" "$bin"
+}
+
+if [[ $BUILD_ONLY -eq 1 ]]; then
+  for name in at_decoder navdata yaml_loaders service_requests; do build_if_needed "$name"; done
+  echo "fuzz: harnesses built in $WORK/bin"
+  exit 0
+fi
+
 seed() {
   local name=$1 dir="$WORK/corpus/$1"
   mkdir -p "$dir"
@@ -101,7 +129,7 @@ for name in at_decoder navdata yaml_loaders service_requests "${PYTHON_HARNESSES
     run=(env PYTHONPATH="$THIRD_PARTY_PY" /usr/bin/python3 "test/fuzz/fuzz_$name.py")
   else
     bin="$WORK/bin/fuzz_$name"
-    build "$name" "$bin"
+    build_if_needed "$name"
     run=("$bin")
   fi
   set +e
