@@ -164,11 +164,14 @@ class RenderPanelTest(unittest.TestCase):
     def test_1_scene_and_buttons(self):
         drone, other = self.drone, self.other
         takeoff, track = "pf_takeoff_" + drone, "pf_track_" + drone
-        # 1. The panel found the fleet and disables what the mode machine would refuse.
+        # 1. The panel found the fleet and disables what the mode machine would refuse. Takeoff is
+        # enabled once the drone's link and own state are up: right after the first LANDED state it may
+        # still be disabled (the controller would refuse "no navdata from the drone"; a CI run listed the
+        # drone LANDED before its link), so the wait includes it.
         lay = self.wait_layout(lambda l: drone in l.drones and l.drones[drone][0] == "LANDED" and
-                               (not other or other in l.drones) and takeoff in l.buttons and
-                               l.render_panel and l.view_projection is not None, 40.0, "fleet listed, LANDED")
-        self.assertTrue(lay.button(takeoff)[2], "Takeoff must be enabled for a landed drone")
+                               (not other or other in l.drones) and takeoff in l.buttons and l.button(takeoff)[2] and
+                               l.render_panel and l.view_projection is not None, 40.0,
+                               "fleet listed, LANDED, Takeoff enabled for the landed drone")
         self.assertFalse(lay.button(track)[2], "Track must be disabled for a landed drone")
         self.assertFalse(lay.button("pf_land_" + drone)[2], "Land must be disabled for a landed drone")
         p0 = ru.wait_for(lambda: self.position(drone), 10.0)
