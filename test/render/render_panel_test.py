@@ -186,6 +186,10 @@ class RenderPanelTest(unittest.TestCase):
             return all(d + "/body" in spaces for d in [drone] + ([other] if other else []))
         self.assertTrue(ru.wait_for(drawn, 15.0), "no body markers for every drone on /visualization/markers")
         image, path = self.shot("1_landed")
+        # Project with the layout of the moment of the shot (the one saved beside it), not the one of
+        # the first LANDED: the view's geometry can still change meanwhile (the panel's columns fill as
+        # the states arrive); on a loaded machine the early projection put drone1 27 px off its body.
+        lay = self.layout()
         index = lay.drones[drone][4]
         self.assert_colour_at(image, path, lay, p0, DRONE_COLOURS[index], drone + " body")
         self.assert_colour_at(image, path, lay, target, TARGET_COLOUR, "target", TARGET_RADIUS_PX)
